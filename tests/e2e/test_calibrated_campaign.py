@@ -8,10 +8,20 @@ from orchestration.runs import RunSpec
 from orchestration.ssp import read_ssv, write_ssv
 
 
+# The thermal and magnetic estimates come out of L-BFGS maximum-likelihood fits (statsmodels'
+# SARIMAX, scipy's defaults: factr = 1e7, so the fit stops once the log-likelihood changes by
+# less than 1e7 * 2.2e-16 = 2.2e-9 relative).  Near the optimum a parameter moves as the square
+# root of that, ~5e-5 relative; OpenBLAS picks its kernels per CPU, so another machine lands
+# elsewhere inside that tolerance (7 of 60 estimates at 1.6e-7 on one machine).  Same machine:
+# bit-identical (the campaign tests compare runs to the last bit).
+OPTIMISER_REL_TOL = (1e7 * 2.2e-16) ** 0.5
+
+
 @pytest.mark.slow
 def test_committed_default_estimates_are_the_virtual_labs():
     committed = {p.name: p.value for p in read_ssv(REPO_ROOT / "ssp" / "calibration" / "estimates.ssv")}
-    assert committed == pytest.approx(virtual_lab_estimates(thermal_rate_hz=200.0), rel=1e-9, abs=1e-15)
+    assert committed == pytest.approx(virtual_lab_estimates(thermal_rate_hz=200.0),
+                                      rel=OPTIMISER_REL_TOL, abs=1e-15)
 
 
 @pytest.mark.slow
