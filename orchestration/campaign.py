@@ -16,6 +16,7 @@ independent, so both give bit-identical results.
 from __future__ import annotations
 
 import json
+import math
 import os
 from functools import lru_cache
 from pathlib import Path
@@ -55,39 +56,69 @@ def _write_atomic(path: Path, payload: dict) -> None:
     tmp.replace(path)
 
 
-def load_finished(run_dir: Path, specs: list[RunSpec]) -> dict[str, dict]:
+def _is_finished_record(payload, key: str) -> bool:
+    """A record of a finished run, of the shape `run_campaign` writes, for this identity."""
+    if not isinstance(payload, dict) or payload.get("key") != key or payload.get("status") != "ok":
+        return False
+    value = payload.get("terminal_error_m")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return False
+    return isinstance(payload.get("maneuver"), int) and isinstance(payload.get("spec"), dict)
+
+
+def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
+    """The finished runs among `keys` ({identity: spec}) recorded in `run_dir`.  A damaged
+    record, or one of another shape (valid JSON, wrong content), is not finished: run again."""
     done = {}
-    for spec in specs:
-        path = run_dir / f"{spec.key}.json"
+    for key in keys:
+        path = run_dir / f"{key}.json"
         if path.is_file():
             try:
-                done[spec.key] = json.loads(path.read_text())
-            except (OSError, json.JSONDecodeError):
-                pass  # a damaged record is simply run again
+                payload = json.loads(path.read_text())
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+                continue
+            if _is_finished_record(payload, key):
+                done[key] = payload
     return done
+
+
+class CampaignOutcomes(list):
+    """The outcomes in spec order (a list), with `reused`: how many were finished before."""
+
+    reused: int = 0
 
 
 def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: int | None = None,
                  executor: str = "processes", scheduler: str | None = None, progress: bool = True) -> list[dict]:
-    """Run every spec not already finished in `out_dir`; return all outcomes in spec order."""
+    """Run every spec not already finished in `out_dir`; return all outcomes in spec order
+    (a `CampaignOutcomes` list: `.reused` counts the runs found finished)."""
     from tqdm import tqdm
+
+    from orchestration.identity import identity_fields, identity_key
 
     run_dir = Path(out_dir) / "runs"
     run_dir.mkdir(parents=True, exist_ok=True)
-    results = load_finished(run_dir, specs)
+    fields = [identity_fields(s, ssp) for s in specs]
+    keys = [identity_key(f) for f in fields]
+    by_key = dict(zip(keys, specs))
+    fields_of = dict(zip(keys, fields))
+    results = load_finished(run_dir, by_key)
+    reused = len(results)
     # longest first (LPT scheduling): a long run started last would leave the other workers idle
-    todo = sorted((s for s in specs if s.key not in results), key=_expected_steps, reverse=True)
+    todo = sorted((k for k in by_key if k not in results), key=lambda k: _expected_steps(by_key[k]), reverse=True)
     workers = max(1, workers or os.cpu_count() or 1)
-    bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc="campaign", unit="run", disable=not progress,
-               dynamic_ncols=True)
+    bar = tqdm(total=len(by_key), initial=len(by_key) - len(todo), desc="campaign", unit="run",
+               disable=not progress, dynamic_ncols=True)
 
-    def keep(spec: RunSpec, payload: dict) -> None:
-        results[spec.key] = payload
+    def keep(key: str, payload: dict) -> None:
+        spec = by_key[key]
+        payload = dict(payload, key=key, spec=spec.as_json(), identity=fields_of[key])
+        results[key] = payload
         if payload.get("status") == "ok":
-            _write_atomic(run_dir / f"{spec.key}.json", payload)
-            (run_dir / f"{spec.key}.failed.json").unlink(missing_ok=True)
+            _write_atomic(run_dir / f"{key}.json", payload)
+            (run_dir / f"{key}.failed.json").unlink(missing_ok=True)
         else:
-            _write_atomic(run_dir / f"{spec.key}.failed.json", payload)
+            _write_atomic(run_dir / f"{key}.failed.json", payload)
         bar.update(1)
 
     def failure(spec: RunSpec, exc: BaseException) -> dict:
@@ -112,13 +143,13 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                                            dashboard_address=None)
                 client = Client(cluster)
             try:
-                futures = {client.submit(_run_one_isolated, s, str(ssp), pure=False): s for s in todo}
+                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), pure=False): k for k in todo}
                 for fut in as_completed(futures):
-                    spec = futures[fut]
+                    key = futures[fut]
                     try:
-                        keep(spec, fut.result())
+                        keep(key, fut.result())
                     except Exception as exc:  # a worker crash must not lose the other runs
-                        keep(spec, failure(spec, exc))
+                        keep(key, failure(by_key[key], exc))
             finally:
                 client.close()
                 if cluster is not None:
@@ -134,13 +165,15 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
             # run cannot break the pool for the others
             with ProcessPoolExecutor(max_workers=workers, mp_context=isolated_context(), max_tasks_per_child=1,
                                      initializer=hard_exit_at_shutdown) as pool:
-                futures = {pool.submit(_run_one, s, str(ssp)): s for s in todo}
+                futures = {pool.submit(_run_one, by_key[k], str(ssp)): k for k in todo}
                 for fut in done_first(futures):
-                    spec = futures[fut]
+                    key = futures[fut]
                     try:
-                        keep(spec, fut.result())
+                        keep(key, fut.result())
                     except Exception as exc:
-                        keep(spec, failure(spec, exc))
+                        keep(key, failure(by_key[key], exc))
     finally:
         bar.close()
-    return [results[s.key] for s in specs if s.key in results]
+    out = CampaignOutcomes(results[k] for k in keys if k in results)
+    out.reused = reused
+    return out

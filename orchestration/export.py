@@ -58,11 +58,11 @@ def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
                     raise InputError(f"{package.path}: {structure.file.name}: Component {comp.name!r}",
                                      "needs a component-level ParameterBinding file under resources/ "
                                      "to carry its defaults")
-                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=f"{comp.name}: {spec.key}")
+                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=f"{comp.name}: {spec.label}")
                 entries[source] = path.read_bytes()
                 written[comp.name] = {"source": source, "parameters": len(merged[comp.name])}
     write_deterministic_zip(target, entries)
-    return {"ssp": str(target), "run": spec.key, "duration_s": duration_s, "components": written}
+    return {"ssp": str(target), "run": spec.label, "duration_s": duration_s, "components": written}
 
 
 

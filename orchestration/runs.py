@@ -45,20 +45,28 @@ class RunSpec:
     algorithm: str = "gauss-seidel"
 
     @property
-    def key(self) -> str:
-        """A file-name-safe identity of the run (campaign bookkeeping)."""
-        parts = [f"m{self.maneuver:02d}", self.variant, self.mode or "truth", f"h{self.step_s:g}"]
+    def label(self) -> str:
+        """A human-readable name of the run (reports, exported set names).  Not an identity:
+        the cache key is `orchestration.identity.run_identity`, a content hash."""
+        parts = [f"m{self.maneuver:02d}", self.variant, self.mode or "truth", f"h{self.step_s!r}"]
         if self.lead_time_s is not None:
-            parts.append(f"tau{self.lead_time_s:g}")
+            parts.append(f"tau{self.lead_time_s!r}")
         if self.seed is not None:
             parts.append(f"seed{self.seed}")
         if self.calibration:
-            parts.append("cal-" + Path(self.calibration).stem)
+            parts.append("cal-" + str(self.calibration))
         if self.algorithm != "gauss-seidel":
             parts.append(self.algorithm)
         for name, value in self.overrides:
-            parts.append(f"{name}={value:g}")
-        return "_".join(parts).replace("/", "-")
+            parts.append(f"{name}={value!r}")
+        return "_".join(parts)
+
+    def as_json(self) -> dict:
+        """The spec as plain JSON data (stored beside each finished run)."""
+        d = asdict(self)
+        d["overrides"] = [[name, value] for name, value in self.overrides]
+        d["label"] = self.label
+        return d
 
 
 @dataclass

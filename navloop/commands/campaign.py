@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from navloop import REPO_ROOT
@@ -67,6 +68,8 @@ def _run(args) -> int:
         validate_spec(spec)
     outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
                             scheduler=args.scheduler, progress=not args.json)
+    print(f"reused {outcomes.reused} of {len(outcomes)} finished runs" if outcomes.reused else
+          f"reused 0 of {len(specs)} runs (none finished before)", file=sys.stderr)
     table = table4(outcomes)
     args.out.mkdir(parents=True, exist_ok=True)
     stem = "table4" if args.variant == "full" else "truth_navigation"

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from orchestration.campaign import run_campaign
+from orchestration.identity import run_identity
 from orchestration.runs import RunSpec, run
 
 # seed Table 4 maneuvers: 10 is the longest (753 s), 4 the sharpest turn
@@ -69,11 +70,13 @@ def test_failing_run_is_reported_and_the_others_are_kept(built_ssp, tmp_path):
     assert err["component"] == "Aircraft" and err["variable"] and err["time_s"] is not None
     assert math.isfinite(by["ok"]["terminal_error_m"])
     # the finished run is on disk; a rerun skips it and retries only the failed one
-    assert (tmp_path / "runs" / f"{good.key}.json").is_file()
-    assert (tmp_path / "runs" / f"{bad.key}.failed.json").is_file()
-    stamp = (tmp_path / "runs" / f"{good.key}.json").stat().st_mtime_ns
+    good_key, bad_key = run_identity(good, built_ssp), run_identity(bad, built_ssp)
+    assert (tmp_path / "runs" / f"{good_key}.json").is_file()
+    assert (tmp_path / "runs" / f"{bad_key}.failed.json").is_file()
+    stamp = (tmp_path / "runs" / f"{good_key}.json").stat().st_mtime_ns
     again = run_campaign([good, bad], built_ssp, tmp_path, workers=1, progress=False)
-    assert (tmp_path / "runs" / f"{good.key}.json").stat().st_mtime_ns == stamp
+    assert (tmp_path / "runs" / f"{good_key}.json").stat().st_mtime_ns == stamp
+    assert again.reused == 1
     assert [o["status"] for o in again] == ["ok", "failed"]
 
 

@@ -1,0 +1,116 @@
+"""Run identity: a content hash of everything that determines a run's result.
+
+A finished run is found again (`orchestration.campaign.load_finished`) by this hash, never
+by a name: a file name cannot tell an edited calibration file from the old one, nor two
+`est.ssv` in different folders, nor a swapped `--ssp`, nor 0.63355452 from 0.63355498.
+
+What goes in (`identity_fields`):
+
+* the SSP's bytes (the .ssp archive holds the FMUs, their binaries and every parameter set;
+  a source directory is hashed file by file: relative path and bytes);
+* the calibration file's bytes (its content, not its name or folder);
+* maneuver, mode, variant, algorithm, seed, and step, tau and every `--set` value as the
+  `repr` of the float (the shortest text that round-trips: full precision);
+* the code version: NavLoop's version and a SHA-256 over the package's own Python sources
+  (`navloop`, `navloop_shared`, `orchestration`: relative path and bytes of every ``*.py``).
+  Hashing the sources, rather than the installed distribution's RECORD, also works for the
+  editable install this repository uses (whose RECORD does not list the sources), and any
+  edit of the master, the study or the analysis code invalidates the cache: stale results
+  after a code change cost more than a rerun.
+
+The FMU physics cores are inside the SSP's FMUs, so they are covered by the SSP's hash.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from functools import lru_cache
+from pathlib import Path
+
+from navloop.errors import InputError
+
+__all__ = ["file_digest", "code_version", "identity_fields", "identity_key", "run_identity"]
+
+#: packages whose sources make up the code version
+CODE_PACKAGES = ("navloop", "navloop_shared", "orchestration")
+
+
+def _hash_path(path: Path) -> str:
+    h = hashlib.sha256()
+    if path.is_dir():
+        for p in sorted(q for q in path.rglob("*") if q.is_file()):
+            h.update(p.relative_to(path).as_posix().encode() + b"\0")
+            h.update(hashlib.sha256(p.read_bytes()).digest())
+    else:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=256)
+def _cached_digest(resolved: str, size: int, mtime_ns: int, inode: int) -> str:
+    return _hash_path(Path(resolved))
+
+
+def file_digest(path: Path | str, what: str) -> str:
+    """SHA-256 of a file's bytes (or of a directory's files), cached per (path, size, mtime, inode)."""
+    path = Path(path)
+    try:
+        st = path.stat()
+        if path.is_dir():
+            # a directory's own mtime misses edits inside it: hash it each time (source trees are small)
+            return _hash_path(path)
+        return _cached_digest(str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
+    except OSError as exc:
+        raise InputError(str(path), f"{what} cannot be read ({exc.strerror})") from None
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """'<navloop version>+<sha256 of the package sources, 16 hex digits>' (see the module docstring)."""
+    import importlib
+
+    import navloop
+
+    h = hashlib.sha256()
+    for name in CODE_PACKAGES:
+        module = importlib.import_module(name)
+        root = Path(module.__file__).parent
+        for p in sorted(root.rglob("*.py")):
+            h.update(f"{name}/{p.relative_to(root).as_posix()}".encode() + b"\0")
+            h.update(hashlib.sha256(p.read_bytes()).digest())
+    return f"{navloop.__version__}+{h.hexdigest()[:16]}"
+
+
+def _number(value) -> str | None:
+    return None if value is None else repr(float(value))
+
+
+def identity_fields(spec, ssp: Path | str) -> dict:
+    """Everything that determines the result of `spec` run on `ssp`, as plain JSON data."""
+    return {
+        "ssp_sha256": file_digest(ssp, "the SSP"),
+        "calibration_sha256": file_digest(spec.calibration, "the calibration file") if spec.calibration else None,
+        "maneuver": int(spec.maneuver),
+        "mode": spec.mode,
+        "variant": spec.variant,
+        "algorithm": spec.algorithm,
+        "seed": None if spec.seed is None else int(spec.seed),
+        "step_s": _number(spec.step_s),
+        "lead_time_s": _number(spec.lead_time_s),
+        "overrides": [[name, _number(value)] for name, value in spec.overrides],
+        "code_version": code_version(),
+    }
+
+
+def identity_key(fields: dict) -> str:
+    """SHA-256 (hex) of identity fields, as canonical JSON."""
+    text = json.dumps(fields, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def run_identity(spec, ssp: Path | str) -> str:
+    """The run's cache key: `identity_key(identity_fields(spec, ssp))`."""
+    return identity_key(identity_fields(spec, ssp))
+
