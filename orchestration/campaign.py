@@ -18,16 +18,17 @@ from __future__ import annotations
 import json
 import math
 import os
-from functools import lru_cache
 from pathlib import Path
 
-from orchestration.runs import RunOutcome, RunSpec, run
+from orchestration.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, run
 
 
-def _run_one(spec: RunSpec, ssp: str) -> dict:
-    """One run in this (worker) process; workers are fresh per run (see `run_campaign`)."""
-    outcome, _ = run(spec, ssp, keep_frame=False, isolate=False)
-    outcome.isolated = True  # the pool's worker is this run's own process
+def _run_job(spec: RunSpec, ssp: str, beacon=None) -> dict:
+    """One run in its own process (orchestration.isolation)."""
+    from orchestration.runs import _run_in_child
+
+    outcome, _ = _run_in_child(spec, ssp, 1.0, False, False, beacon=beacon)
+    outcome.isolated = True
     return outcome.as_json()
 
 
@@ -35,19 +36,6 @@ def _run_one_isolated(spec: RunSpec, ssp: str) -> dict:
     """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
     outcome, _ = run(spec, ssp, keep_frame=False, isolate=True)
     return outcome.as_json()
-
-
-@lru_cache(maxsize=None)
-def _program_duration_s(number: int) -> float:
-    from navloop.maneuvers import maneuver, parameter_set
-
-    return parameter_set(maneuver(number))["PursuitGuidance.duration_s"]
-
-
-def _expected_steps(spec: RunSpec) -> float:
-    """Communication steps a run will take (its program duration / step), for scheduling."""
-    duration_s = dict(spec.overrides).get("PursuitGuidance.duration_s")
-    return (duration_s if duration_s is not None else _program_duration_s(spec.maneuver)) / spec.step_s
 
 
 def _write_atomic(path: Path, payload: dict) -> None:
@@ -89,9 +77,11 @@ class CampaignOutcomes(list):
 
 
 def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: int | None = None,
-                 executor: str = "processes", scheduler: str | None = None, progress: bool = True) -> list[dict]:
+                 executor: str = "processes", scheduler: str | None = None, progress: bool = True,
+                 run_timeout_s: float | None = None) -> list[dict]:
     """Run every spec not already finished in `out_dir`; return all outcomes in spec order
-    (a `CampaignOutcomes` list: `.reused` counts the runs found finished)."""
+    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
+    wall-clock limit of `run_timeout_s` (default: `orchestration.runs.default_timeout_s`)."""
     from tqdm import tqdm
 
     from orchestration.identity import identity_fields, identity_key
@@ -105,7 +95,7 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
     results = load_finished(run_dir, by_key)
     reused = len(results)
     # longest first (LPT scheduling): a long run started last would leave the other workers idle
-    todo = sorted((k for k in by_key if k not in results), key=lambda k: _expected_steps(by_key[k]), reverse=True)
+    todo = sorted((k for k in by_key if k not in results), key=lambda k: expected_steps(by_key[k]), reverse=True)
     workers = max(1, workers or os.cpu_count() or 1)
     bar = tqdm(total=len(by_key), initial=len(by_key) - len(todo), desc="campaign", unit="run",
                disable=not progress, dynamic_ncols=True)
@@ -155,23 +145,24 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                 if cluster is not None:
                     cluster.close()
         else:
-            from concurrent.futures import ProcessPoolExecutor, as_completed as done_first
+            from orchestration.isolation import Job, run_jobs
+            from orchestration.runs import isolated_context, outcome_of_job
 
-            from orchestration.master import hard_exit_at_shutdown
-            from orchestration.runs import isolated_context
+            # a process per run, forked from a clean preloaded server: FMU binaries are never
+            # loaded twice in one process (orchestration.runs.run), and a crash or a hang of
+            # one run is that run's outcome only (orchestration.isolation)
+            def done(result) -> None:
+                spec = by_key[result.key]
+                if result.status == "ok":
+                    keep(result.key, result.value)
+                elif result.status == "raised":
+                    keep(result.key, failure(spec, result.value))
+                else:
+                    keep(result.key, outcome_of_job(spec, result).as_json())
 
-            # a fresh worker per run, forked from a clean preloaded server: FMU binaries are
-            # never loaded twice in one process (orchestration.runs.run), and a crash of one
-            # run cannot break the pool for the others
-            with ProcessPoolExecutor(max_workers=workers, mp_context=isolated_context(), max_tasks_per_child=1,
-                                     initializer=hard_exit_at_shutdown) as pool:
-                futures = {pool.submit(_run_one, by_key[k], str(ssp)): k for k in todo}
-                for fut in done_first(futures):
-                    key = futures[fut]
-                    try:
-                        keep(key, fut.result())
-                    except Exception as exc:
-                        keep(key, failure(by_key[key], exc))
+            jobs = [Job(k, _run_job, (by_key[k], str(ssp)), run_timeout_s or default_timeout_s(by_key[k]))
+                    for k in todo]
+            run_jobs(jobs, workers, isolated_context(), done)
     finally:
         bar.close()
     out = CampaignOutcomes(results[k] for k in keys if k in results)

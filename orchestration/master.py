@@ -170,15 +170,23 @@ class CoSimulation:
     """One instantiated system, ready to `run` (see the module docstring)."""
 
     def __init__(self, package: SspPackage, structure: SystemStructure,
-                 parameters: list[tuple[str, Parameter]] | None = None, algorithm: str = "gauss-seidel"):
+                 parameters: list[tuple[str, Parameter]] | None = None, algorithm: str = "gauss-seidel",
+                 beacon=None):
+        """`beacon` (optional, see orchestration.isolation.Beacon): told the component names,
+        then, before every call into a component, its index and the simulation time, so that
+        a crash of a binary can be placed."""
         if algorithm not in ("gauss-seidel", "jacobi"):
             raise InputError("--algorithm", f"{algorithm!r} is not gauss-seidel or jacobi")
         self.package, self.structure, self.algorithm = package, structure, algorithm
         self._tmp = tempfile.TemporaryDirectory(prefix="navloop_fmus_")
         self.units: list[_Unit] = []
         self._callbacks = []
+        self._where = beacon.where if beacon is not None else [0.0, 0.0]
+        if beacon is not None:
+            beacon.announce([c.name for c in structure.components])
         try:
-            for comp in structure.components:
+            for i, comp in enumerate(structure.components):
+                self._where[0], self._where[1] = i, structure.start_time_s
                 self.units.append(self._load(comp))
             self._index = {u.name: i for i, u in enumerate(self.units)}
             # component-level bindings first, then the caller's (system-level) sets: later wins
@@ -317,6 +325,7 @@ class CoSimulation:
     def _apply_parameters(self) -> None:
         for (comp, name), (origin, p) in self.parameters.items():
             unit = self.units[self._index[comp]]
+            self._where[0] = self._index[comp]
             vr = [unit.variables[name].valueReference]
             setter = {"Real": unit.fmu.setReal, "Integer": unit.fmu.setInteger,
                       "Boolean": unit.fmu.setBoolean, "String": unit.fmu.setString}[p.type]
@@ -384,8 +393,10 @@ class CoSimulation:
         times = np.empty(n_rec)
         data = np.empty((n_rec, len(record)))
         units = self.units
+        where = self._where
 
-        for u in units:
+        for i, u in enumerate(units):
+            where[0], where[1] = i, start_time_s
             self._call(u, "fmi2SetupExperiment", start_time_s, u.fmu.setupExperiment, None, start_time_s, stop_time_s)
         self._apply_parameters()
         # initialisation in dataflow order: each component gets, before it leaves initialisation
@@ -394,6 +405,7 @@ class CoSimulation:
         # components not yet initialised (the loop's closing connections) keep their start values
         ready: set[int] = set()
         for i, u in enumerate(units):
+            where[0], where[1] = i, start_time_s
             self._call(u, "fmi2EnterInitializationMode", start_time_s, u.fmu.enterInitializationMode)
             self._set_initial_inputs(u, ready, start_time_s)
             self._call(u, "fmi2ExitInitializationMode", start_time_s, u.fmu.exitInitializationMode)
@@ -426,20 +438,26 @@ class CoSimulation:
     def _loop(self, steps, n_full, every, start_time_s, step_s, stop_time_s, gauss_seidel, take, progress):
         """The master's time loop; `self._row` counts the recorded rows."""
         units = self.units
+        where = self._where  # where a crash happens (the beacon): unit index, time
         self._row = 0
         t = start_time_s
         for k, h in enumerate(steps):
+            where[1] = t
             if gauss_seidel:
-                for u in units:
+                for i, u in enumerate(units):
+                    where[0] = i
                     self._set(u, t)
                     self._do_step(u, t, h)
                     self._get(u, t + h)
             else:
-                for u in units:
+                for i, u in enumerate(units):
+                    where[0] = i
                     self._set(u, t)
-                for u in units:
+                for i, u in enumerate(units):
+                    where[0] = i
                     self._do_step(u, t, h)
-                for u in units:
+                for i, u in enumerate(units):
+                    where[0] = i
                     self._get(u, t + h)
             t = start_time_s + step_s * (k + 1) if k < n_full else stop_time_s
             if (k + 1) % every == 0 or k == len(steps) - 1:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -152,34 +153,93 @@ def isolated_context():
     return ctx
 
 
+#: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)
+#: plus a time per communication step, about 40x the ~0.5 ms a step of the five Python
+#: FMUs costs here (benchmarks/); `--run-timeout` overrides it
+TIMEOUT_BASE_S = 120.0
+TIMEOUT_PER_STEP_S = 0.02
+
+
+def default_timeout_s(spec: RunSpec) -> float:
+    """The default wall-clock limit of `spec`, s (see TIMEOUT_BASE_S)."""
+    return TIMEOUT_BASE_S + TIMEOUT_PER_STEP_S * expected_steps(spec)
+
+
+def program_duration_s(spec: RunSpec) -> float:
+    """The run's simulated duration, s: a `--set PursuitGuidance.duration_s` override, else the maneuver's."""
+    duration_s = dict(spec.overrides).get("PursuitGuidance.duration_s")
+    return float(duration_s) if duration_s is not None else _maneuver_duration_s(spec.maneuver)
+
+
+def expected_steps(spec: RunSpec) -> float:
+    """Communication steps the run will take (duration / step)."""
+    return program_duration_s(spec) / spec.step_s
+
+
+@lru_cache(maxsize=None)
+def _maneuver_duration_s(number: int) -> float:
+    from navloop.maneuvers import maneuver, parameter_set
+
+    return parameter_set(maneuver(number))["PursuitGuidance.duration_s"]
+
+
+def outcome_of_job(spec: RunSpec, result) -> RunOutcome:
+    """A RunOutcome for a job that did not return one (orchestration.isolation.JobResult):
+    status "crashed" or "timeout", with the component and simulation time where known."""
+    outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
+                         program_duration_s(spec), spec.step_s, lead_time_s=spec.lead_time_s, seed=spec.seed,
+                         wall_time_s=result.wall_time_s, status=result.status, isolated=True)
+    outcome.error = {"component": result.component, "variable": None, "time_s": result.time_s,
+                     "message": result.message}
+    if result.signal is not None:
+        outcome.error["signal"] = result.signal
+    return outcome
+
+
 def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-        keep_frame: bool = True, isolate: bool = True):
+        keep_frame: bool = True, isolate: bool = True, timeout_s: float | None = None):
     """Run one maneuver; returns (RunOutcome, recorded DataFrame or None).
 
     A failing component does not raise: the outcome has status "failed" and an `error`
     naming the component, the variable or FMI function, and the time.
 
-    With `isolate` (the default) the co-simulation runs in a fresh child process: pythonfmu
-    binaries run Python inside the host interpreter, and a long-lived process that loads
-    and frees them run after run has been seen to crash later in garbage collection
-    (a reference-counting fault in the binaries, not in NavLoop).  The caller's process
-    never loads an FMU.  `progress` is then a bool (a progress bar on stderr) rather than
-    a callback.  A daemonic process (a Dask worker) cannot have children and runs in place.
+    With `isolate` (the default) the co-simulation runs in a fresh child process
+    (orchestration.isolation): pythonfmu binaries run Python inside the host interpreter,
+    and a long-lived process that loads and frees them run after run has been seen to crash
+    later in garbage collection (a reference-counting fault in the binaries, not in
+    NavLoop); a binary that segfaults or hangs then costs only the child: the outcome has
+    status "crashed" (with the signal) or "timeout" (after `timeout_s`, default
+    `default_timeout_s`), with the component and simulation time where known.  The
+    caller's process never loads an FMU.  `progress` is then a bool (a progress bar on
+    stderr) rather than a callback.  A daemonic process (a Dask worker) cannot have
+    children and runs in place.
     """
     import multiprocessing
 
     if isolate and not multiprocessing.current_process().daemon:  # a daemon (a Dask worker) cannot fork
-        from concurrent.futures import ProcessPoolExecutor
+        from orchestration.isolation import Job, run_jobs
 
-        from orchestration.master import hard_exit_at_shutdown
-
-        with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
-                                 initializer=hard_exit_at_shutdown) as pool:
-            outcome, frame = pool.submit(_run_here, spec, str(ssp), record_interval_s, bool(progress),
-                                         keep_frame).result()
+        validate_spec(spec)
+        results = []
+        job = Job("run", _run_in_child, (spec, str(ssp), record_interval_s, bool(progress), keep_frame),
+                  timeout_s or default_timeout_s(spec))
+        run_jobs([job], 1, isolated_context(), results.append)
+        result = results[0]
+        if result.status == "raised":
+            raise result.value
+        if result.status == "ok":
+            outcome, frame = result.value
+        else:
+            outcome, frame = outcome_of_job(spec, result), None
         outcome.isolated = True
         return outcome, frame
     return _run_here(spec, ssp, record_interval_s, progress, keep_frame)
+
+
+def _run_in_child(spec: RunSpec, ssp: str, record_interval_s: float, progress: bool, keep_frame: bool,
+                  beacon=None):
+    """`run` in a job's process (orchestration.isolation calls it with a beacon)."""
+    return _run_here(spec, ssp, record_interval_s, progress, keep_frame, beacon=beacon)
 
 
 def _progress_bar(spec: RunSpec, duration_s: float):
@@ -198,7 +258,7 @@ def _progress_bar(spec: RunSpec, duration_s: float):
 
 
 def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-              keep_frame: bool = True):
+              keep_frame: bool = True, beacon=None):
     """`run` in this process (see there)."""
     from navloop.maneuvers import maneuver
     from navloop_shared import earth
@@ -226,7 +286,7 @@ def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: f
         elif not progress:
             progress = None
         try:
-            with CoSimulation(package, structure, sets, algorithm=spec.algorithm) as sim:
+            with CoSimulation(package, structure, sets, algorithm=spec.algorithm, beacon=beacon) as sim:
                 outcome.lead_time_s = float(sim.parameter_value("PursuitGuidance", "lead_time_s"))
                 if "IMUErrors" in names:
                     outcome.seed = int(sim.parameter_value("IMUErrors", "seed"))

@@ -37,7 +37,7 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from navloop.commands.run import parse_overrides
+    from navloop.commands.run import check_run_timeout, failure_line, parse_overrides
     from navloop.maneuvers import parse_selection
     from navloop.plots import campaign_plot
     from navloop.report import table4, to_markdown
@@ -67,7 +67,8 @@ def _run(args) -> int:
     for spec in specs:
         validate_spec(spec)
     outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
-                            scheduler=args.scheduler, progress=not args.json)
+                            scheduler=args.scheduler, progress=not args.json,
+                            run_timeout_s=check_run_timeout(args.run_timeout))
     print(f"reused {outcomes.reused} of {len(outcomes)} finished runs" if outcomes.reused else
           f"reused 0 of {len(specs)} runs (none finished before)", file=sys.stderr)
     table = table4(outcomes)
@@ -87,7 +88,6 @@ def _run(args) -> int:
         print(to_markdown(table))
         print(f"wrote {args.out / (stem + '.md')}, {args.out / (stem + '.csv')}, {args.out / (stem + '.png')}")
         for o in failed:
-            e = o.get("error") or {}
-            print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: {e.get('component')}: "
-                  f"{e.get('variable')} at t = {e.get('time_s')}: {e.get('message')}")
+            print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: "
+                  f"{failure_line(o.get('error'), o.get('status'))}")
     return 1 if failed else 0

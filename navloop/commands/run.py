@@ -28,7 +28,27 @@ def add_run_options(p, single: bool) -> None:
                    help="override a parameter, e.g. --set PursuitGuidance.min_horizon_s=3 (repeatable)")
     p.add_argument("--algorithm", default="gauss-seidel", choices=("gauss-seidel", "jacobi"),
                    help="master algorithm (default gauss-seidel in loop order)")
+    p.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                   help="wall-clock limit per run, s; a run still going is killed and recorded 'timeout' "
+                        "(default: 120 s + 20 ms per communication step)")
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+
+
+def check_run_timeout(value: float | None) -> float | None:
+    import math
+
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise InputError("--run-timeout", f"{value!r} s: must be a positive number of seconds")
+    return value
+
+
+def failure_line(e: dict | None, status: str) -> str:
+    """`component: variable at t = ... s: message` of a failed, crashed or timed-out run."""
+    e = e or {}
+    t = e.get("time_s")
+    at = f" at t = {t:.3f} s" if isinstance(t, (int, float)) else ""
+    what = " ".join(str(x) for x in (e.get("component"), e.get("variable")) if x) or "unknown component"
+    return f"{status}: {what}{at}: {e.get('message')}"
 
 
 def parse_overrides(items: list[str]) -> tuple[tuple[str, float], ...]:
@@ -73,7 +93,8 @@ def _run(args) -> int:
                    seed=args.seed, calibration=str(args.calibration) if args.calibration else None,
                    overrides=parse_overrides(args.overrides), algorithm=args.algorithm)
     man = maneuver(args.maneuver)
-    outcome, frame = run(spec, args.ssp, progress=(not args.json and sys.stderr.isatty()))
+    timeout_s = check_run_timeout(args.run_timeout)
+    outcome, frame = run(spec, args.ssp, progress=(not args.json and sys.stderr.isatty()), timeout_s=timeout_s)
     out = args.out or REPO_ROOT / "results" / f"run_m{man.number:02d}_{spec.variant}_{outcome.mode or 'truth'}"
     payload = outcome.as_json()
     payload.pop("final_state", None)
@@ -81,7 +102,7 @@ def _run(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         frame.to_csv(out / "timeseries.csv")
         verdict = (f"terminal error {outcome.terminal_error_m:.3g} m" if outcome.status == "ok"
-                   else f"FAILED at t = {outcome.error['time_s']:.1f} s ({outcome.error['component']})")
+                   else f"FAILED ({failure_line(outcome.error, outcome.status)})")
         run_plot(frame, man, out / "trajectory.png",
                  f"maneuver {man.number} ({man.name}), {spec.variant}, mode {outcome.mode or '-'}: {verdict}")
         payload["csv"] = str(out / "timeseries.csv")
@@ -94,7 +115,5 @@ def _run(args) -> int:
               f"(step {spec.step_s:g} s, {outcome.wall_time_s:.1f} s wall)")
         print(f"wrote {payload['csv']} and {payload['png']}")
     else:
-        e = outcome.error
-        print(f"maneuver {man.number}: run failed: {e['component']}: {e['variable']} at t = {e['time_s']:.3f} s: "
-              f"{e['message']}", file=sys.stderr)
+        print(f"navloop: maneuver {man.number}: run {failure_line(outcome.error, outcome.status)}", file=sys.stderr)
     return 0 if outcome.status == "ok" else 1
