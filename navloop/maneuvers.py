@@ -77,6 +77,8 @@ def parse_selection(text: str) -> list[int]:
             part = part.strip()
             if "-" in part:
                 a, b = part.split("-", 1)
+                maneuver(int(a))  # both ends valid before the range is expanded (1-30000000)
+                maneuver(int(b))
                 numbers.extend(range(int(a), int(b) + 1))
             elif part:
                 numbers.append(int(part))

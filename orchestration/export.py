@@ -82,7 +82,7 @@ def swap_component(ssp: Path | str, component: str, fmu: Path | str, target: Pat
     if not fmu.is_file():
         raise InputError(str(fmu), "no such FMU")
     with SspPackage(ssp) as package, tempfile.TemporaryDirectory(prefix="navloop_swap_") as tmp:
-        md = unpack_fmu(fmu, Path(tmp), str(fmu))
+        md = unpack_fmu(fmu, Path(tmp), str(fmu), package.budget)
         offered = {v.name: v for v in md.modelVariables}
         variants = [None] + [v for v in package.variants() if v != "full"]
         entries = {p.relative_to(package.root).as_posix(): p.read_bytes()

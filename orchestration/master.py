@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from navloop.errors import InputError
+from orchestration.budget import ResourceBudget
 from orchestration.ssp import Parameter, SspPackage, SystemStructure, parse_xml, safe_extract
 
 _FMI2_WARNING = 1  # fmi2Status: statuses above fmi2Warning (Discard, Error, Fatal, Pending) fail
@@ -114,16 +115,19 @@ class _Unit:
         self.get_real, self.set_real, self.do_step = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
 
 
-def unpack_fmu(fmu_path: Path, unzip: Path, where: str):
+def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget | None = None):
     """Extract an (untrusted) FMU safely into `unzip` and return its validated fmpy model
-    description; refuses zip-slip, DTDs/XXE, invalid descriptions and anything that is not
-    FMI 2.0 Co-Simulation, with one line naming `where`."""
+    description; refuses zip-slip, DTDs/XXE, invalid descriptions, descriptions beyond the
+    `budget` (size, variable count) and anything that is not FMI 2.0 Co-Simulation, with
+    one line naming `where`."""
     from fmpy import read_model_description
 
-    safe_extract(fmu_path, unzip)
+    budget = budget if budget is not None else ResourceBudget()
+    safe_extract(fmu_path, unzip, budget)
     md_file = unzip / "modelDescription.xml"
     if not md_file.is_file():
         raise InputError(where, "is not an FMU: no modelDescription.xml")
+    budget.check_model_description(f"{where}: modelDescription.xml", md_file)
     parse_xml(md_file.read_bytes(), f"{where}: modelDescription.xml")  # refuses DTD/XXE first
     try:
         md = read_model_description(str(md_file), validate=True)
@@ -171,13 +175,14 @@ class CoSimulation:
 
     def __init__(self, package: SspPackage, structure: SystemStructure,
                  parameters: list[tuple[str, Parameter]] | None = None, algorithm: str = "gauss-seidel",
-                 beacon=None):
+                 beacon=None, budget: ResourceBudget | None = None):
         """`beacon` (optional, see orchestration.isolation.Beacon): told the component names,
         then, before every call into a component, its index and the simulation time, so that
         a crash of a binary can be placed."""
         if algorithm not in ("gauss-seidel", "jacobi"):
             raise InputError("--algorithm", f"{algorithm!r} is not gauss-seidel or jacobi")
         self.package, self.structure, self.algorithm = package, structure, algorithm
+        self.budget = budget if budget is not None else getattr(package, "budget", None) or ResourceBudget()
         self._tmp = tempfile.TemporaryDirectory(prefix="navloop_fmus_")
         self.units: list[_Unit] = []
         self._callbacks = []
@@ -215,7 +220,7 @@ class CoSimulation:
         if not fmu_path.is_file():
             raise InputError(where, f"FMU of component {comp.name!r} is missing")
         unzip = Path(self._tmp.name) / comp.name
-        md = unpack_fmu(fmu_path, unzip, where)
+        md = unpack_fmu(fmu_path, unzip, where, self.budget)
         variables = {v.name: v for v in md.modelVariables}
         for k in comp.connectors:
             v = variables.get(k.name)
@@ -261,6 +266,10 @@ class CoSimulation:
             value = float(value)
         elif v.type != p.type:
             raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is {p.type}; the FMU expects {v.type}")
+        if v.type == "Integer" and not -2 ** 31 <= value < 2 ** 31:  # fmi2Integer is 32-bit: no silent wrap
+            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} does not fit an FMI Integer")
+        if v.type == "Real" and not math.isfinite(value):
+            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} is not a finite number")
         for bound, ok in (("min", lambda lo: value >= lo), ("max", lambda hi: value <= hi)):
             limit = getattr(v, bound, None)
             if limit is not None and v.type in ("Real", "Integer") and not ok(float(limit)):
@@ -381,8 +390,11 @@ class CoSimulation:
             raise InputError("stop time", f"{stop_time_s!r} s must be after the start time {start_time_s!r} s")
         wall0 = _time.perf_counter()
         record = list(record)
-        rec_slots = self._wire(record)
         span = stop_time_s - start_time_s
+        every_est = max(1.0, (record_interval_s or step_s) / step_s)
+        self.budget.check_time_grid(f"--step {step_s!r} s over {span!r} s", span / step_s,
+                                    (span / step_s / every_est + 2) * len(record))
+        rec_slots = self._wire(record)
         n_full = int(math.floor(span / step_s + 1e-9))
         steps = [step_s] * n_full
         rest = span - n_full * step_s

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from navloop import REPO_ROOT
 from navloop.errors import InputError
+from orchestration.budget import ResourceBudget
 from orchestration.master import CoSimulation, ComponentError
 from orchestration.ssp import Parameter, SspPackage, read_ssd, read_ssv
 
@@ -104,7 +105,17 @@ def validate_spec(spec: RunSpec) -> None:
     if not (spec.step_s > 0 and math.isfinite(spec.step_s)) or spec.step_s > 10.0:
         raise InputError("--step", f"{spec.step_s!r} s: the communication step must be in (0, 10] s")
     if spec.lead_time_s is not None and not (0.0 < spec.lead_time_s < 1e4):
-        raise InputError("--tau", f"{spec.lead_time_s!r} s: the lead time must be positive")
+        raise InputError("--tau", f"{spec.lead_time_s!r} s: the lead time must be in (0, 1e4) s")
+    # the seed is an FMI Integer: fmi2Integer is a 32-bit signed int, larger values would wrap
+    if spec.seed is not None and (isinstance(spec.seed, bool) or not 0 <= spec.seed < 2 ** 31):
+        raise InputError("--seed", f"{spec.seed!r}: the noise seed must be an integer in [0, 2**31) "
+                                   "(an FMI Integer is 32-bit)")
+    duration_s = program_duration_s(spec)
+    if not (math.isfinite(duration_s) and 0.0 < duration_s <= 1e6):
+        raise InputError("--set PursuitGuidance.duration_s", f"{duration_s!r} s: must be in (0, 1e6] s")
+    signals = len(RECORD_AIRCRAFT) + len(RECORD_GUIDANCE) + len(TRUE_STATE)
+    ResourceBudget().check_time_grid(f"--step {spec.step_s!r} s over {duration_s:g} s", duration_s / spec.step_s,
+                                     (duration_s / max(spec.step_s, 1.0) + 2) * signals)
 
 
 def parameter_sets(package: SspPackage, spec: RunSpec) -> list[tuple[str, Parameter]]:
@@ -269,7 +280,7 @@ def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: f
     if not ssp.exists():
         raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
     wall0 = time.perf_counter()
-    with SspPackage(ssp) as package:
+    with SspPackage(ssp, ResourceBudget()) as package:  # one budget for every archive of the run
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
         sets = parameter_sets(package, spec)
         duration_s = float(_value(sets, "PursuitGuidance.duration_s"))

@@ -24,6 +24,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from navloop.errors import InputError
+from orchestration.budget import ResourceBudget
 
 NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -33,37 +34,53 @@ NS = {
     "ssb": "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
-MAX_UNPACKED_BYTES = 2 << 30
-MAX_MEMBERS = 10000
+#: longest member name accepted (bytes; most file systems allow 255 per component, 4096 per path)
+MAX_NAME_BYTES = 1024
 
 
 # -- archives -------------------------------------------------------------------------
-def safe_extract(archive: Path, target: Path) -> None:
-    """Unpack a zip (an .ssp or an .fmu) into `target`, refusing hostile members."""
+def safe_extract(archive: Path, target: Path, budget: ResourceBudget | None = None) -> None:
+    """Unpack a zip (an .ssp or an .fmu) into `target`, refusing hostile members; members
+    and declared sizes are charged to `budget` (a fresh default one if None) first."""
+    budget = budget if budget is not None else ResourceBudget()
     try:
         zf = zipfile.ZipFile(archive)
-    except (zipfile.BadZipFile, OSError) as exc:
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
         raise InputError(str(archive), f"not a readable zip archive ({exc})") from None
     with zf:
         members = zf.infolist()
-        if len(members) > MAX_MEMBERS:
-            raise InputError(str(archive), f"{len(members)} members: more than {MAX_MEMBERS}")
-        total = 0
+        budget.charge_archive(str(archive), len(members), sum(i.file_size for i in members))
         root = target.resolve()
+        seen: dict[str, str] = {}  # files: case-folded name -> name (duplicates overwrite, or clash
+        folders: set[str] = set()  # on case-insensitive file systems)
         for info in members:
             name = info.filename
             mode = info.external_attr >> 16
+            shown = _printable(name)
+            if len(name.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES or \
+                    any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in name.split("/")):
+                raise InputError(f"{archive}: {shown[:80]}...", "member name too long")
+            if "\0" in name or any(ord(ch) < 32 for ch in name):
+                raise InputError(f"{archive}: {shown}", "member name contains control characters")
+            folded = name.rstrip("/").casefold()
+            if info.is_dir():
+                folders.add(folded)
+            elif folded in seen:
+                raise InputError(f"{archive}: {shown}", f"member name conflicts with {_printable(seen[folded])!r}")
+            else:
+                seen[folded] = name
             if name.startswith(("/", "\\")) or ":" in name.split("/")[0] or ".." in Path(name).parts \
                     or "\\" in name:
-                raise InputError(f"{archive}: {name}", "member path escapes the archive (zip-slip)")
+                raise InputError(f"{archive}: {shown}", "member path escapes the archive (zip-slip)")
             if stat.S_ISLNK(mode):
-                raise InputError(f"{archive}: {name}", "symbolic links are not allowed in the archive")
+                raise InputError(f"{archive}: {shown}", "symbolic links are not allowed in the archive")
             dest = (root / name).resolve()
             if root not in dest.parents and dest != root:
-                raise InputError(f"{archive}: {name}", "member path escapes the archive (zip-slip)")
-            total += info.file_size
-            if total > MAX_UNPACKED_BYTES:
-                raise InputError(str(archive), "unpacks to more than 2 GiB (zip bomb?)")
+                raise InputError(f"{archive}: {shown}", "member path escapes the archive (zip-slip)")
+        folders |= {p for folded in seen for p in _parents(folded)}
+        for folded, name in seen.items():
+            if folded in folders:
+                raise InputError(f"{archive}: {_printable(name)}", "member is both a file and a folder")
         for info in members:
             dest = root / info.filename
             if info.is_dir():
@@ -73,16 +90,29 @@ def safe_extract(archive: Path, target: Path) -> None:
             try:
                 with zf.open(info) as src, open(dest, "wb") as out:
                     shutil.copyfileobj(src, out)
-            except (zipfile.BadZipFile, OSError, EOFError) as exc:
-                raise InputError(f"{archive}: {info.filename}", f"cannot be unpacked ({exc})") from None
+            except (zipfile.BadZipFile, OSError, EOFError, ValueError, NotImplementedError,
+                    RuntimeError) as exc:  # RuntimeError: encrypted members
+                raise InputError(f"{archive}: {_printable(info.filename)}",
+                                 f"cannot be unpacked ({_printable(str(exc))})") from None
+
+
+def _parents(name: str) -> list[str]:
+    parts = name.rstrip("/").split("/")[:-1]
+    return ["/".join(parts[: i + 1]) for i in range(len(parts))]
+
+
+def _printable(text: str) -> str:
+    """`text` with control characters escaped (error lines must stay one line)."""
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
 
 
 class SspPackage:
     """An SSP as a directory: an unpacked .ssp archive or a source directory like `ssp/`."""
 
-    def __init__(self, path: Path | str):
+    def __init__(self, path: Path | str, budget: ResourceBudget | None = None):
         self.path = Path(path)
         self._tmp = None
+        self.budget = budget if budget is not None else ResourceBudget()
         if not self.path.exists():
             raise InputError(str(self.path), "no such file or directory")
         if self.path.is_dir():
@@ -90,7 +120,11 @@ class SspPackage:
         else:
             self._tmp = tempfile.TemporaryDirectory(prefix="navloop_ssp_")
             self.root = Path(self._tmp.name)
-            safe_extract(self.path, self.root)
+            try:
+                safe_extract(self.path, self.root, self.budget)
+            except BaseException:  # a failed unpack must not leave its half in TMPDIR
+                self.close()
+                raise
 
     def close(self) -> None:
         if self._tmp is not None:

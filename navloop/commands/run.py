@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -58,9 +59,12 @@ def parse_overrides(items: list[str]) -> tuple[tuple[str, float], ...]:
         if not sep or "." not in name:
             raise InputError("--set", f"{item!r} is not Component.variable=VALUE")
         try:
-            out.append((name.strip(), float(value)))
+            number = float(value)
         except ValueError:
             raise InputError("--set", f"{item!r}: {value!r} is not a number") from None
+        if not math.isfinite(number):
+            raise InputError("--set", f"{item!r}: {value!r} is not a finite number")
+        out.append((name.strip(), number))
     return tuple(out)
 
 

@@ -3,6 +3,7 @@ import json
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import psutil
@@ -33,7 +34,10 @@ def _navloop(*args, **kw):
                           timeout=600, **kw)
 
 
-def test_segfault_fails_only_its_own_runs(faulty_ssps, tmp_path):
+def test_segfault_fails_only_its_own_runs(faulty_ssps, tmp_path, monkeypatch):
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     specs = [RunSpec(n, mode=m, overrides=SHORT) for n in (1, 4) for m in ("gyro", "both")]
     outcomes = run_campaign(specs, faulty_ssps["segv"], tmp_path, workers=2, progress=False)
     status = {(o["maneuver"], o["mode"]): o["status"] for o in outcomes}
@@ -43,8 +47,9 @@ def test_segfault_fails_only_its_own_runs(faulty_ssps, tmp_path):
             assert o["error"]["signal"] == signal.SIGSEGV
             assert o["error"]["component"] == "Compensator"
             assert o["error"]["time_s"] == pytest.approx(2.0)
-    # the crashed runs' scratch folders (unpacked SSP and FMUs) are gone
-    assert not list((tmp_path / "runs").glob("*.tmp"))
+    # every run's scratch folder (its unpacked SSP and FMUs) is gone, the crashed runs' too
+    # (pymp-* is multiprocessing's own forkserver socket folder, removed at exit)
+    assert not [p for p in scratch.iterdir() if not p.name.startswith("pymp-")]
 
 
 def test_run_command_on_a_crashing_fmu_gives_one_line(faulty_ssps, tmp_path):
