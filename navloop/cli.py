@@ -2,7 +2,9 @@
 
 Each sub-command lives in `navloop.commands.<name>` and provides `register(subparsers)`;
 the function it registers returns an exit status.  Bad input surfaces as
-`navloop.errors.InputError`, printed as one line with exit status 2.
+`navloop.errors.InputError`, printed as one line with exit status 2; any other exception
+is a bug: one line `navloop: internal error: ...`, exit status 1, and the traceback with
+`navloop --debug COMMAND ...`.  Control characters in messages are escaped.
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import importlib
 import sys
 
 from navloop.errors import InputError
+from navloop.outputs import printable
 
 #: sub-command modules, in the order `navloop --help` lists them
 COMMANDS = [
@@ -40,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Start with `navloop build`, then `navloop run --maneuver 1` or `navloop campaign`. "
                "Every command takes --help.",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (a bug, not bad input) print the full traceback")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         try:
@@ -61,11 +66,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"navloop: error: {exc}", file=sys.stderr)
+        print(f"navloop: error: {printable(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("navloop: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug, not bad input: one line, the traceback on request
+        if args.debug:
+            import traceback
+
+            traceback.print_exc()
+        first = (str(exc).strip().splitlines() or [""])[0]
+        print(f"navloop: internal error: {type(exc).__name__}: {printable(first)} "
+              f"(a bug in NavLoop; rerun with --debug for the traceback)", file=sys.stderr)
+        return 1
 
 
 def entry() -> None:

@@ -78,8 +78,21 @@ def validate_trim_frame(df: pd.DataFrame, where: str) -> pd.DataFrame:
         if (df[col] <= 0).any():
             row = int(np.flatnonzero((df[col] <= 0).to_numpy())[0]) + 2
             raise InputError(f"{where}: row {row}", f"column {col} must be positive")
-    if len(df) < 2:
-        raise InputError(where, f"{len(df)} trim point(s): need at least 2 for 3 unknowns (2 equations each)")
+    bounds = {"height_m": (-5000.0, 80000.0, "the atmosphere model's range"), "speed_m_s": (0.0, 3000.0, "m/s"),
+              "alpha_rad": (-1.5, 1.5, "rad"), "thrust_N": (0.0, 1e8, "N"), "mass_kg": (0.0, 1e7, "kg"),
+              "latitude_rad": (-math.pi / 2, math.pi / 2, "rad")}
+    for col, (lo, hi, what) in bounds.items():
+        if col in df.columns:
+            values = pd.to_numeric(df[col], errors="coerce")
+            bad = ~((values >= lo) & (values <= hi))
+            if bad.any():
+                row = int(np.flatnonzero(bad.to_numpy())[0]) + 2
+                raise InputError(f"{where}: row {row}", f"column {col} is {df[col].iloc[row - 2]!r}, outside "
+                                                        f"{lo:g}..{hi:g} ({what})")
+    distinct = len(df[list(TRIM_COLUMNS)].drop_duplicates())
+    if distinct < 2:
+        raise InputError(where, f"{distinct} distinct trim point(s) in {len(df)} rows: need at least 2 "
+                                "for 3 unknowns (2 equations each)")
     return df
 
 
@@ -108,6 +121,10 @@ def identify_constructive_parameters(points: pd.DataFrame, airframe: aero.Aircra
 
     x0 = np.array([airframe.wing_area_m2, 0.0, 0.0])  # S_op ~ wing area, angles zero: no peeking
     sol = least_squares(residuals, x0, x_scale=np.array([100.0, 0.01, 0.01]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    rank = int(np.linalg.matrix_rank(sol.jac))
+    if rank < 3:  # the points do not determine the parameters: an interval of "± 0" would be a lie
+        raise InputError(where, f"the trim points determine only {rank} of the 3 parameters (S_op, alpha_P, "
+                                "alpha0): give points at different speeds or heights")
     dof = max(1, sol.fun.size - 3)
     s2 = float(sol.fun @ sol.fun) / dof
     try:

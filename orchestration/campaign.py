@@ -20,7 +20,9 @@ import math
 import os
 from pathlib import Path
 
-from orchestration.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, run
+from navloop.errors import InputError
+from navloop.outputs import dumps, printable
+from orchestration.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
 
 
 def _run_job(spec: RunSpec, ssp: str, beacon=None) -> dict:
@@ -39,9 +41,50 @@ def _run_one_isolated(spec: RunSpec, ssp: str) -> dict:
 
 
 def _write_atomic(path: Path, payload: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(payload, indent=1, sort_keys=True))
-    tmp.replace(path)
+    """Write JSON (never bare NaN: navloop.outputs.dumps) through a temporary file of a unique
+    name in the same folder, then rename: readers see the old record or the new, and two
+    writers never share a temporary file."""
+    import tempfile
+
+    text = dumps(payload, indent=1, sort_keys=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name + ".", suffix=".tmp",
+                                     delete=False) as f:
+        tmp = Path(f.name)
+        try:
+            f.write(text)
+        except BaseException:
+            f.close()
+            tmp.unlink(missing_ok=True)
+            raise
+    try:
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+class CampaignLock:
+    """An exclusive lock on a campaign's output folder (`<out>/runs/.lock`, fcntl.flock): a
+    second campaign into the same folder waits for the first (`wait=True`) or is refused with
+    one line.  The lock goes with the process, however it ends (the kernel drops it)."""
+
+    def __init__(self, run_dir: Path, wait: bool = False):
+        self.path, self.wait, self._file = Path(run_dir) / ".lock", wait, None
+
+    def __enter__(self):
+        import fcntl
+
+        self._file = open(self.path, "a+")
+        try:
+            fcntl.flock(self._file, fcntl.LOCK_EX | (0 if self.wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            self._file.close()
+            raise InputError(str(self.path.parent.parent), "another campaign is writing into this folder "
+                                                          "(wait for it, or choose another --out)") from None
+        return self
+
+    def __exit__(self, *exc):
+        self._file.close()  # closing releases the lock
 
 
 def _is_finished_record(payload, key: str) -> bool:
@@ -78,16 +121,23 @@ class CampaignOutcomes(list):
 
 def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: int | None = None,
                  executor: str = "processes", scheduler: str | None = None, progress: bool = True,
-                 run_timeout_s: float | None = None) -> list[dict]:
+                 run_timeout_s: float | None = None, wait_for_lock: bool = False) -> list[dict]:
     """Run every spec not already finished in `out_dir`; return all outcomes in spec order
     (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
-    wall-clock limit of `run_timeout_s` (default: `orchestration.runs.default_timeout_s`)."""
+    wall-clock limit of `run_timeout_s` (default: `orchestration.runs.default_timeout_s`).
+    One campaign at a time writes into `out_dir` (`CampaignLock`): another waits
+    (`wait_for_lock`) or is refused."""
+    run_dir = Path(out_dir) / "runs"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with CampaignLock(run_dir, wait=wait_for_lock):
+        return _run_locked(specs, ssp, run_dir, workers, executor, scheduler, progress, run_timeout_s)
+
+
+def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progress, run_timeout_s):
     from tqdm import tqdm
 
     from orchestration.identity import identity_fields, identity_key
 
-    run_dir = Path(out_dir) / "runs"
-    run_dir.mkdir(parents=True, exist_ok=True)
     fields = [identity_fields(s, ssp) for s in specs]
     keys = [identity_key(f) for f in fields]
     by_key = dict(zip(keys, specs))
@@ -112,9 +162,10 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
         bar.update(1)
 
     def failure(spec: RunSpec, exc: BaseException) -> dict:
-        return RunOutcome(spec.maneuver, spec.mode, spec.variant, None, float("nan"), spec.step_s,
+        message = str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+        return RunOutcome(spec.maneuver, spec.mode, spec.variant, None, program_duration_s(spec), spec.step_s,
                           status="failed", error={"component": None, "variable": None, "time_s": None,
-                                                  "message": f"{type(exc).__name__}: {exc}"}).as_json()
+                                                  "message": printable(message)}).as_json()
 
     try:
         if not todo:

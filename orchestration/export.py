@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 
 from navloop.errors import InputError
-from orchestration.runs import RunSpec, _value, parameter_sets, validate_spec
+from orchestration.runs import RunSpec, _value, parameter_sets, preflight
 from orchestration.ssp import SspPackage, read_ssd, write_ssv
 
 
@@ -35,10 +35,10 @@ def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
     """Write `target` (.ssp) for `spec`; returns what was written."""
     from navloop.build import write_deterministic_zip
 
-    validate_spec(spec)
     target = Path(target)
     if target.suffix.lower() != ".ssp":
         raise InputError(str(target), "the exported archive must end in .ssp")
+    preflight(spec, ssp)  # the checks `run` applies (names, types, ranges), before anything is written
     with SspPackage(ssp) as package:
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
         merged, duration_s = merged_component_parameters(package, structure, spec)
@@ -74,7 +74,8 @@ def swap_component(ssp: Path | str, component: str, fmu: Path | str, target: Pat
     `resources/<file name>` and only the component's `source` changes, in every system variant
     that contains the component."""
     from navloop.build import write_deterministic_zip
-    from orchestration.master import unpack_fmu
+    from orchestration.master import check_binary_loads, unpack_fmu
+    from orchestration.runs import isolated_context
 
     fmu, target = Path(fmu), Path(target)
     if target.suffix.lower() != ".ssp":
@@ -83,6 +84,7 @@ def swap_component(ssp: Path | str, component: str, fmu: Path | str, target: Pat
         raise InputError(str(fmu), "no such FMU")
     with SspPackage(ssp) as package, tempfile.TemporaryDirectory(prefix="navloop_swap_") as tmp:
         md = unpack_fmu(fmu, Path(tmp), str(fmu), package.budget)
+        check_binary_loads(Path(tmp), md, str(fmu), isolated_context())
         offered = {v.name: v for v in md.modelVariables}
         variants = [None] + [v for v in package.variants() if v != "full"]
         entries = {p.relative_to(package.root).as_posix(): p.read_bytes()

@@ -139,6 +139,62 @@ def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget |
     return md
 
 
+#: the FMI 2.0 functions a Co-Simulation FMU's binary must export for this master
+REQUIRED_FMI_FUNCTIONS = (
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
+    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2DoStep",
+)
+
+
+def _first_line(exc) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+def binary_path(unzip: Path, md) -> Path:
+    """The shared library of this platform in an unpacked FMU."""
+    from fmpy import platform, sharedLibraryExtension
+
+    return Path(unzip) / "binaries" / platform / (md.coSimulation.modelIdentifier + sharedLibraryExtension)
+
+
+def check_binary_present(unzip: Path, md, where: str) -> Path:
+    lib = binary_path(unzip, md)
+    if not lib.is_file():
+        raise InputError(where, f"has no binary for this platform ({lib.relative_to(unzip)})")
+    return lib
+
+
+def binary_problems(library: str, beacon=None) -> str | None:
+    """Load `library` and look up every REQUIRED_FMI_FUNCTIONS; the problem, or None.  Meant
+    for a child process (orchestration.isolation): a library's initialisers run on loading."""
+    import ctypes
+
+    try:
+        lib = ctypes.CDLL(library)
+    except OSError as exc:
+        return f"not a loadable shared library ({_first_line(exc)})"
+    missing = [name for name in REQUIRED_FMI_FUNCTIONS if not hasattr(lib, name)]
+    return f"does not export {', '.join(missing)}" if missing else None
+
+
+def check_binary_loads(unzip: Path, md, where: str, ctx) -> None:
+    """The FMU's binary exists, loads, and exports the FMI 2.0 functions - checked in a child
+    process of `ctx` (a library that crashes or hangs on loading costs only the child)."""
+    from orchestration.isolation import Job, run_jobs
+
+    lib = check_binary_present(unzip, md, where)
+    results = []
+    run_jobs([Job("binary", binary_problems, (str(lib),), 60.0)], 1, ctx, results.append)
+    r = results[0]
+    if r.status == "ok" and r.value is None:
+        return
+    problem = r.value if r.status == "ok" else (_first_line(r.value) if r.status == "raised" else r.message)
+    raise InputError(f"{where}: {lib.relative_to(unzip)}", str(problem))
+
+
 def _load_holding_gil(cls, **kwargs):
     """Construct an fmpy FMU object whose FMI functions keep the GIL during the call.
 
@@ -168,6 +224,33 @@ def _fmi_logger_factory(sink: list[str]):
         except Exception:  # a logger must never raise into C
             pass
     return fmi2CallbackLoggerTYPE(logger)
+
+
+def checked_binding(variables: dict, comp: str, p: Parameter, origin: str) -> Parameter:
+    """`p` bound to component `comp` whose fmpy variables are `variables`: the variable exists,
+    is a parameter (or input), the type fits (Integer and Real to a Real), an Integer fits
+    fmi2Integer, a Real is finite, and the value respects the declared min/max.  Returns the
+    parameter with the FMU's type; InputError naming `origin` otherwise."""
+    v = variables.get(p.name)
+    if v is None:
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"component {comp!r} has no such variable")
+    if v.causality not in ("parameter", "input") or v.variability == "constant":
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is a {v.causality}, not a parameter")
+    value = p.value
+    if v.type == "Real" and p.type in ("Real", "Integer"):
+        value = float(value)
+    elif v.type != p.type:
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is {p.type}; the FMU expects {v.type}")
+    if v.type == "Integer" and not -2 ** 31 <= value < 2 ** 31:  # fmi2Integer is 32-bit: no silent wrap
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} does not fit an FMI Integer")
+    if v.type == "Real" and not math.isfinite(value):
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} is not a finite number")
+    for bound, ok in (("min", lambda lo: value >= lo), ("max", lambda hi: value <= hi)):
+        limit = getattr(v, bound, None)
+        if limit is not None and v.type in ("Real", "Integer") and not ok(float(limit)):
+            raise InputError(f"{origin}: parameter {comp}.{p.name}",
+                             f"value {value!r} is out of range ({bound} {limit})")
+    return Parameter(p.name, v.type, value, p.unit)
 
 
 class CoSimulation:
@@ -231,8 +314,12 @@ class CoSimulation:
                 raise InputError(f"{self.structure.file.name}: Component {comp.name!r} Connector {k.name!r}",
                                  f"declared {k.kind} but the FMU says {v.causality}")
         log: deque[str] = deque(maxlen=50)  # the FMU's last messages, for error reports
-        fmu = _load_holding_gil(FMU2Slave, guid=md.guid, unzipDirectory=str(unzip),
-                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
+        check_binary_present(unzip, md, where)
+        try:
+            fmu = _load_holding_gil(FMU2Slave, guid=md.guid, unzipDirectory=str(unzip),
+                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=comp.name)
+        except Exception as exc:  # fmpy: Exception("Failed to load shared library"), AttributeError (no symbol)
+            raise InputError(where, f"the FMU's binary cannot be used: {_first_line(exc)}") from None
         unit = _Unit(comp.name, fmu, variables, log)
         global _fmu_binaries_loaded
         _fmu_binaries_loaded = True
@@ -256,26 +343,7 @@ class CoSimulation:
 
     def _bind(self, comp: str, p: Parameter, origin: str) -> None:
         unit = self.units[self._index[comp]]
-        v = unit.variables.get(p.name)
-        if v is None:
-            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"component {comp!r} has no such variable")
-        if v.causality not in ("parameter", "input") or v.variability == "constant":
-            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is a {v.causality}, not a parameter")
-        value = p.value
-        if v.type == "Real" and p.type in ("Real", "Integer"):
-            value = float(value)
-        elif v.type != p.type:
-            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is {p.type}; the FMU expects {v.type}")
-        if v.type == "Integer" and not -2 ** 31 <= value < 2 ** 31:  # fmi2Integer is 32-bit: no silent wrap
-            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} does not fit an FMI Integer")
-        if v.type == "Real" and not math.isfinite(value):
-            raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} is not a finite number")
-        for bound, ok in (("min", lambda lo: value >= lo), ("max", lambda hi: value <= hi)):
-            limit = getattr(v, bound, None)
-            if limit is not None and v.type in ("Real", "Integer") and not ok(float(limit)):
-                raise InputError(f"{origin}: parameter {comp}.{p.name}",
-                                 f"value {value!r} is out of range ({bound} {limit})")
-        self.parameters[(comp, p.name)] = (origin, Parameter(p.name, v.type, value, p.unit))
+        self.parameters[(comp, p.name)] = (origin, checked_binding(unit.variables, comp, p, origin))
 
     def parameter_value(self, component: str, name: str):
         """The value a parameter will have: the last binding, else the FMU's start value."""

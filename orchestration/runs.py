@@ -145,6 +145,55 @@ def parameter_sets(package: SspPackage, spec: RunSpec) -> list[tuple[str, Parame
     return sets
 
 
+def check_override_components(package: SspPackage, spec: RunSpec) -> None:
+    """Every `--set Component.variable` names a component of some system variant of the
+    package (a typo such as `Aircraftt.mass_kg` must not be ignored: a component missing
+    from this variant only is skipped, as the master does)."""
+    if not spec.overrides:
+        return
+    known: set[str] = set()
+    for variant in package.variants():
+        known |= {c.name for c in read_ssd(package, None if variant == "full" else variant).components}
+    for name, _ in spec.overrides:
+        comp = name.split(".", 1)[0]
+        if comp not in known:
+            raise InputError(f"--set {name}", f"no component {comp!r} in {package.path} "
+                                              f"(components: {', '.join(sorted(known))})")
+
+
+def preflight(spec: RunSpec, ssp: Path | str) -> None:
+    """Check a run's inputs without running it: the spec, the SSP, every parameter set and
+    every binding (names, types, ranges) against the FMUs' model descriptions - what `run`
+    would refuse, refused before any simulation (campaign, export)."""
+    from orchestration.master import checked_binding, unpack_fmu
+
+    validate_spec(spec)
+    ssp = Path(ssp)
+    if not ssp.exists():
+        raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
+    with SspPackage(ssp, ResourceBudget()) as package:
+        structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
+        check_override_components(package, spec)
+        sets = parameter_sets(package, spec)
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="navloop_check_") as tmp:
+            for comp in structure.components:
+                where = f"{package.path}: {comp.source}"
+                fmu_path = package.resource(comp.source)
+                if not fmu_path.is_file():
+                    raise InputError(where, f"FMU of component {comp.name!r} is missing")
+                md = unpack_fmu(fmu_path, Path(tmp) / comp.name, where, package.budget)
+                variables = {v.name: v for v in md.modelVariables}
+                for origin, p in comp.parameters:
+                    checked_binding(variables, comp.name, p, f"{structure.file.name}: Component {comp.name!r} "
+                                                             f"({origin})")
+                for origin, p in sets:
+                    c, _, var = p.name.partition(".")
+                    if c == comp.name:
+                        checked_binding(variables, c, Parameter(var, p.type, p.value, p.unit), origin)
+
+
 def _value(sets: list[tuple[str, Parameter]], name: str, default=None):
     value = default
     for _, p in sets:
@@ -282,6 +331,7 @@ def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: f
     wall0 = time.perf_counter()
     with SspPackage(ssp, ResourceBudget()) as package:  # one budget for every archive of the run
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
+        check_override_components(package, spec)
         sets = parameter_sets(package, spec)
         duration_s = float(_value(sets, "PursuitGuidance.duration_s"))
         names = {c.name for c in structure.components}

@@ -172,6 +172,21 @@ def _schema(name: str):
     return xmlschema.XMLSchema10(str(Path(fmpy.__file__).parent / "ssp" / "schema" / name))
 
 
+#: deepest element nesting accepted (SSP files nest about 8 deep)
+MAX_XML_DEPTH = 64
+
+
+def _depth(root: ET.Element) -> int:
+    """Nesting depth of an element tree, without recursion."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        el, d = stack.pop()
+        deepest = max(deepest, d)
+        if d <= MAX_XML_DEPTH:
+            stack.extend((child, d + 1) for child in el)
+    return deepest
+
+
 def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
     """Parse untrusted XML safely and (optionally) validate it against an SSP 1.0 XSD."""
     import defusedxml.ElementTree as DET
@@ -183,6 +198,11 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
         raise InputError(where, f"refused unsafe XML ({type(exc).__name__}: DTDs and entities are not allowed)") from None
     except ET.ParseError as exc:
         raise InputError(where, f"malformed XML ({exc})") from None
+    except (ValueError, RecursionError) as exc:
+        raise InputError(where, f"malformed XML ({type(exc).__name__})") from None
+    depth = _depth(root)
+    if depth > MAX_XML_DEPTH:  # the schema validator recurses per level
+        raise InputError(where, f"elements nested {depth} deep: more than {MAX_XML_DEPTH}")
     if schema:
         errors = list(_schema(schema).iter_errors(root))
         if errors:

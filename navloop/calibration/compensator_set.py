@@ -109,25 +109,20 @@ def from_magnetic(result) -> dict:
 
 
 def read_ssv(path) -> dict:
-    """``{qualified name: value}`` of an .ssv file written by :func:`write_ssv` (or any SSV 1.0)."""
-    name = os.path.basename(str(path))
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as exc:
-        raise InputError(name, f"not a readable .ssv file ({exc})") from None
-    out = {}
-    for p in root.iter(f"{{{SSV_NS}}}Parameter"):
-        real = p.find(f"{{{SSV_NS}}}Real")
-        if real is not None:
-            out[p.get("name")] = float(real.get("value"))
-    return out
+    """``{qualified name: value}`` of an SSV 1.0 file (Real as float, Integer as int, Boolean as
+    bool, String as str), read with the hardened reader (``orchestration.ssp.read_ssv``: no
+    DTDs or entities, validated against the SSP 1.0 schema, one line naming the element)."""
+    from orchestration.ssp import read_ssv as read_parameters
+
+    return {p.name: p.value for p in read_parameters(path, os.path.basename(str(path)))}
 
 
 def write_ssv(values: dict, path, set_name: str = "calibration", merge: bool = True,
               description: str | None = None) -> dict:
     """Write ``{qualified name: SI value}`` as an SSP 1.0 ParameterSet; with ``merge`` the
-    parameters already in ``path`` are kept unless ``values`` replaces them.  Returns the set."""
-    allv = dict(read_ssv(path)) if merge and os.path.exists(path) else {}
+    parameters already in ``path`` (of every type: Real, Integer, Boolean, String) are kept
+    unless ``values`` replaces them.  Returns the set."""
+    allv = read_ssv(path) if merge and os.path.exists(path) else {}
     allv.update(values)
     ET.register_namespace("ssv", SSV_NS)
     ET.register_namespace("ssc", SSC_NS)
@@ -137,10 +132,22 @@ def write_ssv(values: dict, path, set_name: str = "calibration", merge: bool = T
     params = ET.SubElement(root, f"{{{SSV_NS}}}Parameters")
     used = []
     for n in sorted(allv):
+        value = allv[n]
+        p = ET.SubElement(params, f"{{{SSV_NS}}}Parameter", {"name": n})
+        if isinstance(value, bool):
+            ET.SubElement(p, f"{{{SSV_NS}}}Boolean", {"value": "true" if value else "false"})
+            continue
+        if isinstance(value, int):
+            ET.SubElement(p, f"{{{SSV_NS}}}Integer", {"value": str(value)})
+            continue
+        if isinstance(value, str):
+            ET.SubElement(p, f"{{{SSV_NS}}}String", {"value": value})
+            continue
+        if not math.isfinite(float(value)):
+            raise InputError(f"{path}: parameter {n!r}", f"{value!r} is not a finite number")
         unit = unit_of(n)
         used.append(unit)
-        p = ET.SubElement(params, f"{{{SSV_NS}}}Parameter", {"name": n})
-        attrs = {"value": repr(float(allv[n]))}
+        attrs = {"value": repr(float(value))}
         if unit != "1":
             attrs["unit"] = unit
         ET.SubElement(p, f"{{{SSV_NS}}}Real", attrs)

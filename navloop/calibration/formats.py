@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from navloop.errors import InputError
+from navloop.outputs import printable
 
 TILT_COLUMNS = ("series", "position", "angle_deg", "counts")
 TILT_POSITIONS = ("horizontal", "vertical", "up", "down")
@@ -55,16 +56,20 @@ class LabData:
 
 
 def _read(path) -> tuple[pd.DataFrame, str]:
-    name = os.path.basename(str(path))
+    name = printable(os.path.basename(str(path)) or str(path))
     if not os.path.exists(path):
         raise InputError(name, "file not found")
+    if os.path.isdir(path):
+        raise InputError(name, "is a folder, not a CSV file")
     try:
         frame = pd.read_csv(path, skipinitialspace=True, low_memory=False)
     except pd.errors.EmptyDataError:
         raise InputError(name, "file is empty; expected a header row and data rows") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise InputError(name, f"not a readable CSV file ({str(exc).splitlines()[0]})") from None
-    frame.columns = [str(c).strip() for c in frame.columns]
+    except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(name, f"not a readable CSV file ({printable(str(exc).splitlines()[0])})") from None
+    except OSError as exc:
+        raise InputError(name, f"cannot be read ({exc.strerror or exc})") from None
+    frame.columns = [printable(str(c).strip()) for c in frame.columns]
     return frame, name
 
 
@@ -92,7 +97,7 @@ def _numeric(frame: pd.DataFrame, name: str, column: str, integer: bool = False)
         elif str(text).strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity", "-infinity"):
             problem = f"column {column} is {str(text).strip()}, not a finite number"
         else:
-            problem = f"column {column} is '{text}', not a number"
+            problem = f"column {column} is '{printable(text)}', not a number"
         raise InputError(f"{name}: row {row_of(i)}", problem)
     if integer:
         frac = values != np.round(values)
@@ -101,6 +106,24 @@ def _numeric(frame: pd.DataFrame, name: str, column: str, integer: bool = False)
             raise InputError(f"{name}: row {row_of(i)}",
                              f"column {column} is {values[i]:g}, expected an integer count")
     return values
+
+
+def _bounded(values: np.ndarray, name: str, column: str, lo: float, hi: float, what: str) -> None:
+    """Every value within [lo, hi] (a physical bound), or an InputError naming the first row beyond."""
+    bad = (values < lo) | (values > hi)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{name}: row {row_of(i)}",
+                         f"column {column} is {values[i]:g}, beyond the physical bound {lo:g}..{hi:g} ({what})")
+
+
+#: physical bounds of the lab columns: far outside them a row is a recording fault, and one
+#: such row would carry a least-squares fit wherever it likes
+MAX_COUNTS = 2.0 ** 31          # a 32-bit converter
+MAX_RATE_DEG_H = 1e7            # a FOG's full scale is ~2e6 deg/h (500 deg/s)
+TEMPERATURE_RANGE_C = (-100.0, 200.0)
+MAX_FIELD_UT = 1e4              # Earth's field is ~50 uT
+MAX_TIME_S = 1e9
 
 
 def _label(frame: pd.DataFrame, name: str, column: str, allowed, *, case=str.lower) -> np.ndarray:
@@ -115,7 +138,7 @@ def _label(frame: pd.DataFrame, name: str, column: str, allowed, *, case=str.low
         if not ok.all():
             i = int(np.flatnonzero(~ok)[0])
             raise InputError(f"{name}: row {row_of(i)}",
-                             f"{column} '{raw.iloc[i]}' is not one of {', '.join(allowed)}")
+                             f"{column} '{printable(raw.iloc[i])}' is not one of {', '.join(allowed)}")
     return values
 
 
@@ -127,6 +150,7 @@ def validate_tilt_table(frame: pd.DataFrame, name: str = "tilt table") -> pd.Dat
     position = _label(frame, name, "position", TILT_POSITIONS)
     angle = _numeric(frame, name, "angle_deg")
     counts = _numeric(frame, name, "counts", integer=True)
+    _bounded(counts, name, "counts", -MAX_COUNTS, MAX_COUNTS, "a 32-bit converter's output")
     clean = pd.DataFrame({"series": series, "position": position, "angle_deg": angle,
                           "counts": counts, "row": np.arange(len(frame)) + 2})
     for i in np.flatnonzero((np.abs(angle) > 360.0)):
@@ -141,6 +165,14 @@ def validate_thermal(frame: pd.DataFrame, name: str = "thermal data") -> pd.Data
     for c in THERMAL_OPTIONAL_COLUMNS:
         if c in frame.columns:
             out[c] = _numeric(frame, name, c)
+    _bounded(out["time_s"], name, "time_s", -MAX_TIME_S, MAX_TIME_S, "s")
+    _bounded(out["temperature_C"], name, "temperature_C", *TEMPERATURE_RANGE_C, "degC")
+    _bounded(out["rate_deg_h"], name, "rate_deg_h", -MAX_RATE_DEG_H, MAX_RATE_DEG_H, "a gyro's full scale")
+    for c in ("Bx_uT", "By_uT", "Bz_uT"):
+        if c in out:
+            _bounded(out[c], name, c, -MAX_FIELD_UT, MAX_FIELD_UT, "uT")
+    if "heading_deg" in out:
+        _bounded(out["heading_deg"], name, "heading_deg", -360.0, 720.0, "deg")
     t = out["time_s"]
     step = np.diff(t)
     if (step <= 0).any():
@@ -159,6 +191,8 @@ def validate_turntable(frame: pd.DataFrame, name: str = "turntable data") -> pd.
     orientation = _label(frame, name, "orientation", TURNTABLE_ORIENTATIONS)
     heading = _numeric(frame, name, "heading_deg")
     rate = _numeric(frame, name, "rate_deg_h")
+    _bounded(heading, name, "heading_deg", -360.0, 720.0, "deg")
+    _bounded(rate, name, "rate_deg_h", -MAX_RATE_DEG_H, MAX_RATE_DEG_H, "a gyro's full scale")
     return pd.DataFrame({"axis": axis, "orientation": orientation, "heading_deg": heading,
                          "rate_deg_h": rate, "row": np.arange(len(frame)) + 2})
 

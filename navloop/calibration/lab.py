@@ -93,9 +93,53 @@ def apply_overrides(defaults: dict, overrides: dict, kind: str) -> dict:
                 out[key] = int(float(value))
             else:
                 out[key] = float(value)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise InputError(f"--set {key}", f"'{value}' is not a number") from None
+        new = out[key]
+        numbers = new if isinstance(new, tuple) else (new,)
+        if not all(math.isfinite(v) for v in numbers if not isinstance(v, bool)):
+            raise InputError(f"--set {key}", f"'{value}' is not a finite number")
+    check_experiment(out, kind)
     return out
+
+
+#: most rows an experiment may produce (8.6 M for the seed's 12-h chamber at 200 Hz)
+MAX_ROWS = 50_000_000
+#: most samples per second the virtual instruments take
+MAX_RATE_HZ = 10_000.0
+
+
+def expected_rows(p: dict, kind: str) -> float:
+    """Rows the experiment will write (before running it)."""
+    if kind == "accel":
+        per_series = 2 * p["updown_dwell_s"] + 2 * p["angles"] * p["dwell_s"]
+        return p["series"] * per_series * p["rate_hz"]
+    if kind == "thermal":
+        return len(p["levels_C"]) * p["dwell_s"] * p["rate_hz"]
+    return 4 * p["headings"] * p["dwell_s"] * p["rate_hz"]
+
+
+def check_experiment(p: dict, kind: str) -> None:
+    """Experiment settings that make sense (InputError naming the --set key otherwise)."""
+    rate = p.get("rate_hz")
+    if rate is not None and not (math.isfinite(rate) and 0.0 < rate <= MAX_RATE_HZ):
+        raise InputError("--set rate_hz" if "rate_hz" in p else "--rate",
+                         f"{rate!r} Hz: the sample rate must be in (0, {MAX_RATE_HZ:g}] Hz")
+    for key in ("series", "angles", "headings"):
+        if key in p and not 1 <= p[key] <= 10_000:
+            raise InputError(f"--set {key}", f"{p[key]!r}: must be a whole number in 1..10000")
+    for key in ("dwell_s", "updown_dwell_s"):
+        if key in p and not 0.0 < p[key] <= 1e6:
+            raise InputError(f"--set {key}", f"{p[key]!r} s: must be in (0, 1e6] s")
+    for key in ("levels_C",):
+        if key in p and any(not -100.0 <= v <= 200.0 for v in p[key]):
+            raise InputError(f"--set {key}", f"{p[key]!r}: chamber temperatures must be in -100..200 degC")
+    if "latitude_deg" in p and not -90.0 <= p["latitude_deg"] <= 90.0:
+        raise InputError("--set latitude_deg", f"{p['latitude_deg']!r}: must be in -90..90")
+    rows = expected_rows(p, kind)
+    if not rows <= MAX_ROWS:
+        raise InputError("--set/--rate", f"the experiment would write {rows:.3g} rows: more than {MAX_ROWS:.3g} "
+                                         "(a lower rate or shorter dwells)")
 
 
 # -- tilt table -------------------------------------------------------------------------------

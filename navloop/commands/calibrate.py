@@ -7,6 +7,7 @@ import math
 import os
 
 from navloop.errors import InputError
+from navloop.outputs import check_output_dir, check_output_file, dumps
 
 EPILOG = """\
 Data formats (CSV, one header row, one row per raw sample; docs/calibration.md):
@@ -93,11 +94,31 @@ def _gravity(args) -> float:
     return 9.80665
 
 
+def _check_ranges(args) -> None:
+    """Every numeric option finite and physical, before any data is read."""
+    for flag, value, lo, hi in (("--latitude", args.latitude, -90.0, 90.0),
+                                ("--longitude", args.longitude, -180.0, 360.0),
+                                ("--height", args.height, -1e4, 1e6),
+                                ("--bn", args.bn, -1e3, 1e3), ("--be", args.be, -1e3, 1e3),
+                                ("--bh", args.bh, -1e3, 1e3)):
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(flag, f"{value!r} is not a number in {lo:g}..{hi:g}")
+    if args.k_nominal is not None and not (math.isfinite(args.k_nominal) and args.k_nominal > 0):
+        raise InputError("--k-nominal", f"{args.k_nominal!r} is not a positive number")
+
+
 def run(args) -> int:
     from navloop.calibration import compensator_set, formats
 
     if not 0.5 < args.confidence < 1.0:
         raise InputError("--confidence", f"{args.confidence:g} is not between 0.5 and 1")
+    _check_ranges(args)
+    if args.out:
+        check_output_file(args.out, "--out")
+        if os.path.exists(args.out):
+            compensator_set.read_ssv(args.out)  # the set to merge into must be readable, before the fit
+    if args.report:
+        check_output_dir(args.report, "--report")
     latitude = 50.0 if args.latitude is None else args.latitude
     if len(args.data) > 1:
         return _run_units(args)
@@ -168,7 +189,7 @@ def run(args) -> int:
         from navloop.calibration import plots as plot_module
         out["report"] = getattr(plot_module, plots)(result, args.report)
     if args.json:
-        print(json.dumps(out, indent=2, default=float))
+        print(dumps(out, indent=2, default=float))
     else:
         print(text)
         for n in notes:
@@ -226,7 +247,7 @@ def _run_units(args) -> int:
         out["report"] = [f for i, (_, r) in enumerate(result.units, 1)
                          for f in plot_module.thermal_report(r, os.path.join(args.report, f"unit{i}"))]
     if args.json:
-        print(json.dumps(out, indent=2, default=float))
+        print(dumps(out, indent=2, default=float))
     else:
         print(result.table2() + _selection_text(result.selection, pooled=True))
         for name, r in result.units:

@@ -1,12 +1,12 @@
 """`navloop campaign`: maneuvers x modes (x noise seeds) in parallel -> the analogue of seed Table 4."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from navloop import REPO_ROOT
 from navloop.errors import InputError
+from navloop.outputs import check_output_dir, dumps
 
 
 def register(sub) -> None:
@@ -30,6 +30,8 @@ def register(sub) -> None:
                    help="local process pool (default) or a dask.distributed cluster")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address (default: a local cluster of --workers processes)")
+    p.add_argument("--wait-for-lock", action="store_true",
+                   help="if another campaign is writing into --out, wait for it (default: refuse)")
     p.add_argument("--out", type=Path, default=REPO_ROOT / "results" / "campaign", metavar="DIR",
                    help="output folder (default results/campaign)")
     add_run_options(p, single=False)
@@ -42,7 +44,7 @@ def _run(args) -> int:
     from navloop.plots import campaign_plot
     from navloop.report import table4, to_markdown
     from orchestration.campaign import run_campaign
-    from orchestration.runs import MODES, RunSpec, validate_spec
+    from orchestration.runs import MODES, RunSpec, preflight, validate_spec
 
     maneuvers = parse_selection(args.maneuvers)
     if args.variant == "truth-navigation":
@@ -66,9 +68,11 @@ def _run(args) -> int:
              for n in maneuvers for m in modes for s in seeds]
     for spec in specs:
         validate_spec(spec)
+    check_output_dir(args.out)
+    preflight(specs[0], args.ssp)  # names, types and ranges of every binding, before any run
     outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
                             scheduler=args.scheduler, progress=not args.json,
-                            run_timeout_s=check_run_timeout(args.run_timeout))
+                            run_timeout_s=check_run_timeout(args.run_timeout), wait_for_lock=args.wait_for_lock)
     print(f"reused {outcomes.reused} of {len(outcomes)} finished runs" if outcomes.reused else
           f"reused 0 of {len(specs)} runs (none finished before)", file=sys.stderr)
     table = table4(outcomes)
@@ -78,10 +82,10 @@ def _run(args) -> int:
     (args.out / f"{stem}.md").write_text(to_markdown(table))
     campaign_plot(table, args.out / f"{stem}.png",
                   f"terminal error, {args.variant} ({len(outcomes)} runs)")
-    (args.out / "runs.json").write_text(json.dumps(outcomes, indent=1))
+    (args.out / "runs.json").write_text(dumps(list(outcomes), indent=1))
     failed = [o for o in outcomes if o.get("status") != "ok"]
     if args.json:
-        print(json.dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
+        print(dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
                                                    "step_s", "seed", "status", "error") if k in o}
                           for o in outcomes]))
     else:

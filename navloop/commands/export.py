@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from navloop.commands.run import add_run_options, parse_overrides
+from navloop.outputs import check_output_file
 
 
 def register(sub) -> None:
@@ -43,6 +44,7 @@ def _run(args) -> int:
     spec = RunSpec(args.maneuver, mode=args.mode, variant=args.variant, lead_time_s=args.tau, seed=args.seed,
                    calibration=str(args.calibration) if args.calibration else None,
                    overrides=parse_overrides(args.overrides))
+    check_output_file(args.target, "OUT.ssp")
     out = export_run(spec, args.ssp, args.target)
     if args.json:
         print(json.dumps(out, indent=2))

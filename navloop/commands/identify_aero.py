@@ -1,12 +1,13 @@
 """`navloop identify-aero`: recover S_op, alpha_P, alpha0 from steady-flight points (seed ch. 4)."""
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from navloop.errors import InputError
+from navloop.outputs import check_output_file, dumps, printable
 
 
 def register(sub) -> None:
@@ -32,11 +33,20 @@ def _run(args) -> int:
     from navloop.identification import identify_constructive_parameters, trim_points
     from navloop_shared.aero import AircraftData
 
+    if not 0 <= args.seed < 2 ** 63:
+        raise InputError("--seed", f"{args.seed}: the noise seed must be in [0, 2**63)")
+    for flag, value in (("--noise-alpha-deg", args.noise_alpha_deg), ("--noise-thrust-rel", args.noise_thrust_rel)):
+        if not (math.isfinite(value) and 0.0 <= value <= 10.0):
+            raise InputError(flag, f"{value!r}: noise levels must be in 0..10")
+    if args.write_points:
+        check_output_file(args.write_points, "--write-points")
     if args.data is not None:
+        if args.data.is_dir():
+            raise InputError(str(args.data), "is a folder, not a CSV file")
         try:
             points = pd.read_csv(args.data)
-        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise InputError(str(args.data), f"cannot be read as CSV ({exc})") from None
+        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
+            raise InputError(str(args.data), f"cannot be read as CSV ({printable(exc)})") from None
         where = str(args.data)
     else:
         points = trim_points(AircraftData(), np.arange(150.0, 250.1, 20.0), [3000.0, 7000.0, 11000.0])
@@ -56,7 +66,7 @@ def _run(args) -> int:
                               "engine_setting_angle_deg": float(np.degrees(truth.engine_setting_angle_rad)),
                               "zero_lift_aoa_deg": float(np.degrees(truth.zero_lift_aoa_rad))}
     if args.json:
-        print(json.dumps(payload))
+        print(dumps(payload))
     else:
         print(f"{result.points} trim points ({where}); residual RMS {result.residual_rms:.2e} of the weight")
         for name, p in payload["parameters"].items():

@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import math
 
 from navloop.errors import InputError
+from navloop.outputs import check_output_file
 
 KINDS = {
     "accel": "tilt table (DIGEST §2): up/down 60 s, 60 angles in 1-deg steps in the horizontal "
@@ -69,17 +70,18 @@ def run(args) -> int:
         params = lab.default_magnetic()
     else:
         params = lab.DEFAULTS[args.kind](args.axis)
+    if not 0 <= args.seed < 2 ** 63:
+        raise InputError("--seed", f"{args.seed}: the noise seed must be in [0, 2**63)")
     params = lab.apply_overrides(params, _parse_sets(args.set), args.kind)
     if args.rate is not None:
-        if not args.rate > 0:
-            raise InputError("--rate", f"{args.rate:g} Hz is not positive")
+        if not (math.isfinite(args.rate) and 0 < args.rate <= lab.MAX_RATE_HZ):
+            raise InputError("--rate", f"{args.rate:g} Hz: the sample rate must be in (0, {lab.MAX_RATE_HZ:g}] Hz")
         params["rate_hz"] = float(args.rate)
+        lab.check_experiment(params, args.kind)
+    check_output_file(args.out, "--out")
     steps = {"accel": int(params.get("series", 1)), "thermal": 3, "magnetic": 3}[args.kind]
     with tqdm(total=steps, desc=f"lab {args.kind}", disable=args.no_progress or None, leave=False) as bar:
         frame = lab.RUNNERS[args.kind](params, seed=args.seed, progress=bar.update)
-        out_dir = os.path.dirname(os.path.abspath(args.out))
-        if not os.path.isdir(out_dir):
-            raise InputError("--out", f"directory {out_dir} does not exist")
         fmt = {"accel": None, "thermal": "%.10g", "magnetic": "%.10g"}[args.kind]
         frame.to_csv(args.out, index=False, float_format=fmt)
         bar.update(steps - bar.n)

@@ -1,13 +1,13 @@
 """`navloop run`: one maneuver through the SSP; terminal error, CSV time series, PNG."""
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
 
 from navloop import REPO_ROOT
 from navloop.errors import InputError
+from navloop.outputs import check_output_dir, dumps
 
 
 def add_run_options(p, single: bool) -> None:
@@ -98,8 +98,9 @@ def _run(args) -> int:
                    overrides=parse_overrides(args.overrides), algorithm=args.algorithm)
     man = maneuver(args.maneuver)
     timeout_s = check_run_timeout(args.run_timeout)
+    out = args.out or REPO_ROOT / "results" / f"run_m{man.number:02d}_{spec.variant}_{spec.mode if spec.variant == 'full' else 'truth'}"
+    check_output_dir(out)  # before the simulation, not after it
     outcome, frame = run(spec, args.ssp, progress=(not args.json and sys.stderr.isatty()), timeout_s=timeout_s)
-    out = args.out or REPO_ROOT / "results" / f"run_m{man.number:02d}_{spec.variant}_{outcome.mode or 'truth'}"
     payload = outcome.as_json()
     payload.pop("final_state", None)
     if frame is not None:
@@ -112,7 +113,7 @@ def _run(args) -> int:
         payload["csv"] = str(out / "timeseries.csv")
         payload["png"] = str(out / "trajectory.png")
     if args.json:
-        print(json.dumps(payload))
+        print(dumps(payload))
     elif outcome.status == "ok":
         print(f"maneuver {man.number} ({man.name}), variant {spec.variant}, mode {outcome.mode or '-'}: "
               f"terminal error {outcome.terminal_error_m:.3f} m after T = {outcome.duration_s:g} s "

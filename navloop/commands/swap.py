@@ -27,6 +27,9 @@ def register(sub) -> None:
 def _run(args) -> int:
     from orchestration.export import swap_component
 
+    from navloop.outputs import check_output_file
+
+    check_output_file(args.target, "OUT.ssp")
     out = swap_component(args.ssp, args.component, args.fmu, args.target)
     print(json.dumps(out, indent=2) if args.json else
           f"wrote {out['ssp']}: {out['component']} served by {out['fmu']} ({out['model_identifier']})")

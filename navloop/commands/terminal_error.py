@@ -6,7 +6,6 @@ A thin layer over `navloop.analysis.pursuit_linear` (the model, the check, the r
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -117,7 +116,10 @@ def _validate(args) -> None:
 
 
 def run(args) -> int:
+    from navloop.outputs import check_output_dir, dumps
+
     _validate(args)
+    check_output_dir(args.out)
     plan = _sweep_plan(args) if args.sweep else None
     if plan is not None:
         from orchestration.runs import DEFAULT_SSP
@@ -165,7 +167,7 @@ def run(args) -> int:
     if sweep is not None:
         result["sweep"] = sweep
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(dumps(result, indent=2))
     else:
         _print_summary(result)
     return 0 if passed else 1

@@ -1,0 +1,274 @@
+"""Wrong values and hostile files: one line naming the place, exit 2, before any work
+(issue 12, items 5-7)."""
+import json
+import os
+import zipfile
+
+import pytest
+
+from navloop.cli import main
+
+SHORT = "PursuitGuidance.duration_s=5"
+
+
+def run_cli(capsys, *args):
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line(capsys, *args, needles=(), code=2):
+    got, out, err = run_cli(capsys, *args)
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert got == code, err
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for n in needles:
+        assert n in lines[0], lines[0]
+    return lines[0]
+
+
+# -- item 5: wrong values accepted -------------------------------------------------------
+def test_unknown_component_in_set(capsys, built_ssp, tmp_path):
+    one_line(capsys, "run", "--maneuver", 1, "--set", "Aircraftt.mass_kg=1", "--out", tmp_path,
+             needles=("Aircraftt",))
+    one_line(capsys, "campaign", "--maneuvers", 1, "--modes", "both", "--set", "Aircraftt.mass_kg=1",
+             "--out", tmp_path / "c", needles=("Aircraftt",))
+
+
+def test_unknown_variable_in_set_refused_before_a_campaign(capsys, built_ssp, tmp_path):
+    one_line(capsys, "campaign", "--maneuvers", 1, "--modes", "both", "--set", "Aircraft.mass_kgg=1",
+             "--out", tmp_path / "c", needles=("mass_kgg",))
+    assert not list((tmp_path / "c").glob("runs/*.json"))
+
+
+@pytest.mark.parametrize("seed", ["-1", str(2 ** 31), "4294967297"])
+def test_seed_out_of_range(capsys, seed, tmp_path):
+    one_line(capsys, "run", "--maneuver", 1, "--seed", seed, "--out", tmp_path, needles=("--seed",))
+    one_line(capsys, "export", tmp_path / "x.ssp", "--maneuver", 1, "--seed", seed, needles=("--seed",))
+    one_line(capsys, "lab", "accel", "--seed", "-1", "--out", tmp_path / "a.csv", needles=("--seed",))
+
+
+@pytest.mark.parametrize("value", ["nan", "999", "-inf"])
+def test_latitude_checked(capsys, value, tmp_path):
+    csv = tmp_path / "t.csv"
+    csv.write_text("axis,orientation,heading_deg,rate_deg_h\nX,up,0,1\n")
+    one_line(capsys, "calibrate", "magnetic", csv, f"--latitude={value}", "--longitude", 36, needles=("--latitude",))
+
+
+def test_export_applies_the_range_checks_of_run(capsys, built_ssp, tmp_path):
+    one_line(capsys, "export", tmp_path / "x.ssp", "--maneuver", 1, "--set", "Aircraftt.mass_kg=1",
+             needles=("Aircraftt",))
+    one_line(capsys, "export", tmp_path / "x.ssp", "--maneuver", 1, "--set", "Aircraft.no_such_thing=1",
+             needles=("no_such_thing",))
+    one_line(capsys, "export", tmp_path / "x.ssp", "--maneuver", 1, "--set", "IMUErrors.seed=1e12",
+             needles=("seed",))
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def test_identify_aero_on_one_repeated_point(capsys, tmp_path):
+    csv = tmp_path / "trim.csv"
+    csv.write_text("speed_m_s,height_m,mass_kg,thrust_N,alpha_rad\n" + "200,5000,9000,20000,0.05\n" * 5)
+    one_line(capsys, "identify-aero", csv, needles=("trim.csv", "distinct"))
+
+
+@pytest.mark.parametrize("kind,header,row,column", [
+    ("accel", "series,position,angle_deg,counts", "1,horizontal,0,1e300", "counts"),
+    ("magnetic", "axis,orientation,heading_deg,rate_deg_h", "X,up,0,1e308", "rate_deg_h"),
+    ("magnetic", "axis,orientation,heading_deg,rate_deg_h", "X,up,1e308,1", "heading_deg"),
+    ("thermal", "time_s,temperature_C,rate_deg_h", "2,1e308,1", "temperature_C"),
+])
+def test_outlier_row_named(capsys, tmp_path, kind, header, row, column):
+    good = {"accel": "1,horizontal,0,800", "magnetic": "X,up,0,1", "thermal": "1,20,1"}[kind]
+    csv = tmp_path / "lab.csv"
+    csv.write_text(f"{header}\n{good}\n{row}\n{good.replace('1,', '3,', 1) if kind == 'thermal' else good}\n")
+    one_line(capsys, "calibrate", kind, csv, "--bn", 19.5, "--be", 1.5, "--bh", -45.5,
+             needles=("lab.csv: row 3", column))
+
+
+def test_calibrate_out_keeps_boolean_integer_string_parameters(capsys, tmp_path):
+    from navloop.calibration import compensator_set
+    from orchestration.ssp import read_ssv, write_ssv
+
+    ssv = write_ssv(tmp_path / "set.ssv", {"Compensator.gyro_compensation": True, "Compensator.n": 3,
+                                           "Compensator.tag": "lab", "Compensator.accel_x_zero_offset_m_s2": 0.5},
+                    name="existing")
+    compensator_set.write_ssv({"Compensator.accel_x_zero_offset_m_s2": 0.25}, ssv)
+    values = {p.name: (p.type, p.value) for p in read_ssv(ssv)}
+    assert values == {"Compensator.gyro_compensation": ("Boolean", True), "Compensator.n": ("Integer", 3),
+                      "Compensator.tag": ("String", "lab"),
+                      "Compensator.accel_x_zero_offset_m_s2": ("Real", 0.25)}
+
+
+def test_calibrate_out_refuses_a_hostile_set_before_the_fit(capsys, tmp_path):
+    bad = tmp_path / "bad.ssv"
+    bad.write_text('<?xml version="1.0"?><!DOCTYPE x [<!ENTITY a "b">]><x>&a;</x>')
+    csv = tmp_path / "t.csv"
+    csv.write_text("axis,orientation,heading_deg,rate_deg_h\nX,up,0,1\n")
+    one_line(capsys, "calibrate", "magnetic", csv, "--bn", 1, "--be", 1, "--bh", 1, "--out", bad,
+             needles=("bad.ssv", "unsafe"))
+
+
+# -- item 6: tracebacks -> one line --------------------------------------------------------
+def _zip(path, members):
+    with zipfile.ZipFile(path, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return path
+
+
+@pytest.mark.parametrize("members,needle", [
+    ({"a" * 300: b"x"}, "too long"),
+    ({"x/" + "b" * 200 + "/" + "c" * 200 + "/" * 1 + "d" * 900: b"x"}, "too long"),
+    ({"SystemStructure.ssd": b"<a/>", "SystemStructure.ssd ": b"<b/>", "dup": b"1", "DUP": b"2"}, "conflicts"),
+    ({"resources": b"file", "resources/x.ssv": b"<a/>"}, "both a file and a folder"),
+    ({"bad\nname": b"x"}, "control characters"),
+])
+def test_hostile_member_names(capsys, tmp_path, members, needle):
+    ssp = _zip(tmp_path / "h.ssp", members)
+    line = one_line(capsys, "run", "--maneuver", 1, "--ssp", ssp, "--out", tmp_path / "o", needles=(needle,))
+    assert "\n" not in line
+
+
+def test_ssd_nested_400_deep(capsys, built_ssp, tmp_path):
+    with zipfile.ZipFile(built_ssp) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    deep = b"<a>" * 400 + b"</a>" * 400
+    entries["SystemStructure.ssd"] = entries["SystemStructure.ssd"].replace(b"</ssd:System>",
+                                                                            deep + b"</ssd:System>", 1)
+    ssp = _zip(tmp_path / "deep.ssp", entries)
+    one_line(capsys, "run", "--maneuver", 1, "--ssp", ssp, "--out", tmp_path / "o", needles=("nested", "deep"))
+
+
+def _fmu_with_binary(tmp_path, python_fmu, binary):
+    with zipfile.ZipFile(python_fmu) as z:
+        entries = {n: z.read(n) for n in z.namelist() if not n.startswith("binaries/")}
+        ident = [n for n in z.namelist() if n.startswith("binaries/linux64/")][0]
+    if binary is not None:
+        entries[ident] = binary
+    return _zip(tmp_path / "vendor.fmu", entries)
+
+
+def _library_without_symbols(tmp_path):
+    import subprocess
+
+    src = tmp_path / "lib.c"
+    src.write_text("int fmi2GetVersion(void) { return 0; }\n")
+    lib = tmp_path / "lib.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
+    return lib.read_bytes()
+
+
+@pytest.mark.parametrize("binary,needle", [(b"garbage, not ELF", "not a loadable"), (None, "no binary"),
+                                           ("nosyms", "does not export")])
+def test_swap_checks_the_binary(capsys, built_ssp, built_fmus, tmp_path, binary, needle):
+    if binary == "nosyms":
+        binary = _library_without_symbols(tmp_path)
+    fmu = _fmu_with_binary(tmp_path, built_fmus["Compensator"], binary)
+    one_line(capsys, "swap", tmp_path / "out.ssp", "--component", "Compensator", "--fmu", fmu, "--ssp", built_ssp,
+             needles=(needle,))
+    assert not (tmp_path / "out.ssp").exists()
+
+
+def test_run_with_a_garbage_binary_is_one_line(capsys, built_ssp, built_fmus, tmp_path):
+    fmu = _fmu_with_binary(tmp_path, built_fmus["Compensator"], b"garbage, not ELF")
+    with zipfile.ZipFile(built_ssp) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    entries["resources/Compensator.fmu"] = fmu.read_bytes()
+    ssp = _zip(tmp_path / "g.ssp", entries)
+    one_line(capsys, "run", "--maneuver", 1, "--ssp", ssp, "--out", tmp_path / "o", needles=("binary",))
+
+
+def test_directory_or_unreadable_file_as_csv(capsys, tmp_path):
+    one_line(capsys, "calibrate", "accel", tmp_path, needles=("folder",))
+    one_line(capsys, "identify-aero", tmp_path, needles=("folder",))
+    f = tmp_path / "locked.csv"
+    f.write_text("series,position,angle_deg,counts\n")
+    f.chmod(0)
+    if os.access(f, os.R_OK):  # root reads anything
+        pytest.skip("running as root: every file is readable")
+    one_line(capsys, "calibrate", "accel", f, needles=("locked.csv",))
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--rate", "inf"], "--rate"), (["--set", "rate_hz=0"], "rate_hz"), (["--set", "series=0"], "series"),
+    (["--seed", "-1"], "--seed"), (["--set", "rate_hz=nan"], "rate_hz"), (["--set", "series=inf"], "series"),
+])
+def test_lab_values(capsys, tmp_path, args, needle):
+    one_line(capsys, "lab", "accel", "--out", tmp_path / "a.csv", *args, needles=(needle,))
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "--maneuver", 1, "--set", SHORT],
+    ["campaign", "--maneuvers", 1, "--modes", "both", "--set", SHORT],
+    ["terminal-error"],
+])
+def test_out_that_is_a_file_checked_before_work(capsys, built_ssp, tmp_path, command):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    one_line(capsys, *command, "--out", blocker, needles=("is a file",))
+    one_line(capsys, *command, "--out", blocker / "sub", needles=("--out",))
+
+
+def test_out_files_checked_before_work(capsys, built_ssp, built_fmus, tmp_path):
+    one_line(capsys, "swap", tmp_path / "no" / "x.ssp", "--component", "Compensator",
+             "--fmu", built_fmus["Compensator"], "--ssp", built_ssp, needles=("does not exist",))
+    one_line(capsys, "export", tmp_path / "no" / "x.ssp", "--maneuver", 1, needles=("does not exist",))
+    csv = tmp_path / "t.csv"
+    csv.write_text("axis,orientation,heading_deg,rate_deg_h\nX,up,0,1\n")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    one_line(capsys, "calibrate", "magnetic", csv, "--bn", 1, "--be", 1, "--bh", 1, "--report", blocker,
+             needles=("--report",))
+
+
+def test_read_only_out(capsys, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    if os.access(ro, os.W_OK):
+        pytest.skip("running as root: every folder is writable")
+    one_line(capsys, "run", "--maneuver", 1, "--out", ro, needles=("cannot write",))
+
+
+def test_wrong_shape_record_is_recomputed(built_ssp, tmp_path):
+    from orchestration.campaign import run_campaign
+    from orchestration.identity import run_identity
+    from orchestration.runs import RunSpec
+
+    spec = RunSpec(4, mode="both", overrides=(("PursuitGuidance.duration_s", 5.0),))
+    (tmp_path / "runs").mkdir()
+    for shape in ([1, 2], {"status": "ok"}, {"status": "ok", "terminal_error_m": "12"}, "x", None):
+        (tmp_path / "runs" / f"{run_identity(spec, built_ssp)}.json").write_text(json.dumps(shape))
+        out = run_campaign([spec], built_ssp, tmp_path, workers=1, progress=False)
+        assert out.reused == 0 and out[0]["status"] == "ok"
+        (tmp_path / "runs" / f"{run_identity(spec, built_ssp)}.json").unlink()
+
+
+def test_seven_overrides(capsys, built_ssp, tmp_path):
+    """Seven --set values made a record file name longer than the file system allows."""
+    import navloop.maneuvers as nm
+
+    bc = nm.maneuver(4).boundary_conditions()
+    sets = [SHORT, "PursuitGuidance.min_horizon_s=3.0000000001"] + [
+        f"PursuitGuidance.{name}={getattr(bc, name)!r}" for name in
+        ("latitudeT_rad", "longitudeT_rad", "heightT_m", "speedT_m_s", "headingT_rad")]
+    args = [a for s in sets for a in ("--set", s)]
+    got, _, err = run_cli(capsys, "campaign", "--maneuvers", 4, "--modes", "both", *args, "--out", tmp_path)
+    assert got == 0, err
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 1
+
+
+# -- item 7: internal errors --------------------------------------------------------------
+def test_internal_error_is_one_line_and_debug_shows_the_traceback(capsys, monkeypatch):
+    import navloop.commands.identify_aero as ia
+
+    def broken(args):
+        raise ZeroDivisionError("boom")
+
+    monkeypatch.setattr(ia, "_run", broken)
+    one_line(capsys, "identify-aero", code=1, needles=("navloop: internal error: ZeroDivisionError: boom", "--debug"))
+    code, _, err = run_cli(capsys, "--debug", "identify-aero")
+    assert code == 1 and "Traceback" in err and "boom" in err
