@@ -67,9 +67,7 @@ def json_safe(obj):
         return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [json_safe(v) for v in obj]
-    if hasattr(obj, "item") and callable(obj.item):  # numpy scalar
-        return json_safe(obj.item())
-    if hasattr(obj, "tolist"):  # numpy array
+    if hasattr(obj, "tolist"):  # numpy scalar or array (tolist of a scalar is a Python scalar)
         return json_safe(obj.tolist())
     if hasattr(obj, "__float__"):
         return json_safe(float(obj))
