@@ -31,6 +31,7 @@ import numpy as np
 from navloop.errors import InputError
 from orchestration.budget import ResourceBudget
 from orchestration.ssp import Parameter, SspPackage, SystemStructure, parse_xml, safe_extract
+from navloop.outputs import printable as _printable
 
 _FMI2_WARNING = 1  # fmi2Status: statuses above fmi2Warning (Discard, Error, Fatal, Pending) fail
 
@@ -120,22 +121,34 @@ def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget |
     description; refuses zip-slip, DTDs/XXE, invalid descriptions, descriptions beyond the
     `budget` (size, variable count) and anything that is not FMI 2.0 Co-Simulation, with
     one line naming `where`."""
-    from fmpy import read_model_description
-
     budget = budget if budget is not None else ResourceBudget()
     safe_extract(fmu_path, unzip, budget)
     md_file = unzip / "modelDescription.xml"
     if not md_file.is_file():
         raise InputError(where, "is not an FMU: no modelDescription.xml")
+    return read_checked_model_description(md_file, where, budget)
+
+
+def read_checked_model_description(md_file: Path, where: str, budget: ResourceBudget | None = None):
+    """fmpy's model description of `md_file`, after the budget (size, variable count) and
+    the DTD/XXE refusal, validated by fmpy; InputError naming `where` otherwise."""
+    from fmpy import read_model_description
+
+    budget = budget if budget is not None else ResourceBudget()
     budget.check_model_description(f"{where}: modelDescription.xml", md_file)
-    parse_xml(md_file.read_bytes(), f"{where}: modelDescription.xml")  # refuses DTD/XXE first
+    parse_xml(Path(md_file).read_bytes(), f"{where}: modelDescription.xml")  # refuses DTD/XXE first
     try:
         md = read_model_description(str(md_file), validate=True)
     except Exception as exc:  # fmpy raises several types for bad descriptions
         first = str(exc).strip().splitlines()
-        raise InputError(f"{where}: modelDescription.xml", first[-1] if first else type(exc).__name__) from None
+        raise InputError(f"{where}: modelDescription.xml",
+                         _printable(first[-1]) if first else type(exc).__name__) from None
     if md.fmiVersion != "2.0" or md.coSimulation is None:
         raise InputError(where, "is not an FMI 2.0 Co-Simulation FMU")
+    names = [v.name for v in md.modelVariables]
+    if len(set(names)) != len(names):  # the master looks variables up by name
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError(f"{where}: modelDescription.xml", f"variable {_printable(dup)!r} is declared twice")
     return md
 
 

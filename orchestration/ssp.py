@@ -374,6 +374,9 @@ def read_ssd(package: SspPackage, variant: str | None = None) -> SystemStructure
                 comp.parameters.append((b.get("source") or "inline", Parameter(pname, p.type, p.value, p.unit)))
         components.append(comp)
     names = {c.name for c in components}
+    if len(names) != len(components):
+        dup = next(c.name for c in components if [d.name for d in components].count(c.name) > 1)
+        raise InputError(f"{where}: Component {_printable(dup)!r}", "two components have this name")
     connections = []
     for k in system.findall("ssd:Connections/ssd:Connection", NS):
         attrs = {a: k.get(a) for a in ("startElement", "startConnector", "endElement", "endConnector")}
@@ -382,21 +385,34 @@ def read_ssd(package: SspPackage, variant: str | None = None) -> SystemStructure
         if attrs["startElement"] not in names or attrs["endElement"] not in names:
             raise InputError(k_where, "connections must join two components of the system (no system connectors)")
         lt = k.find("ssc:LinearTransformation", NS)
+        factor = _finite(lt.get("factor", 1.0), f"{k_where}: factor") if lt is not None else 1.0
+        offset = _finite(lt.get("offset", 0.0), f"{k_where}: offset") if lt is not None else 0.0
         connections.append(Connection(attrs["startElement"], attrs["startConnector"], attrs["endElement"],
-                                      attrs["endConnector"],
-                                      float(lt.get("factor", 1.0)) if lt is not None else 1.0,
-                                      float(lt.get("offset", 0.0)) if lt is not None else 0.0))
+                                      attrs["endConnector"], factor, offset))
     structure = SystemStructure(system.get("name") or root.get("name"), path, components, connections)
     exp = root.find("ssd:DefaultExperiment", NS)
     if exp is not None:
-        structure.start_time_s = float(exp.get("startTime", 0.0))
+        structure.start_time_s = _finite(exp.get("startTime", 0.0), f"{where}: DefaultExperiment startTime")
         if exp.get("stopTime") is not None:
-            structure.stop_time_s = float(exp.get("stopTime"))
+            structure.stop_time_s = _finite(exp.get("stopTime"), f"{where}: DefaultExperiment stopTime")
         algo = exp.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
         if algo is not None and algo.get("baseStepSize"):
-            structure.step_size_s = float(algo.get("baseStepSize"))
+            structure.step_size_s = _finite(algo.get("baseStepSize"), f"{where}: FixedStepAlgorithm baseStepSize")
+            if not structure.step_size_s > 0:
+                raise InputError(f"{where}: FixedStepAlgorithm baseStepSize", "must be positive")
     _check_structure(structure, where)
     return structure
+
+
+def _finite(raw, where: str) -> float:
+    """A finite float from an XML attribute (the XSD's double also admits NaN and INF)."""
+    try:
+        value = float(raw)
+    except (TypeError, ValueError):
+        raise InputError(where, f"{_printable(raw)!r} is not a number") from None
+    if not math.isfinite(value):
+        raise InputError(where, f"{raw!r} is not a finite number")
+    return value
 
 
 def _check_structure(s: SystemStructure, where: str) -> None:

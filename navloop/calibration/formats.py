@@ -70,7 +70,20 @@ def _read(path) -> tuple[pd.DataFrame, str]:
     except OSError as exc:
         raise InputError(name, f"cannot be read ({exc.strerror or exc})") from None
     frame.columns = [printable(str(c).strip()) for c in frame.columns]
+    header = _header(path)
+    for c in header:
+        if header.count(c) > 1:  # pandas would rename the second "x" to "x.1" and use the first
+            raise InputError(f"{name}: row 1", f"column {printable(c)} appears {header.count(c)} times")
     return frame, name
+
+
+def _header(path) -> list[str]:
+    """The header row's names as written (pandas renames duplicates)."""
+    import csv
+
+    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+        first = next(csv.reader(f, skipinitialspace=True), [])
+    return [c.strip() for c in first]
 
 
 def _require_columns(frame: pd.DataFrame, name: str, required, optional=()):
@@ -87,7 +100,12 @@ def _require_columns(frame: pd.DataFrame, name: str, required, optional=()):
 def _numeric(frame: pd.DataFrame, name: str, column: str, integer: bool = False) -> np.ndarray:
     """The column as float64, or an InputError naming the first offending row."""
     raw = frame[column]
-    values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+    if raw.dtype == bool:  # pandas reads TRUE/False cells as booleans: not numbers
+        values = np.full(len(raw), np.nan)
+    else:
+        values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+        if raw.dtype == object:
+            values[raw.map(type).isin([bool, np.bool_]).to_numpy()] = np.nan
     bad = ~np.isfinite(values)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
