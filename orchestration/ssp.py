@@ -57,6 +57,8 @@ def safe_extract(archive: Path, target: Path, budget: ResourceBudget | None = No
             name = info.filename
             mode = info.external_attr >> 16
             shown = _printable(name)
+            if not name.strip("/"):
+                raise InputError(f"{archive}: {shown!r}", "empty member name")
             if len(name.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES or \
                     any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in name.split("/")):
                 raise InputError(f"{archive}: {shown[:80]}...", "member name too long")

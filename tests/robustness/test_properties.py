@@ -287,7 +287,7 @@ NAME_PARTS = st.sampled_from(["a", "b.txt", "..", ".", "", "C:", "\\", "x\\y", "
 
 
 @MANY
-@given(st.lists(st.lists(NAME_PARTS, min_size=1, max_size=4).map("/".join), min_size=1, max_size=5))
+@given(st.lists(st.lists(NAME_PARTS, min_size=1, max_size=4).map("/".join).filter(bool), min_size=1, max_size=5))
 def test_archive_member_names(names):
     from orchestration.ssp import safe_extract
 
@@ -308,7 +308,9 @@ def test_archive_member_names(names):
     for p in target.rglob("*"):
         assert root in p.resolve().parents and not p.is_symlink()
     files = [p for p in target.rglob("*") if p.is_file()]
-    assert len(files) == len({n for n in names if not n.endswith("/")})
+    with zipfile.ZipFile(archive) as z:  # zipfile cuts names at NUL: what the archive holds
+        stored = z.namelist()
+    assert len(files) == len({n for n in stored if not n.endswith("/")})
     for p in files:
         assert p.read_bytes() == b"data"
 
@@ -325,7 +327,13 @@ def test_maneuver_selection(text):
         assert exc.where.startswith("--maneuver"), exc.where
         return
     assert numbers and len(set(numbers)) == len(numbers) and all(1 <= n <= 12 for n in numbers)
-    assert set(re.findall(r"\d+", text)) >= {str(n) for n in numbers} or "-" in text
+    # the same grammar read another way: every part a number or a range "a-b" of numbers
+    expected = []
+    for part in (p.strip() for p in text.split(",")):
+        if part:
+            a, _, b = part.partition("-") if not part.startswith("-") else (part, "", "")
+            expected += list(range(int(a), int(b) + 1)) if b else [int(a)]
+    assert numbers == list(dict.fromkeys(expected))
 
 
 ANY_FLOAT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1e-7, 10.0,
