@@ -59,6 +59,9 @@ def safe_extract(archive: Path, target: Path, budget: ResourceBudget | None = No
             shown = _printable(name)
             if not name.strip("/"):
                 raise InputError(f"{archive}: {shown!r}", "empty member name")
+            if any(part in ("", ".") for part in name.rstrip("/").split("/")):
+                # "a/./b", "a//b", "./a" name a file twice over (or a folder as a file)
+                raise InputError(f"{archive}: {shown}", "member path has an empty or '.' component")
             if len(name.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES or \
                     any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in name.split("/")):
                 raise InputError(f"{archive}: {shown[:80]}...", "member name too long")
@@ -200,8 +203,8 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
         raise InputError(where, f"refused unsafe XML ({type(exc).__name__}: DTDs and entities are not allowed)") from None
     except ET.ParseError as exc:
         raise InputError(where, f"malformed XML ({exc})") from None
-    except (ValueError, RecursionError) as exc:
-        raise InputError(where, f"malformed XML ({type(exc).__name__})") from None
+    except (ValueError, RecursionError, LookupError) as exc:  # LookupError: an unknown encoding
+        raise InputError(where, f"malformed XML ({type(exc).__name__}: {_printable(str(exc))[:80]})") from None
     depth = _depth(root)
     if depth > MAX_XML_DEPTH:  # the schema validator recurses per level
         raise InputError(where, f"elements nested {depth} deep: more than {MAX_XML_DEPTH}")
