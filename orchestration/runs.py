@@ -214,8 +214,9 @@ def isolated_context():
 
 
 #: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)
-#: plus a time per communication step, about 40x the ~0.5 ms a step of the five Python
-#: FMUs costs here (benchmarks/); `--run-timeout` overrides it
+#: plus a time per communication step, 12x the 1.6 ms a step of the five Python FMUs took in
+#: the 60-run campaign on 2 cores at load average 11 (less on an idle machine);
+#: `--run-timeout` overrides it
 TIMEOUT_BASE_S = 120.0
 TIMEOUT_PER_STEP_S = 0.02
 
