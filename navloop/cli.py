@@ -23,6 +23,8 @@ COMMANDS = [
     "calibrate",
     "export",
     "swap",
+    "record",
+    "replay",
 ]
 
 
@@ -61,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"navloop: error: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines():  # one line per problem (a flight record may have several)
+            print(f"navloop: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("navloop: interrupted", file=sys.stderr)

@@ -16,6 +16,13 @@ preallocated ctypes buffers, which keeps the master's own cost per step well bel
 FMUs' (benchmarks/).  Any failing FMI call, and any output that turns NaN or infinite,
 stops the run with a `ComponentError` naming the component, the variable or function,
 the simulation time and the FMU's own log message.
+
+External inputs (`run(..., inputs=...)`): inputs that no connection drives can be fed from a
+table sampled at the communication points, e.g. the outputs of components that were
+recorded in one run and are replayed into a subsystem in another (`SystemStructure.subsystem`).
+The table behaves like a source component stepped before all others: in Gauss-Seidel the
+step from t_k to t_k+1 sees row k+1 (the value at the end of the step, as a component
+earlier in the loop order would hand over), in Jacobi row k; initialisation sees row 0.
 """
 from __future__ import annotations
 
@@ -107,6 +114,9 @@ class _Unit:
     get_real: object = None
     set_real: object = None
     do_step: object = None
+    ext_vrs: object = None     # inputs fed from the external table (`run(inputs=...)`)
+    ext_buf: object = None
+    ext_columns: object = None  # their columns in the table, a (rows, n) float array
 
     def bind_raw_functions(self) -> None:
         f = self.fmu._functions
@@ -355,13 +365,49 @@ class CoSimulation:
             if unit.set_real(unit.component, vrs, len(pick), values) > _FMI2_WARNING:
                 raise ComponentError(unit.name, "fmi2SetReal", t, self._message(unit, "fmi2SetReal failed"))
 
+    def _wire_external(self, inputs, n_rows: int) -> None:
+        """Bind each unit's externally fed inputs to columns of `inputs` (see the module docstring)."""
+        driven = {(c.end_element, c.end_connector) for c in self.structure.connections}
+        per_unit: dict[int, list[tuple[int, object]]] = {}
+        for qualified in inputs:
+            comp, _, var = str(qualified).partition(".")
+            where = f"external input {qualified!r}"
+            if comp not in self._index or var not in self.units[self._index[comp]].variables:
+                raise InputError(where, "no such component variable in this system")
+            v = self.units[self._index[comp]].variables[var]
+            if v.causality != "input" or v.type != "Real":
+                raise InputError(where, f"is a {v.type} {v.causality}, not a Real input")
+            if (comp, var) in driven:
+                raise InputError(where, "is already driven by a connection")
+            values = np.asarray(inputs[qualified], dtype=float)
+            if values.shape != (n_rows,):
+                raise InputError(where, f"has {values.size} values; the run has {n_rows} communication points")
+            if not np.isfinite(values).all():
+                raise InputError(where, f"value at communication point {int(np.argmin(np.isfinite(values)))} "
+                                        "is not finite")
+            per_unit.setdefault(self._index[comp], []).append((v.valueReference, values))
+        for i, items in per_unit.items():
+            unit = self.units[i]
+            unit.ext_vrs = (ctypes.c_uint * len(items))(*[vr for vr, _ in items])
+            unit.ext_buf = (ctypes.c_double * len(items))()
+            unit.ext_columns = np.column_stack([values for _, values in items])
+
+    def _set_external(self, unit: _Unit, row: int, t: float) -> None:
+        unit.ext_buf[:] = unit.ext_columns[row].tolist()
+        if unit.set_real(unit.component, unit.ext_vrs, len(unit.ext_vrs), unit.ext_buf) > _FMI2_WARNING:
+            raise ComponentError(unit.name, "fmi2SetReal", t, self._message(unit, "fmi2SetReal failed"))
+
     def _do_step(self, unit: _Unit, t: float, h: float) -> None:
         if unit.do_step(unit.component, t, h, 1) > _FMI2_WARNING:
             raise ComponentError(unit.name, "fmi2DoStep", t, self._message(unit, "fmi2DoStep failed"))
 
     def run(self, stop_time_s: float, step_s: float, record: list[str] | tuple[str, ...] = (),
-            record_interval_s: float | None = None, start_time_s: float = 0.0, progress=None) -> Result:
-        """Initialise, step to `stop_time_s` and return what `record` names."""
+            record_interval_s: float | None = None, start_time_s: float = 0.0, progress=None,
+            inputs=None) -> Result:
+        """Initialise, step to `stop_time_s` and return what `record` names.
+
+        `inputs` (optional): {"Component.input": values} for inputs no connection drives, one
+        value per communication point start, start + step, ..., stop (module docstring)."""
         import time as _time
 
         import pandas as pd
@@ -384,6 +430,10 @@ class CoSimulation:
         times = np.empty(n_rec)
         data = np.empty((n_rec, len(record)))
         units = self.units
+        for u in units:
+            u.ext_vrs = u.ext_buf = u.ext_columns = None
+        if inputs is not None:
+            self._wire_external(inputs, len(steps) + 1)
 
         for u in units:
             self._call(u, "fmi2SetupExperiment", start_time_s, u.fmu.setupExperiment, None, start_time_s, stop_time_s)
@@ -396,6 +446,8 @@ class CoSimulation:
         for i, u in enumerate(units):
             self._call(u, "fmi2EnterInitializationMode", start_time_s, u.fmu.enterInitializationMode)
             self._set_initial_inputs(u, ready, start_time_s)
+            if u.ext_vrs is not None:
+                self._set_external(u, 0, start_time_s)
             self._call(u, "fmi2ExitInitializationMode", start_time_s, u.fmu.exitInitializationMode)
             self._get(u, start_time_s)
             ready.add(i)
@@ -432,11 +484,15 @@ class CoSimulation:
             if gauss_seidel:
                 for u in units:
                     self._set(u, t)
+                    if u.ext_vrs is not None:
+                        self._set_external(u, k + 1, t)
                     self._do_step(u, t, h)
                     self._get(u, t + h)
             else:
                 for u in units:
                     self._set(u, t)
+                    if u.ext_vrs is not None:
+                        self._set_external(u, k, t)
                 for u in units:
                     self._do_step(u, t, h)
                 for u in units:

@@ -145,8 +145,11 @@ def isolated_context():
 
 
 def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-        keep_frame: bool = True, isolate: bool = True):
+        keep_frame: bool = True, isolate: bool = True, extra_record: tuple[str, ...] = ()):
     """Run one maneuver; returns (RunOutcome, recorded DataFrame or None).
+
+    The frame holds the Aircraft's true state, the guidance program and commands, the INS
+    estimate, and any "Component.variable" of `extra_record`, every `record_interval_s`.
 
     A failing component does not raise: the outcome has status "failed" and an `error`
     naming the component, the variable or FMI function, and the time.
@@ -168,10 +171,10 @@ def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float =
         with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
                                  initializer=hard_exit_at_shutdown) as pool:
             outcome, frame = pool.submit(_run_here, spec, str(ssp), record_interval_s, bool(progress),
-                                         keep_frame).result()
+                                         keep_frame, tuple(extra_record)).result()
         outcome.isolated = True
         return outcome, frame
-    return _run_here(spec, ssp, record_interval_s, progress, keep_frame)
+    return _run_here(spec, ssp, record_interval_s, progress, keep_frame, tuple(extra_record))
 
 
 def _progress_bar(spec: RunSpec, duration_s: float):
@@ -190,7 +193,7 @@ def _progress_bar(spec: RunSpec, duration_s: float):
 
 
 def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-              keep_frame: bool = True):
+              keep_frame: bool = True, extra_record: tuple[str, ...] = ()):
     """`run` in this process (see there)."""
     from navloop.maneuvers import maneuver
     from navloop_shared import earth
@@ -209,6 +212,7 @@ def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: f
         record = [f"Aircraft.{v}" for v in RECORD_AIRCRAFT] + [f"PursuitGuidance.{v}" for v in RECORD_GUIDANCE]
         if "StrapdownINS" in names:
             record += [f"StrapdownINS.{v}" for v in TRUE_STATE]
+        record += [v for v in extra_record if v not in record]
         outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
                              duration_s, spec.step_s, seed=spec.seed)
         frame = None

@@ -283,6 +283,21 @@ class SystemStructure:
                 return c
         raise KeyError(name)
 
+    def subsystem(self, names) -> tuple["SystemStructure", list[Connection]]:
+        """The components `names` (kept in this structure's loop order, with their bindings)
+        and the connections among them; second, the connections that fed them from the
+        components left out - inputs a caller must now supply itself, e.g. from a recording
+        through `CoSimulation.run(inputs=...)`."""
+        keep = set(names)
+        unknown = keep - {c.name for c in self.components}
+        if unknown:
+            raise InputError(str(self.file), f"has no component {sorted(unknown)[0]!r}")
+        inner = [c for c in self.connections if c.start_element in keep and c.end_element in keep]
+        cut = [c for c in self.connections if c.start_element not in keep and c.end_element in keep]
+        sub = SystemStructure(self.name, self.file, [c for c in self.components if c.name in keep], inner,
+                              self.start_time_s, self.stop_time_s, self.step_size_s)
+        return sub, cut
+
 
 def read_ssd(package: SspPackage, variant: str | None = None) -> SystemStructure:
     """Read one system variant of a package: components in loop order, connections,

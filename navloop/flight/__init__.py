@@ -1,0 +1,2 @@
+"""Flight records: the format (`record`), writing one from a co-simulation (`recorder`),
+and replaying one through the Compensator and StrapdownINS FMUs (`replay`)."""

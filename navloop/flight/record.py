@@ -1,0 +1,285 @@
+"""The flight record: what a flight-test recorder holds, as one CSV (docs/flight-record.md).
+
+One row per IMU sample at a uniform step; SI units named in the column names; body axes x
+forward, y right, z down; navigation frame NED; positions on WGS-84.  Rows are counted from 0
+(the first line after the header).  Row k's increments are the integrals over (t[k-1], t[k]]
+of the measured angular rate (gyros) and specific force (accelerometers), as in seed eq. (1);
+row 0 has no interval before it and holds zeros.  The reference (a reference INS, GNSS) may be
+NaN where it is absent, except in row 0: the INS of a replay starts from row 0's reference.
+
+`read_record(path)` checks a file against the format and returns a `FlightRecord`; every
+problem found is one line of the `RecordError` it raises (`check_record` returns the list, as
+fmpy's validation does, instead of stopping at the first).  `write_record` checks, then writes
+with full precision (floats round-trip exactly).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from navloop.errors import InputError
+
+__all__ = ["TIME", "INCREMENTS", "GYRO", "ACCEL", "TEMPERATURE", "FIELD", "BARO_HEIGHT", "REFERENCE",
+           "REFERENCE_POSITION", "REFERENCE_VELOCITY", "REFERENCE_ATTITUDE", "REQUIRED", "OPTIONAL",
+           "TIME_TOLERANCE_REL", "FlightRecord", "RecordError", "check_record", "read_record", "write_record"]
+
+TIME = "time_s"
+GYRO = ("dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad")
+ACCEL = ("dv_x_m_s", "dv_y_m_s", "dv_z_m_s")
+INCREMENTS = GYRO + ACCEL
+TEMPERATURE = "temperature_C"
+FIELD = ("Bx_uT", "By_uT", "Bz_uT")
+BARO_HEIGHT = "baro_height_m"
+REFERENCE_POSITION = ("ref_latitude_deg", "ref_longitude_deg", "ref_height_m")
+REFERENCE_VELOCITY = ("ref_vn_m_s", "ref_ve_m_s", "ref_vd_m_s")
+REFERENCE_ATTITUDE = ("ref_roll_deg", "ref_pitch_deg", "ref_heading_deg")
+REFERENCE = REFERENCE_POSITION + REFERENCE_VELOCITY + REFERENCE_ATTITUDE
+REQUIRED = (TIME,) + INCREMENTS + (TEMPERATURE, BARO_HEIGHT) + REFERENCE
+OPTIONAL = FIELD
+
+#: |t[k] - t[k-1] - h| must stay within this fraction of the step h = (t[-1] - t[0]) / (n - 1):
+#: times printed with 7 or more significant digits pass, a dropped or doubled sample (an error
+#: of a whole step) or jitter of 1 ppm of the step does not
+TIME_TOLERANCE_REL = 1e-6
+
+# plausible ranges: a value outside them almost always means another unit in a column of this name
+_RANGES = {
+    "ref_latitude_deg": (-90.0, 90.0, "degrees of latitude"),
+    "ref_longitude_deg": (-180.0, 360.0, "degrees of longitude"),
+    "ref_roll_deg": (-180.0, 180.0, "degrees"),
+    "ref_pitch_deg": (-90.0, 90.0, "degrees"),
+    "ref_heading_deg": (-180.0, 360.0, "degrees"),
+    "temperature_C": (-100.0, 200.0, "degrees Celsius (kelvin?)"),
+    "ref_height_m": (-1000.0, 1.0e5, "metres"),
+    "baro_height_m": (-1000.0, 1.0e5, "metres"),
+}
+_FIELD_MAX_UT = 1000.0  # the geomagnetic field is 20-70 uT; nT or gauss-scaled values exceed this
+
+# unit suffixes a column of the right quantity may carry in another tool's convention
+_UNIT_SUFFIXES = ("rad", "deg", "m", "km", "ft", "m_s", "ft_s", "kn", "C", "K", "degC", "F", "uT", "nT", "T",
+                  "G", "s", "ms")
+
+
+class RecordError(InputError):
+    """A flight record that breaks the format; `problems` holds one line per defect."""
+
+    def __init__(self, where: str, problems: list[str]):
+        super().__init__("", "\n".join(f"{where}: {p}" for p in problems))
+        self.where, self.problems = where, list(problems)
+
+    def __reduce__(self):
+        return (RecordError, (self.where, self.problems))
+
+
+@dataclass
+class FlightRecord:
+    """A checked flight record: `frame` (pandas, the file's columns, float64), the step
+    `step_s`, and whether the optional field columns are present."""
+
+    frame: object
+    step_s: float
+    path: str = "<frame>"
+
+    @property
+    def has_field(self) -> bool:
+        return all(c in self.frame.columns for c in FIELD)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.frame[TIME].to_numpy()
+
+    @property
+    def start_time_s(self) -> float:
+        return float(self.frame[TIME].iloc[0])
+
+    @property
+    def stop_time_s(self) -> float:
+        return float(self.frame[TIME].iloc[-1])
+
+    def initial_reference(self) -> dict[str, float]:
+        """Row 0's reference, by column name."""
+        row = self.frame.iloc[0]
+        return {c: float(row[c]) for c in REFERENCE}
+
+
+def _stem(column: str) -> tuple[str, str]:
+    for suffix in sorted(_UNIT_SUFFIXES, key=len, reverse=True):
+        if column.endswith("_" + suffix):
+            return column[: -len(suffix) - 1], suffix
+    return column, ""
+
+
+def _first_row(mask: np.ndarray) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+def check_record(frame) -> list[str]:
+    """Every way `frame` (a DataFrame read from a record) breaks the format, one line each
+    ("column X: ...", "row k: ..."); empty if it conforms."""
+    problems: list[str] = []
+    columns = [str(c) for c in frame.columns]
+    present = set(columns)
+    stems = {}
+    for c in columns:
+        stems.setdefault(_stem(c)[0], []).append(c)
+    for c in columns:
+        if columns.count(c) > 1:
+            problems.append(f"column {c}: appears {columns.count(c)} times")
+            break
+    missing = [c for c in REQUIRED if c not in present]
+    for c in missing:
+        stem, unit = _stem(c)
+        others = [o for o in stems.get(stem, []) if o != c]
+        if others:
+            problems.append(f"column {others[0]}: unit {_stem(others[0])[1] or 'none'!r}; the format wants "
+                            f"{c} (unit {unit!r})")
+        else:
+            problems.append(f"column {c}: missing (required)")
+    field_present = [c for c in FIELD if c in present]
+    if field_present and len(field_present) < 3:
+        problems.append(f"column {[c for c in FIELD if c not in present][0]}: missing (the field columns "
+                        f"{', '.join(FIELD)} come all three or none)")
+    for c in FIELD:
+        if c not in present:
+            stem, unit = _stem(c)
+            others = [o for o in stems.get(stem, []) if o != c]
+            if others:
+                problems.append(f"column {others[0]}: unit {_stem(others[0])[1]!r}; the format wants {c} (unit 'uT')")
+    if len(frame) < 2:
+        problems.append(f"row {len(frame)}: a record needs at least two rows (found {len(frame)})")
+        return problems
+
+    numeric = {}
+    for c in columns:
+        if c not in REQUIRED and c not in FIELD:
+            continue  # other columns are carried along, unchecked
+        col = frame[c]
+        values = np.asarray(col.to_numpy(), dtype=object)
+        try:
+            numeric[c] = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            bad = next(k for k, v in enumerate(values) if not _is_number(v))
+            problems.append(f"row {bad}: column {c}: {values[bad]!r} is not a number")
+    # columns that must be finite on every row
+    for c in (TIME,) + INCREMENTS + (TEMPERATURE, BARO_HEIGHT) + (FIELD if len(field_present) == 3 else ()):
+        if c in numeric:
+            bad = ~np.isfinite(numeric[c])
+            if bad.any():
+                what = "increment" if c in INCREMENTS else "value"
+                problems.append(f"row {_first_row(bad)}: column {c}: {what} is {numeric[c][_first_row(bad)]}"
+                                f" ({int(bad.sum())} non-finite rows in all; only the reference may be NaN)")
+    if TIME in numeric and np.isfinite(numeric[TIME]).all():
+        problems += _check_time(numeric[TIME])
+    # row 0: no interval precedes the first sample
+    for c in INCREMENTS:
+        if c in numeric and math.isfinite(numeric[c][0]) and numeric[c][0] != 0.0:
+            problems.append(f"row 0: column {c}: {numeric[c][0]!r}; the increments of row 0 must be zero "
+                            "(row k holds the increments over (t[k-1], t[k]])")
+            break
+    # the reference: row 0 complete, each group (position, velocity, attitude) all or none per row
+    row0 = [c for c in REFERENCE if c in numeric and not math.isfinite(numeric[c][0])]
+    if row0:
+        problems.append(f"row 0: column {row0[0]}: the reference of row 0 is missing (the INS starts from it; "
+                        f"{len(row0)} of {len(REFERENCE)} reference columns are NaN)")
+    for group in (REFERENCE_POSITION, REFERENCE_VELOCITY, REFERENCE_ATTITUDE):
+        if all(c in numeric for c in group):
+            finite = np.column_stack([np.isfinite(numeric[c]) for c in group])
+            partial = finite.any(axis=1) & ~finite.all(axis=1)
+            if partial.any():
+                k = _first_row(partial)
+                problems.append(f"row {k}: columns {', '.join(group)}: given in part ({int(partial.sum())} such "
+                                "rows); a reference group is given whole or NaN")
+    for c, (lo, hi, unit) in _RANGES.items():
+        if c in numeric:
+            v = numeric[c]
+            bad = np.isfinite(v) & ((v < lo) | (v > hi))
+            if bad.any():
+                k = _first_row(bad)
+                problems.append(f"row {k}: column {c}: {v[k]!r} is outside [{lo:g}, {hi:g}] {unit}")
+    if len(field_present) == 3 and all(c in numeric for c in FIELD):
+        b = np.column_stack([numeric[c] for c in FIELD])
+        mag = np.sqrt((b ** 2).sum(axis=1))
+        if (mag > _FIELD_MAX_UT).any():
+            k = _first_row(mag > _FIELD_MAX_UT)
+            problems.append(f"row {k}: columns {', '.join(FIELD)}: |B| = {mag[k]:.6g} uT, more than "
+                            f"{_FIELD_MAX_UT:g} uT (nT?)")
+        elif 0.0 < np.nanmax(mag) < 1e-2:
+            problems.append(f"columns {', '.join(FIELD)}: |B| at most {np.nanmax(mag):.3g} uT (tesla?)")
+    return problems
+
+
+def _is_number(v) -> bool:
+    try:
+        float(v)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def _check_time(t: np.ndarray) -> list[str]:
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        k = _first_row(dt <= 0) + 1
+        return [f"row {k}: column {TIME}: {t[k]!r} does not increase (row {k - 1}: {t[k - 1]!r})"]
+    h = (t[-1] - t[0]) / (len(t) - 1)
+    off = np.abs(dt - h) > TIME_TOLERANCE_REL * h
+    if off.any():
+        k = _first_row(off) + 1
+        return [f"row {k}: column {TIME}: step {dt[k - 1]!r} s from row {k - 1}, the record's step is {h!r} s "
+                f"(non-uniform time: {int(off.sum())} steps off by more than {TIME_TOLERANCE_REL:g} of the step)"]
+    return []
+
+
+def _step(t: np.ndarray) -> float:
+    """The record's step: (t[-1] - t[0]) / (n - 1), rounded to 12 significant digits so that a
+    record written by a master stepping 0.1 s gives back exactly 0.1."""
+    h = (t[-1] - t[0]) / (len(t) - 1)
+    return float(f"{h:.12g}")
+
+
+def read_record(path: Path | str) -> FlightRecord:
+    """Read and check a flight record CSV; raises `RecordError` (exit 2 in the CLI), one line
+    per problem, naming the file and the row or column."""
+    import pandas as pd
+
+    where = str(path)
+    try:
+        frame = pd.read_csv(path, comment="#")  # pandas >= 3 parses floats round-trip by default
+    except FileNotFoundError:
+        raise InputError(where, "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(where, f"cannot be read ({exc})") from None
+    except pd.errors.EmptyDataError:
+        raise InputError(where, "is empty (a CSV with a header row is expected)") from None
+    except pd.errors.ParserError as exc:
+        raise InputError(where, f"is not a readable CSV ({str(exc).strip().splitlines()[-1]})") from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    return record_from_frame(frame, where)
+
+
+def record_from_frame(frame, where: str = "<frame>") -> FlightRecord:
+    """Check a DataFrame in the record's columns and wrap it (see `read_record`)."""
+    problems = check_record(frame)
+    if problems:
+        raise RecordError(where, problems)
+    frame = frame.copy()
+    for c in REQUIRED + (FIELD if all(c in frame.columns for c in FIELD) else ()):
+        frame[c] = frame[c].astype(float)
+    return FlightRecord(frame, _step(frame[TIME].to_numpy()), where)
+
+
+def write_record(frame, path: Path | str) -> Path:
+    """Check `frame` against the format and write it as CSV; floats keep every bit
+    (the shortest round-trip repr; pandas >= 3 reads it back exactly)."""
+    problems = check_record(frame)
+    if problems:
+        raise RecordError(str(path), problems)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = list(REQUIRED) + [c for c in FIELD if c in frame.columns] + \
+        [c for c in frame.columns if c not in REQUIRED and c not in FIELD]
+    frame[columns].to_csv(path, index=False, float_format=None, na_rep="NaN")
+    return path

@@ -1,0 +1,232 @@
+"""Replaying a flight record through the Compensator and StrapdownINS FMUs (`navloop replay`).
+
+The replayed system is the full loop's SSD cut down to the Compensator and the StrapdownINS
+(`SystemStructure.subsystem`): the same FMUs, connections and component-level bindings.  The
+connections that fed them from the components left out (IMUErrors -> Compensator: measured
+increments, temperature and field readings; Aircraft -> StrapdownINS: barometric height) are
+fed from the record by the master (`CoSimulation.run(inputs=...)`), through `SIGNALS`, the
+same column <-> output table `navloop record` writes with.  In Gauss-Seidel order the step
+from t[k-1] to t[k] hands the Compensator row k - the increments over (t[k-1], t[k]], which
+is what IMUErrors hands it in the loop - so a record of a co-simulation replays to the
+co-simulation's own INS estimate.
+
+The INS starts from row 0's reference: position, velocity (as speed, flight-path angle and
+heading) and attitude (3-2-1 Euler).  Compensator parameters: the component-level defaults,
+both compensations on, then the calibration set (default: the SSP's
+resources/calibration/estimates.ssv); `calibration="none"` turns both compensations off, so the
+Compensator hands the measured increments through unchanged.  Record without field columns:
+the field inputs are 0 (no magnetic compensation).
+
+Errors are INS minus reference: position in the local NED axes at the reference point
+(pymap3d, WGS-84), velocity in NED, attitude as Euler-angle differences wrapped to (-180, 180].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from navloop.errors import InputError
+from navloop.flight import record as fr
+from navloop.flight.recorder import SIGNALS, signal_value
+
+__all__ = ["REPLAYED", "DEFAULT_CALIBRATION", "ERROR_COLUMNS", "ReplayResult", "replay", "replay_frame",
+           "error_summary", "ins_initial_parameters", "replay_parameter_sets"]
+
+#: the components a replay runs, in the full loop's order
+REPLAYED = ("Compensator", "StrapdownINS")
+DEFAULT_CALIBRATION = "resources/calibration/estimates.ssv"
+_INS_OUTPUTS = ("latitude_rad", "longitude_rad", "height_m", "velocity_north_m_s", "velocity_east_m_s",
+                "velocity_down_m_s", "roll_rad", "pitch_rad", "yaw_rad")
+#: INS estimate columns of replay.csv, in the reference's order and units
+ESTIMATE_COLUMNS = tuple("ins_" + c[4:] for c in fr.REFERENCE)
+ERROR_COLUMNS = ("error_north_m", "error_east_m", "error_down_m", "error_vn_m_s", "error_ve_m_s", "error_vd_m_s",
+                 "error_roll_deg", "error_pitch_deg", "error_heading_deg")
+
+
+def ins_initial_parameters(record: fr.FlightRecord) -> dict[str, float]:
+    """StrapdownINS initial-state parameters from row 0's reference (seed eq. (14) initial state)."""
+    from navloop_shared import earth
+
+    r = record.initial_reference()
+    speed, path_angle, heading = earth.speed_path_angle_heading(r["ref_vn_m_s"], r["ref_ve_m_s"], r["ref_vd_m_s"])
+    return {
+        "StrapdownINS.latitude0_rad": math.radians(r["ref_latitude_deg"]),
+        "StrapdownINS.longitude0_rad": math.radians(r["ref_longitude_deg"]),
+        "StrapdownINS.height0_m": r["ref_height_m"],
+        "StrapdownINS.speed0_m_s": speed,
+        "StrapdownINS.flight_path_angle0_rad": path_angle,
+        "StrapdownINS.heading0_rad": heading,
+        "StrapdownINS.yaw0_rad": math.radians(r["ref_heading_deg"]),
+        "StrapdownINS.pitch0_rad": math.radians(r["ref_pitch_deg"]),
+        "StrapdownINS.roll0_rad": math.radians(r["ref_roll_deg"]),
+    }
+
+
+def replay_parameter_sets(package, record: fr.FlightRecord, calibration=None, overrides=()) -> list:
+    """System-level parameter sets of a replay, lowest precedence first (module docstring)."""
+    from orchestration.ssp import Parameter, read_ssv
+
+    none = calibration is not None and str(calibration).lower() == "none"
+    sets = [("replay", Parameter("Compensator.gyro_compensation", "Boolean", not none)),
+            ("replay", Parameter("Compensator.accel_compensation", "Boolean", not none))]
+    if not none:
+        if calibration is None:
+            path = package.resource(DEFAULT_CALIBRATION)
+            if not path.is_file():
+                raise InputError(str(package.path), f"parameter set {DEFAULT_CALIBRATION!r} is missing")
+            sets += [(f"{package.path}: {DEFAULT_CALIBRATION}", p) for p in read_ssv(path)]
+        else:
+            sets += [(str(calibration), p) for p in read_ssv(Path(calibration))]
+    sets += [("row 0 reference", Parameter(k, "Real", v)) for k, v in ins_initial_parameters(record).items()]
+    sets += [("--set", Parameter(name, "Real", float(value))) for name, value in overrides]
+    return sets
+
+
+def _inputs(record: fr.FlightRecord, cut) -> dict[str, np.ndarray]:
+    """The values of every cut connection's input at the record's rows."""
+    by_source = {source: column for column, (source, _) in SIGNALS.items()}
+    n = len(record.frame)
+    inputs = {}
+    for c in cut:
+        source = f"{c.start_element}.{c.start_connector}"
+        column = by_source.get(source)
+        target = f"{c.end_element}.{c.end_connector}"
+        if column is None:
+            raise InputError(target, f"is fed by {source}, which a flight record does not hold")
+        if column in record.frame.columns:
+            values = signal_value(column, record.frame[column].to_numpy())
+        elif column in fr.FIELD:
+            values = np.zeros(n)  # no field in the record: no magnetic compensation
+        else:
+            raise InputError(record.path, f"column {column}: missing")
+        inputs[target] = values * c.factor + c.offset if (c.factor, c.offset) != (1.0, 0.0) else values
+    return inputs
+
+
+@dataclass
+class ReplayResult:
+    """`frame`: time, INS estimate, reference, errors (replay.csv); `summary`: final and RMS
+    error per channel (`error_summary`); `estimate`: the StrapdownINS outputs as the master
+    recorded them (SI, indexed by time, columns "StrapdownINS.<output>")."""
+
+    frame: object
+    summary: dict
+    step_s: float
+    estimate: object = None
+    wall_time_s: float = 0.0
+    parameters: dict = field(default_factory=dict)
+
+
+def replay(record: fr.FlightRecord, calibration=None, overrides=(), ssp=None, progress=False,
+           isolate: bool = True) -> ReplayResult:
+    """Replay `record` through the FMUs of `ssp` (default build/NavLoop.ssp); in a child
+    process unless `isolate` is false (the caller's process then loads the FMUs; see
+    `orchestration.runs.run` for why a child is the default)."""
+    import multiprocessing
+
+    from orchestration.runs import DEFAULT_SSP
+
+    ssp = str(ssp or DEFAULT_SSP)
+    if calibration is not None and str(calibration).lower() != "none" and not Path(calibration).is_file():
+        raise InputError(str(calibration), "no such calibration file")
+    if isolate and not multiprocessing.current_process().daemon:
+        from concurrent.futures import ProcessPoolExecutor
+
+        from orchestration.master import hard_exit_at_shutdown
+        from orchestration.runs import isolated_context
+
+        with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
+                                 initializer=hard_exit_at_shutdown) as pool:
+            return pool.submit(_replay_here, record, calibration, tuple(overrides), ssp, bool(progress)).result()
+    return _replay_here(record, calibration, tuple(overrides), ssp, progress)
+
+
+def _replay_here(record, calibration, overrides, ssp, progress) -> ReplayResult:
+    import time
+
+    import pandas as pd
+
+    from orchestration.master import CoSimulation
+    from orchestration.ssp import SspPackage, read_ssd
+
+    wall0 = time.perf_counter()
+    if not Path(ssp).exists():
+        raise InputError(ssp, "no such SSP; build it with `navloop build`")
+    with SspPackage(ssp) as package:
+        full = read_ssd(package)
+        structure, cut = full.subsystem(REPLAYED)
+        sets = replay_parameter_sets(package, record, calibration, overrides)
+        inputs = _inputs(record, cut)
+        record_names = [f"StrapdownINS.{v}" for v in _INS_OUTPUTS]
+        bar = update = None
+        if progress:
+            from tqdm import tqdm
+
+            span = record.stop_time_s - record.start_time_s
+            bar = tqdm(total=span, desc="replay", unit="s", dynamic_ncols=True,
+                       bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s replayed [{elapsed}<{remaining}]")
+            last = [record.start_time_s]
+
+            def update(t):
+                if t - last[0] >= 5.0 or t >= record.stop_time_s:
+                    bar.update(t - last[0])
+                    last[0] = t
+        try:
+            with CoSimulation(package, structure, sets) as sim:
+                used = {f"{c}.{n}": sim.parameter_value(c, n) for c, n in
+                        (("Compensator", "gyro_compensation"), ("Compensator", "accel_compensation"))}
+                result = sim.run(record.stop_time_s, record.step_s, record_names, record_interval_s=record.step_s,
+                                 start_time_s=record.start_time_s, progress=update, inputs=inputs)
+        finally:
+            if bar is not None:
+                bar.close()
+    est = result.frame
+    if len(est) != len(record.frame):
+        raise InputError(record.path, f"replayed {len(est)} rows of {len(record.frame)}: the step "
+                                      f"{record.step_s!r} s does not tile the record")
+    frame = replay_frame(record, est[record_names].to_numpy())
+    return ReplayResult(frame, error_summary(frame), record.step_s, est, time.perf_counter() - wall0, used)
+
+
+def replay_frame(record: fr.FlightRecord, ins_si: np.ndarray):
+    """replay.csv's frame: time, INS estimate (`_INS_OUTPUTS` order, SI) in the reference's
+    units, the reference, and the errors INS minus reference (module docstring)."""
+    import pandas as pd
+    import pymap3d
+
+    ref = record.frame
+    out = pd.DataFrame({fr.TIME: ref[fr.TIME].to_numpy()})
+    for j, column in enumerate(ESTIMATE_COLUMNS):
+        out[column] = np.degrees(ins_si[:, j]) if column.endswith("_deg") else ins_si[:, j]
+    for column in fr.REFERENCE:
+        out[column] = ref[column].to_numpy()
+    n, e, d = pymap3d.geodetic2ned(out["ins_latitude_deg"].to_numpy(), out["ins_longitude_deg"].to_numpy(),
+                                   out["ins_height_m"].to_numpy(), out["ref_latitude_deg"].to_numpy(),
+                                   out["ref_longitude_deg"].to_numpy(), out["ref_height_m"].to_numpy(), deg=True)
+    out["error_north_m"], out["error_east_m"], out["error_down_m"] = n, e, d
+    for axis in ("vn", "ve", "vd"):
+        out[f"error_{axis}_m_s"] = out[f"ins_{axis}_m_s"] - out[f"ref_{axis}_m_s"]
+    for angle in ("roll", "pitch", "heading"):
+        diff = out[f"ins_{angle}_deg"] - out[f"ref_{angle}_deg"]
+        out[f"error_{angle}_deg"] = -((-diff + 180.0) % 360.0 - 180.0)  # wrapped to (-180, 180]
+    return out
+
+
+def error_summary(frame) -> dict:
+    """Per error channel: `final` (at the last row with a reference), `rms` and `max_abs` over
+    the rows with a reference, `samples` (that many rows); plus the final horizontal error."""
+    summary = {}
+    for column in ERROR_COLUMNS:
+        v = frame[column].to_numpy()
+        ok = np.isfinite(v)
+        if not ok.any():
+            summary[column] = {"final": None, "rms": None, "max_abs": None, "samples": 0}
+            continue
+        summary[column] = {"final": float(v[ok][-1]), "rms": float(np.sqrt(np.mean(v[ok] ** 2))),
+                           "max_abs": float(np.abs(v[ok]).max()), "samples": int(ok.sum())}
+    n, e = summary["error_north_m"]["final"], summary["error_east_m"]["final"]
+    summary["final_horizontal_error_m"] = None if n is None else math.hypot(n, e)
+    return summary
