@@ -188,6 +188,8 @@ def check_record(frame) -> list[str]:
         if all(c in numeric for c in group):
             finite = np.column_stack([np.isfinite(numeric[c]) for c in group])
             partial = finite.any(axis=1) & ~finite.all(axis=1)
+            if row0:
+                partial[0] = False  # reported above
             if partial.any():
                 k = _first_row(partial)
                 problems.append(f"row {k}: columns {', '.join(group)}: given in part ({int(partial.sum())} such "
@@ -223,14 +225,20 @@ def _check_time(t: np.ndarray) -> list[str]:
     dt = np.diff(t)
     if (dt <= 0).any():
         k = _first_row(dt <= 0) + 1
-        return [f"row {k}: column {TIME}: {t[k]!r} does not increase (row {k - 1}: {t[k - 1]!r})"]
-    h = (t[-1] - t[0]) / (len(t) - 1)
+        return [f"row {k}: column {TIME}: {float(t[k])!r} does not increase (row {k - 1}: {float(t[k - 1])!r})"]
+    h = float(np.median(dt))  # the nominal step; a defect then shows where it is
     off = np.abs(dt - h) > TIME_TOLERANCE_REL * h
-    if off.any():
-        k = _first_row(off) + 1
-        return [f"row {k}: column {TIME}: step {dt[k - 1]!r} s from row {k - 1}, the record's step is {h!r} s "
-                f"(non-uniform time: {int(off.sum())} steps off by more than {TIME_TOLERANCE_REL:g} of the step)"]
-    return []
+    if not off.any():  # each step within tolerance, and so their mean: the replay's step
+        off = np.abs(np.cumsum(dt) - h * np.arange(1, len(dt) + 1)) > TIME_TOLERANCE_REL * h * len(dt) ** 0.5 + \
+            TIME_TOLERANCE_REL * h
+        if off.any():
+            k = _first_row(off) + 1
+            return [f"row {k}: column {TIME}: {float(t[k])!r} has drifted from t[0] + {k} x {h!r} s (non-uniform "
+                    "time: the steps are each within tolerance but accumulate)"]
+        return []
+    k = _first_row(off) + 1
+    return [f"row {k}: column {TIME}: step {float(dt[k - 1])!r} s from row {k - 1}, the record's step is {h!r} s "
+            f"(non-uniform time: {int(off.sum())} steps off by more than {TIME_TOLERANCE_REL:g} of the step)"]
 
 
 def _step(t: np.ndarray) -> float:
@@ -247,7 +255,9 @@ def read_record(path: Path | str) -> FlightRecord:
 
     where = str(path)
     try:
-        frame = pd.read_csv(path, comment="#")  # pandas >= 3 parses floats round-trip by default
+        # pandas >= 3 parses floats round-trip by default; NaN or an empty field is "absent", any
+        # other text is an error (pandas would silently read "n/a", "null", ... as NaN)
+        frame = pd.read_csv(path, comment="#", keep_default_na=False, na_values=["NaN", "nan", ""])
     except FileNotFoundError:
         raise InputError(where, "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
