@@ -1,26 +1,17 @@
 """Record and replay through the built FMUs (fmpy): `navloop record` then `navloop replay`.
 
-* Round trip: a record of maneuver 4 `both` replayed with the same calibration gives the
-  co-simulation's own INS estimate bit for bit.  Why it can: the replay runs the same
-  Compensator and StrapdownINS FMUs with the same parameters, fed in the same Gauss-Seidel
-  order with the same numbers - the record keeps every bit (shortest round-trip floats), and the
-  conversions on the way (T -> uT -> T for the field, rad -> deg -> rad for row 0's reference)
-  happen to return the same doubles here (measured: 0 of 2591 x 9 outputs differ).  The test
-  asserts equality; if a future change breaks it, the second assertion (1e-9 m) tells rounding
-  from a real difference.
-* pyins: a record written from pyins' own trajectory and ideal increments
-  (`sim.generate_sine_velocity_motion`, which calls `sim.generate_imu(..., 'increment')`), 600 s
-  at 10 Hz, replayed with `--calibration none`: with ideal increments only two things separate
-  the INS from the reference - the strapdown algorithm's truncation (O(dt^2), one increment pair
-  per step) and pyins' normal gravity (first-order height term, ~2.4e-5 m/s^2 below ours at
-  8 km), which acts on the vertical channel only and which the baro loop holds to about
-  dg * tau^2 = 2.4e-5 * 30^2 = 0.02 m.  Measured: horizontal 8.6 mm, down 5.9 mm, velocity
-  2.1e-5 m/s horizontal, 6.1e-4 m/s down; bounds 3x (horizontal 0.025 m, 6e-5 m/s), the
-  vertical at the physics scale 0.02 m and 2e-3 m/s.
-* A known accelerometer bias b (our own code adds it to pyins' increments, straight and level
-  north): the north error follows the Schuler solution b (1 - cos w_s t) / w_s^2 and the east
-  error the Earth-rate (Foucault) coupling 2 W sin(lat) b t^3 / 6, to the accuracy of those
-  linear formulas (measured 0.03 m of 172 m north, 0.17 m of 3.8 m east; bounds 3x).
+* Round trip (the record written by the CLI, the co-simulation's INS recorded beside it): a
+  record of maneuver 4 `both` replayed with the same calibration gives the co-simulation's own
+  INS estimate bit for bit (measured: 0 of 2591 x 9 outputs differ).  Why it can: the replay
+  runs the same Compensator and StrapdownINS FMUs with the same parameters, fed in the same
+  Gauss-Seidel order with the same numbers - the record keeps every bit (shortest round-trip
+  floats).  Two conversions are not exact: T -> uT -> T changes ~4 % of the field readings by
+  one ulp (~3e-21 T), but the magnetic drift term mu B they feed is ~1e-30 rad per step, below
+  the last bit of any compensated increment, so rounding absorbs it; rad -> deg -> rad of row
+  0's reference returns the maneuver set's values exactly for maneuver 4.  The test asserts
+  equality; the 1e-9 m assertion before it tells rounding from a real difference if a future
+  change breaks the equality.
+* Records from pyins: tests/flight_record/test_replay_pyins.py.
 """
 import json
 import math
