@@ -6,8 +6,9 @@
   runs the same Compensator and StrapdownINS FMUs with the same parameters, fed in the same
   Gauss-Seidel order with the same numbers - the record keeps every bit (shortest round-trip
   floats).  Two conversions are not exact: T -> uT -> T changes ~4 % of the field readings by
-  one ulp (~3e-21 T), but the magnetic drift term mu B they feed is ~1e-30 rad per step, below
-  the last bit of any compensated increment, so rounding absorbs it; rad -> deg -> rad of row
+  one ulp (~3e-21 T), but the magnetic drift term mu B dt they feed changes by ~4e-24 rad per
+  step (mu ~ 0.0025 deg/h per uT), far below the last bit of the increments (~1e-19 rad), so
+  rounding absorbs it; rad -> deg -> rad of row
   0's reference returns the maneuver set's values exactly for maneuver 4.  The test asserts
   equality; the 1e-9 m assertion before it tells rounding from a real difference if a future
   change breaks the equality.
