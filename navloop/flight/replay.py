@@ -85,9 +85,20 @@ def replay_parameter_sets(package, record: fr.FlightRecord, calibration=None, ov
     return sets
 
 
+#: with a noise-only IMUErrors in the replay (`imu_noise`): the record's columns that stand for
+#: the Aircraft outputs feeding it - the measured increments taken as the "true" input the noise
+#: is added to, the temperature reading as the bay air it then follows exactly, the field reading
+_THROUGH_IMU = {
+    **{f"Aircraft.{c}": c for c in fr.INCREMENTS},
+    "Aircraft.ambient_temperature_degC": fr.TEMPERATURE,
+    **{f"Aircraft.mag_{c[1]}_T": c for c in fr.FIELD},
+}
+
+
 def _inputs(record: fr.FlightRecord, cut) -> dict[str, np.ndarray]:
     """The values of every cut connection's input at the record's rows."""
     by_source = {source: column for column, (source, _) in SIGNALS.items()}
+    by_source.update(_THROUGH_IMU)
     n = len(record.frame)
     inputs = {}
     for c in cut:
@@ -97,13 +108,40 @@ def _inputs(record: fr.FlightRecord, cut) -> dict[str, np.ndarray]:
         if column is None:
             raise InputError(target, f"is fed by {source}, which a flight record does not hold")
         if column in record.frame.columns:
-            values = signal_value(column, record.frame[column].to_numpy())
+            values = record.frame[column].to_numpy()
+            if column in SIGNALS:
+                values = signal_value(column, values)
         elif column in fr.FIELD:
             values = np.zeros(n)  # no field in the record: no magnetic compensation
         else:
             raise InputError(record.path, f"column {column}: missing")
         inputs[target] = values * c.factor + c.offset if (c.factor, c.offset) != (1.0, 0.0) else values
     return inputs
+
+
+def noise_only_imu_parameters() -> list:
+    """IMUErrors parameters that leave only its noise (white noise and Gauss-Markov bias
+    instability at the FMU's or the caller's values): every deterministic error of seed
+    eq. (1), (4) and §4 zero, no quantisation, an exact temperature reading that follows the
+    ambient at once, no self-heating, no magnetometer noise.  Its outputs are then the inputs
+    plus the noise, bit for bit the inputs when the noise is zero."""
+    from types import SimpleNamespace
+
+    from orchestration.ssp import Parameter
+    from navloop_shared.sensor_parameters import AXES, TERM_NAMES, error_model_flat
+
+    zeros3 = (0.0, 0.0, 0.0)
+    zero_model = SimpleNamespace(
+        accel_zero_offset_m_s2=zeros3, accel_scale_factor_error=zeros3, accel_misalignment_rad=(0.0,) * 6,
+        gyro_thermal_coefficients_rad_s=tuple((0.0,) * len(TERM_NAMES) for _ in AXES),
+        gyro_magnetic_sensitivity_rad_s_per_T=(zeros3,) * 3, gyro_scale_factor_error=zeros3,
+        gyro_misalignment_rad=(0.0,) * 6)
+    values = {name: 0.0 for name in error_model_flat(zero_model)}
+    values.update(accel_quantum_m_s=0.0, gyro_quantum_rad=0.0, temperature_resolution_degC=0.0,
+                  sensor_self_heating_K=0.0, magnetometer_noise_T=0.0, sensor_thermal_time_constant_s=1e-9)
+    return [Parameter("IMUErrors.enabled", "Boolean", True),
+            Parameter("IMUErrors.start_in_thermal_equilibrium", "Boolean", True)] + \
+        [Parameter(f"IMUErrors.{k}", "Real", v) for k, v in values.items()]
 
 
 @dataclass
@@ -125,6 +163,15 @@ def replay(record: fr.FlightRecord, calibration=None, overrides=(), ssp=None, pr
     """Replay `record` through the FMUs of `ssp` (default build/NavLoop.ssp); in a child
     process unless `isolate` is false (the caller's process then loads the FMUs; see
     `orchestration.runs.run` for why a child is the default)."""
+    return replay_many(record, [()], calibration, overrides, ssp, progress=progress, isolate=isolate)[0]
+
+
+def replay_many(record: fr.FlightRecord, variants, calibration=None, overrides=(), ssp=None, imu_noise=False,
+                progress=False, isolate: bool = True) -> list[ReplayResult]:
+    """One replay per variant - a sequence of ("Component.parameter", value) pairs applied after
+    `overrides` - in one child process.  `imu_noise`: a noise-only IMUErrors
+    (`noise_only_imu_parameters`, then `overrides` and the variant, e.g. its seed) between the
+    record and the Compensator, for Monte Carlo over noise seeds."""
     import multiprocessing
 
     from orchestration.runs import DEFAULT_SSP
@@ -132,6 +179,8 @@ def replay(record: fr.FlightRecord, calibration=None, overrides=(), ssp=None, pr
     ssp = str(ssp or DEFAULT_SSP)
     if calibration is not None and str(calibration).lower() != "none" and not Path(calibration).is_file():
         raise InputError(str(calibration), "no such calibration file")
+    variants = [tuple(v) for v in variants]
+    args = (record, variants, calibration, tuple(overrides), ssp, bool(imu_noise), bool(progress))
     if isolate and not multiprocessing.current_process().daemon:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -140,55 +189,58 @@ def replay(record: fr.FlightRecord, calibration=None, overrides=(), ssp=None, pr
 
         with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
                                  initializer=hard_exit_at_shutdown) as pool:
-            return pool.submit(_replay_here, record, calibration, tuple(overrides), ssp, bool(progress)).result()
-    return _replay_here(record, calibration, tuple(overrides), ssp, progress)
+            return pool.submit(_replay_here, *args).result()
+    return _replay_here(*args)
 
 
-def _replay_here(record, calibration, overrides, ssp, progress) -> ReplayResult:
+def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progress) -> list[ReplayResult]:
     import time
 
-    import pandas as pd
-
     from orchestration.master import CoSimulation
-    from orchestration.ssp import SspPackage, read_ssd
+    from orchestration.ssp import Parameter, SspPackage, read_ssd
 
-    wall0 = time.perf_counter()
     if not Path(ssp).exists():
         raise InputError(ssp, "no such SSP; build it with `navloop build`")
+    results = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(variants), desc="replay", unit="run", dynamic_ncols=True, disable=len(variants) < 2)
     with SspPackage(ssp) as package:
         full = read_ssd(package)
-        structure, cut = full.subsystem(REPLAYED)
-        sets = replay_parameter_sets(package, record, calibration, overrides)
+        structure, cut = full.subsystem((("IMUErrors",) if imu_noise else ()) + REPLAYED)
+        base = replay_parameter_sets(package, record, calibration)
+        if imu_noise:  # before the caller's overrides, which may set the noise parameters
+            base += [("noise-only IMU", p) for p in noise_only_imu_parameters()]
+        base += [("--set", Parameter(name, "Real", float(value))) for name, value in overrides]
         inputs = _inputs(record, cut)
         record_names = [f"StrapdownINS.{v}" for v in _INS_OUTPUTS]
-        bar = update = None
-        if progress:
-            from tqdm import tqdm
-
-            span = record.stop_time_s - record.start_time_s
-            bar = tqdm(total=span, desc="replay", unit="s", dynamic_ncols=True,
-                       bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s replayed [{elapsed}<{remaining}]")
-            last = [record.start_time_s]
-
-            def update(t):
-                if t - last[0] >= 5.0 or t >= record.stop_time_s:
-                    bar.update(t - last[0])
-                    last[0] = t
         try:
-            with CoSimulation(package, structure, sets) as sim:
-                used = {f"{c}.{n}": sim.parameter_value(c, n) for c, n in
-                        (("Compensator", "gyro_compensation"), ("Compensator", "accel_compensation"))}
-                result = sim.run(record.stop_time_s, record.step_s, record_names, record_interval_s=record.step_s,
-                                 start_time_s=record.start_time_s, progress=update, inputs=inputs)
+            for variant in variants:
+                wall0 = time.perf_counter()
+                sets = base + [("variant", Parameter(name, "Boolean" if isinstance(value, bool) else
+                                                     "Integer" if isinstance(value, int) else "Real", value))
+                               for name, value in variant]
+                with CoSimulation(package, structure, sets) as sim:
+                    used = {f"{c}.{n}": sim.parameter_value(c, n) for c, n in
+                            (("Compensator", "gyro_compensation"), ("Compensator", "accel_compensation"))}
+                    result = sim.run(record.stop_time_s, record.step_s, record_names,
+                                     record_interval_s=record.step_s, start_time_s=record.start_time_s,
+                                     inputs=inputs)
+                est = result.frame
+                if len(est) != len(record.frame):
+                    raise InputError(record.path, f"replayed {len(est)} rows of {len(record.frame)}: the step "
+                                                  f"{record.step_s!r} s does not tile the record")
+                frame = replay_frame(record, est[record_names].to_numpy())
+                results.append(ReplayResult(frame, error_summary(frame), record.step_s, est,
+                                            time.perf_counter() - wall0, used))
+                if bar is not None:
+                    bar.update(1)
         finally:
             if bar is not None:
                 bar.close()
-    est = result.frame
-    if len(est) != len(record.frame):
-        raise InputError(record.path, f"replayed {len(est)} rows of {len(record.frame)}: the step "
-                                      f"{record.step_s!r} s does not tile the record")
-    frame = replay_frame(record, est[record_names].to_numpy())
-    return ReplayResult(frame, error_summary(frame), record.step_s, est, time.perf_counter() - wall0, used)
+    return results
 
 
 def replay_frame(record: fr.FlightRecord, ins_si: np.ndarray):
