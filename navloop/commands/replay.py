@@ -76,6 +76,7 @@ def _run(args) -> int:
             wanted[name.strip()] = float(delta) if sep else None
         except ValueError:
             raise InputError("--signature", f"{item!r}: {delta!r} is not a number") from None
+    sg.signature_steps(wanted)  # bad names or steps: one line before anything runs
     progress = not args.json and sys.stderr.isatty()
     result = replay(record, args.calibration, overrides, args.ssp, progress=progress)
     out = args.out or REPO_ROOT / "results" / f"replay_{args.record.stem}"

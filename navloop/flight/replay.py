@@ -32,7 +32,7 @@ from navloop.errors import InputError
 from navloop.flight import record as fr
 from navloop.flight.recorder import SIGNALS, signal_value
 
-__all__ = ["REPLAYED", "DEFAULT_CALIBRATION", "ERROR_COLUMNS", "ReplayResult", "replay", "replay_frame",
+__all__ = ["error_model_parameter_names", "noise_only_imu_parameters", "replay_many", "REPLAYED", "DEFAULT_CALIBRATION", "ERROR_COLUMNS", "ReplayResult", "replay", "replay_frame",
            "error_summary", "ins_initial_parameters", "replay_parameter_sets"]
 
 #: the components a replay runs, in the full loop's order
@@ -119,24 +119,30 @@ def _inputs(record: fr.FlightRecord, cut) -> dict[str, np.ndarray]:
     return inputs
 
 
+def error_model_parameter_names() -> tuple[str, ...]:
+    """Every Compensator error-model estimate (the IMUErrors names, seed eq. (1), (4), §4)."""
+    from types import SimpleNamespace
+
+    from navloop_shared.sensor_parameters import AXES, TERM_NAMES, error_model_flat
+
+    zeros3 = (0.0, 0.0, 0.0)
+    shape = SimpleNamespace(
+        accel_zero_offset_m_s2=zeros3, accel_scale_factor_error=zeros3, accel_misalignment_rad=(0.0,) * 6,
+        gyro_thermal_coefficients_rad_s=tuple((0.0,) * len(TERM_NAMES) for _ in AXES),
+        gyro_magnetic_sensitivity_rad_s_per_T=(zeros3,) * 3, gyro_scale_factor_error=zeros3,
+        gyro_misalignment_rad=(0.0,) * 6)
+    return tuple(error_model_flat(shape))
+
+
 def noise_only_imu_parameters() -> list:
     """IMUErrors parameters that leave only its noise (white noise and Gauss-Markov bias
     instability at the FMU's or the caller's values): every deterministic error of seed
     eq. (1), (4) and §4 zero, no quantisation, an exact temperature reading that follows the
     ambient at once, no self-heating, no magnetometer noise.  Its outputs are then the inputs
     plus the noise, bit for bit the inputs when the noise is zero."""
-    from types import SimpleNamespace
-
     from orchestration.ssp import Parameter
-    from navloop_shared.sensor_parameters import AXES, TERM_NAMES, error_model_flat
 
-    zeros3 = (0.0, 0.0, 0.0)
-    zero_model = SimpleNamespace(
-        accel_zero_offset_m_s2=zeros3, accel_scale_factor_error=zeros3, accel_misalignment_rad=(0.0,) * 6,
-        gyro_thermal_coefficients_rad_s=tuple((0.0,) * len(TERM_NAMES) for _ in AXES),
-        gyro_magnetic_sensitivity_rad_s_per_T=(zeros3,) * 3, gyro_scale_factor_error=zeros3,
-        gyro_misalignment_rad=(0.0,) * 6)
-    values = {name: 0.0 for name in error_model_flat(zero_model)}
+    values = {name: 0.0 for name in error_model_parameter_names()}
     values.update(accel_quantum_m_s=0.0, gyro_quantum_rad=0.0, temperature_resolution_degC=0.0,
                   sensor_self_heating_K=0.0, magnetometer_noise_T=0.0, sensor_thermal_time_constant_s=1e-9)
     return [Parameter("IMUErrors.enabled", "Boolean", True),

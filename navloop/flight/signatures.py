@@ -29,9 +29,9 @@ import numpy as np
 
 from navloop.errors import InputError
 from navloop.flight import record as fr
-from navloop.flight.replay import ERROR_COLUMNS, replay_many
+from navloop.flight.replay import ERROR_COLUMNS, error_model_parameter_names, replay_many
 
-__all__ = ["PHASES", "TURN_RATE_DEG_S", "CLIMB_RATE_M_S", "DEFAULT_DELTAS", "flight_phases", "noise_envelope",
+__all__ = ["signature_steps", "PHASES", "TURN_RATE_DEG_S", "CLIMB_RATE_M_S", "DEFAULT_DELTAS", "flight_phases", "noise_envelope",
            "phase_report", "error_signatures", "default_delta", "Signature"]
 
 PHASES = ("straight", "turn", "climb")
@@ -59,6 +59,24 @@ def default_delta(name: str) -> float:
         if name.endswith(ending):
             return delta
     raise InputError(f"--signature {name}", "give the step as NAME=DELTA (no default for this kind of parameter)")
+
+
+def signature_steps(parameters) -> list[tuple[str, float]]:
+    """Check {name: delta or None} and return [(name, delta)] with the default steps filled in;
+    names are Compensator error-model parameters, with or without the "Compensator." prefix."""
+    known = error_model_parameter_names()
+    items = []
+    for name, delta in dict(parameters).items():
+        name = name.removeprefix("Compensator.")
+        if name not in known:
+            raise InputError(f"--signature {name}", "not an error-model parameter of the Compensator (e.g. "
+                                                    "accel_x_zero_offset_m_s2, accel_misalignment_xz_rad, "
+                                                    "gyro_z_K00_rad_s, gyro_y_scale_factor_error)")
+        delta = default_delta(name) if delta is None else float(delta)
+        if not (np.isfinite(delta) and delta > 0):
+            raise InputError(f"--signature {name}", f"step {delta!r} must be a positive number")
+        items.append((name, delta))
+    return items
 
 
 def flight_phases(record: fr.FlightRecord) -> np.ndarray:
@@ -151,13 +169,7 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
     default}, names without the "Compensator." prefix) on this record, through the FMUs."""
     import pandas as pd
 
-    items = []
-    for name, delta in dict(parameters).items():
-        name = name.removeprefix("Compensator.")
-        delta = default_delta(name) if delta is None else float(delta)
-        if not (np.isfinite(delta) and delta > 0):
-            raise InputError(f"--signature {name}", f"step {delta!r} must be a positive number")
-        items.append((name, delta))
+    items = signature_steps(parameters)
     if not items:
         return {}
     # the estimate each perturbation starts from: the calibration's (or 0 with none, which then

@@ -133,3 +133,24 @@ def test_gnss_reference_record(built_ssp, tmp_path):
     # whose sample std over 259 fixes is 3 m +- 0.13 m (1 sigma): bounds at 3.5 sigma
     assert 2.55 < np.std(noise) < 3.45
     assert res.summary["error_roll_deg"]["samples"] == 1
+
+
+def test_replay_cli_phases_envelope_and_signatures(m4_record, built_ssp, tmp_path):
+    path, _ = m4_record
+    proc = navloop("replay", path, "--out", tmp_path, "--ssp", built_ssp, "--phases", "--noise-seeds", 3,
+                   "--signature", "gyro_z_K00_rad_s", "--signature", "accel_x_scale_factor_error=2e-4", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    # maneuver 4: straight, the 180 deg turn, straight (and the turn-in at the start)
+    assert {p["phase"] for p in out["phases"]} == {"straight", "turn"}
+    assert sum(p["duration_s"] for p in out["phases"] if p["phase"] == "turn") > 30.0
+    assert out["noise_seeds"] == 3 and out["final_sigma_horizontal_m"] > 0.0
+    assert set(out["signatures"]) == {"gyro_z_K00_rad_s", "accel_x_scale_factor_error"}
+    assert out["signatures"]["accel_x_scale_factor_error"]["delta"] == 2e-4
+    import pandas as pd
+
+    sig = pd.read_csv(tmp_path / "signatures.csv")
+    assert "gyro_z_K00_rad_s:error_north_m" in sig and len(sig) == 2591
+    replayed = pd.read_csv(tmp_path / "replay.csv")
+    assert {"phase", "sigma_horizontal_m", "sigma_error_north_m"} <= set(replayed.columns)
+    assert (tmp_path / "signatures.png").is_file()
