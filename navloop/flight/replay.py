@@ -32,7 +32,8 @@ from navloop.errors import InputError
 from navloop.flight import record as fr
 from navloop.flight.recorder import SIGNALS, signal_value
 
-__all__ = ["error_model_parameter_names", "noise_only_imu_parameters", "replay_many", "REPLAYED", "DEFAULT_CALIBRATION", "ERROR_COLUMNS", "ReplayResult", "replay", "replay_frame",
+__all__ = ["error_model_parameter_names", "noise_only_imu_parameters", "replay_many", "REPLAYED", "DEFAULT_CALIBRATION",
+           "ERROR_COLUMNS", "ReplayResult", "replay", "replay_frame",
            "error_summary", "ins_initial_parameters", "replay_parameter_sets"]
 
 #: the components a replay runs, in the full loop's order

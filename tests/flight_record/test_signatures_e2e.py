@@ -109,3 +109,15 @@ def test_noise_envelope_tells_noise_from_a_missing_effect(built_ssp):
             assert max(fractions) == 0.0, fractions
         else:
             assert min(fractions) > 0.9, fractions
+
+
+def test_noise_only_imu_with_zero_noise_changes_nothing(built_ssp):
+    """The envelope's noise-only IMUErrors adds exactly its noise: with the noise set to zero the
+    replay through IMUErrors -> Compensator -> StrapdownINS equals the plain replay bit for bit
+    (on the maneuver-like pyins record, with the default calibration applied)."""
+    trajectory, imu = pyins_motion(duration_s=60.0)
+    rec = record_from_frame(to_record(trajectory, imu))
+    zero = tuple((name, 0.0) for name, _ in NOISE_SET if not name.endswith("correlation_time_s"))
+    plain = replay_many(rec, [()], None, ssp=built_ssp)[0].estimate.to_numpy()
+    through = replay_many(rec, [()], None, zero, ssp=built_ssp, imu_noise=True)[0].estimate.to_numpy()
+    assert np.array_equal(plain, through)
