@@ -8,8 +8,19 @@ and then post-processes what pythonfmu wrote, fixing what it cannot do itself
 (fmi-ssp-pitfalls.md):
 
 * `unit`, `min` and `max` attributes and `UnitDefinitions` from the VARIABLES table;
-* `ModelStructure/InitialUnknowns` listing every output (fmpy validate expects it);
-* `needsExecutionTool="false"`;
+* `ModelStructure`: `dependencies=""` on every output (no direct feedthrough: the adapters
+  compute outputs only in doStep) and an `InitialUnknowns` entry per output whose
+  `dependencies` list every parameter (conservatively) and exactly the inputs the adapter's
+  exitInitializationMode reads for it (`INITIAL_DEPENDENCIES` of the adapter);
+* start values written exactly (repr, 17 digits; pythonfmu writes 16) from the same
+  `start_values` the FMU uses at run time: the core's defaults overlaid with the SSP's
+  component-level set `ssp/components/<Name>.ssv`, bundled as `resources/navloop_defaults.ssv`
+  (one source of truth for "the documented defaults");
+* `DefaultExperiment` from `ssp/SystemStructure.ssd` (start, stop, OSP step size);
+* `needsExecutionTool="false"` (docs/fmi-runtime.md says why);
+* `resources/requirements.txt`: exact pins of the packages the FMU imports at run time
+  (found by running the adapter in a fresh interpreter), and a runtime section in
+  `documentation/index.html` (Python version, packages, the incantation for C hosts);
 * a deterministic GUID (a hash of the FMU's content) and no generation time stamp, and
   zip entries in a fixed order with fixed dates: the same sources give the same bytes;
 * `documentation/index.html` from the README.
@@ -109,13 +120,30 @@ def _unit_definitions(used: set[str]) -> ET.Element:
     return defs
 
 
-def patch_model_description(xml_bytes: bytes, variables, content_digest: str) -> bytes:
-    """Units, InitialUnknowns, options and a deterministic GUID (see module docstring)."""
+def _start_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def patch_model_description(xml_bytes: bytes, variables, content_digest: str, starts: dict | None = None,
+                            initial_dependencies: dict | None = None,
+                            default_experiment: dict | None = None) -> bytes:
+    """Units, starts, ModelStructure dependencies, DefaultExperiment, options and a
+    deterministic GUID (see module docstring)."""
     root = ET.fromstring(xml_bytes)
     by_name = {v.name: v for v in variables}
     used: set[str] = set()
-    for sv in root.iter("ScalarVariable"):
+    index_of: dict[str, int] = {}
+    for i, sv in enumerate(root.iter("ScalarVariable"), start=1):
+        index_of[sv.get("name")] = i
         var = by_name.get(sv.get("name"))
+        if var is not None and starts and var.causality == "parameter" and var.name in starts:
+            typed = next(iter(sv))
+            if typed.get("start") is not None:
+                typed.set("start", _start_text(starts[var.name]))
         real = sv.find("Real")
         if var is None or real is None:
             continue
@@ -132,43 +160,158 @@ def patch_model_description(xml_bytes: bytes, variables, content_digest: str) ->
     for cs in root.iter("CoSimulation"):
         cs.set("needsExecutionTool", "false")
         cs.set("canHandleVariableCommunicationStepSize", "true")
+    if default_experiment:
+        for old in root.findall("DefaultExperiment"):
+            root.remove(old)
+        tags = [child.tag for child in root]
+        exp = ET.Element("DefaultExperiment", {k: repr(float(v)) for k, v in default_experiment.items()})
+        root.insert(tags.index("ModelVariables"), exp)  # FMI 2.0 order: ..., DefaultExperiment, ModelVariables
     structure = root.find("ModelStructure")
     for old in structure.findall("InitialUnknowns"):
         structure.remove(old)
     outputs = structure.find("Outputs")
+    parameters = sorted(index_of[v.name] for v in variables if v.causality == "parameter" and v.name in index_of)
+    inputs = {v.name for v in variables if v.causality == "input"}
     if outputs is not None and len(outputs):
+        names = {i: n for n, i in index_of.items()}
         initial = ET.SubElement(structure, "InitialUnknowns")
         for unknown in outputs:
-            ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+            unknown.set("dependencies", "")  # co-simulation outputs change only in doStep
+            read = (initial_dependencies or {}).get(names[int(unknown.get("index"))], ())
+            unknown_inputs = [index_of[n] for n in read]
+            if any(n not in inputs for n in read):
+                raise ValueError(f"INITIAL_DEPENDENCIES: {read} must name inputs of the FMU")
+            deps = sorted(set(parameters) | set(unknown_inputs))
+            ET.SubElement(initial, "Unknown", index=unknown.get("index"), dependencies=" ".join(map(str, deps)))
     root.attrib.pop("generationDateAndTime", None)
     root.set("guid", "{%s}" % uuid.uuid5(uuid.NAMESPACE_URL, "navloop:" + content_digest))
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
 
-def _readme_html(name: str, readme: Path) -> bytes:
+def _readme_html(name: str, readme: Path, extra_html: str = "") -> bytes:
     text = readme.read_text(encoding="utf-8") if readme.exists() else f"{name}: no README"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title></head>"
-            f"<body><pre>{html.escape(text)}</pre></body></html>").encode()
+            f"<body>{extra_html}<pre>{html.escape(text)}</pre></body></html>").encode()
+
+
+def component_defaults_file(name: str, ssp_dir: Path = REPO_ROOT / "ssp") -> Path | None:
+    """The SSP's component-level parameter set of FMU `name`: its documented defaults."""
+    path = ssp_dir / "components" / f"{name}.ssv"
+    return path if path.is_file() else None
+
+
+def default_experiment(ssp_dir: Path = REPO_ROOT / "ssp") -> dict[str, float]:
+    """startTime, stopTime and stepSize of the SSD's DefaultExperiment (and OSP step annotation)."""
+    from orchestration.ssp import SspPackage, read_ssd
+
+    with SspPackage(ssp_dir) as package:
+        s = read_ssd(package)
+    out = {"startTime": s.start_time_s}
+    if s.stop_time_s is not None:
+        out["stopTime"] = s.stop_time_s
+    if s.step_size_s is not None:
+        out["stepSize"] = s.step_size_s
+    return out
+
+
+_PROBE = r"""
+import sys
+before = set(sys.modules)  # what site imported at start-up (e.g. setuptools' .pth hook) is not the FMU's
+import importlib.util, inspect, json
+from importlib import metadata
+folder, adapter, resources = sys.argv[1:4]
+sys.path[:0] = [folder]
+spec = importlib.util.spec_from_file_location("adapter", adapter)
+module = importlib.util.module_from_spec(spec); spec.loader.exec_module(module)
+from pythonfmu import Fmi2Slave
+cls = [c for _, c in inspect.getmembers(module, inspect.isclass) if issubclass(c, Fmi2Slave) and c is not Fmi2Slave][0]
+slave = cls(instance_name="probe", resources=resources)
+slave.enter_initialization_mode(); slave.exit_initialization_mode()
+for k in range(3):
+    slave.do_step(0.1 * k, 0.1)
+top = {m.split(".")[0] for m in set(sys.modules) - before} - set(sys.stdlib_module_names)
+dists = metadata.packages_distributions()
+names = sorted({d for m in top for d in dists.get(m, ())} - {"navloop"})
+print(json.dumps({n: metadata.version(n) for n in names}))
+"""
+
+
+def runtime_requirements(src: FmuSource, resources: Path) -> dict[str, str]:
+    """{distribution: version} of every installed package the FMU's Python code imports when
+    it is instantiated, initialised and stepped (in a fresh interpreter, so nothing the
+    build itself imported counts).  `make` installs requirements.lock, so these are its pins."""
+    import json
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _PROBE, str(resources), str(resources / src.adapter.name),
+                          str(resources)],
+                         capture_output=True, text=True, check=False, cwd=resources)
+    if out.returncode != 0:
+        raise RuntimeError(f"{src.adapter}: runtime probe failed: {out.stderr.strip().splitlines()[-1:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _runtime_html(name: str, requirements: dict[str, str]) -> str:
+    pins = "".join(f"<li><code>{html.escape(k)}=={html.escape(v)}</code></li>" for k, v in requirements.items())
+    py = "%d.%d" % sys.version_info[:2]
+    libpython = ("import sysconfig, os; print(os.path.join(sysconfig.get_config_var('LIBDIR'), "
+                 "sysconfig.get_config_var('LDLIBRARY')))")
+    purelib = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    commands = "\n".join([f"pip install -r requirements.txt   # into a Python {py} environment",
+                          f'export LD_PRELOAD=$(python{py} -c "{libpython}")',
+                          f'export PYTHONPATH=$(python{py} -c "{purelib}")',
+                          f"your-host {name}.fmu"])
+    return (f"<h2>Runtime</h2><p>{html.escape(name)} is a pythonfmu FMU: its binary embeds CPython {py} "
+            f"(it links <code>libpython{py}.so</code>) and runs the Python sources under "
+            f"<code>resources/</code>. The interpreter needs these packages (also in "
+            f"<code>resources/requirements.txt</code>):</p><ul>{pins}</ul>"
+            f"<p>Python hosts (fmpy, libcosimpy, ecospy) running in a Python {py} environment with these "
+            f"packages need nothing else. A C or C++ host (fmusim, the ecos CLI, your own) must make the "
+            f"interpreter and the packages visible:</p><pre>{html.escape(commands)}</pre>"
+            f"<p><code>needsExecutionTool</code> is <code>false</code>: the model is inside the FMU and the "
+            f"interpreter is a shared-library dependency, not a tool the FMU couples to (FMI 2.0 means "
+            f"<code>true</code> for FMUs that only hold the communication to an external tool).</p>")
 
 
 def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     """Build `out_dir/<Name>.fmu` from `src` and return its path."""
     from pythonfmu.builder import FmuBuilder
 
+    from navloop_shared.fmi import DEFAULTS_FILE, start_values
+
     out_dir.mkdir(parents=True, exist_ok=True)
     shared = REPO_ROOT / "navloop_shared"
+    adapter = load_adapter(src.adapter)
     with tempfile.TemporaryDirectory(prefix="navloop_build_") as tmp:
         tmp = Path(tmp)
         # copies without __pycache__, so the bundle holds sources only
         shared_copy = tmp / "navloop_shared"
         shutil.copytree(shared, shared_copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        raw = FmuBuilder.build_FMU(src.adapter, dest=tmp / "raw", project_files=[*src.cores, shared_copy],
+        extra = []
+        defaults = component_defaults_file(src.name)
+        bundled = tmp / "defaults"
+        bundled.mkdir()
+        if defaults is not None:
+            shutil.copyfile(defaults, bundled / DEFAULTS_FILE)
+            extra.append(bundled / DEFAULTS_FILE)
+        raw = FmuBuilder.build_FMU(src.adapter, dest=tmp / "raw", project_files=[*src.cores, shared_copy, *extra],
                                    needsExecutionTool=False)
         with zipfile.ZipFile(raw) as zin:
             entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
+        starts = start_values(adapter.core.flat_defaults(), str(bundled))
+        probe_dir = tmp / "probe"
+        probe_dir.mkdir()
+        for name, data in entries.items():
+            if name.startswith("resources/"):
+                target = probe_dir / name[len("resources/"):]
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(data)
+        requirements = runtime_requirements(src, probe_dir)
+    entries["resources/requirements.txt"] = "".join(f"{k}=={v}\n" for k, v in requirements.items()).encode()
     md = entries.pop("modelDescription.xml")
-    entries["documentation/index.html"] = _readme_html(src.name, src.folder / "README.md")
+    entries["documentation/index.html"] = _readme_html(src.name, src.folder / "README.md",
+                                                       _runtime_html(src.name, requirements))
     digest = hashlib.sha256()
     for name in sorted(entries):
         digest.update(name.encode() + b"\0" + entries[name])
@@ -177,7 +320,11 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     md_root.attrib.pop("guid", None)
     md_root.attrib.pop("generationDateAndTime", None)
     digest.update(ET.tostring(md_root))
-    entries["modelDescription.xml"] = patch_model_description(md, src.variables(), digest.hexdigest())
+    experiment = default_experiment()
+    digest.update(repr((sorted(starts.items()), sorted(experiment.items()))).encode())
+    entries["modelDescription.xml"] = patch_model_description(
+        md, src.variables(), digest.hexdigest(), starts=starts,
+        initial_dependencies=getattr(adapter, "INITIAL_DEPENDENCIES", {}), default_experiment=experiment)
     target = out_dir / f"{src.name}.fmu"
     write_deterministic_zip(target, entries)
     return target

@@ -43,6 +43,7 @@ def default_estimates() -> dict[str, float]:
 
 
 def _regenerate() -> None:
+    from orchestration.export import COMPONENT_SET_NAME  # one name for all five (ecos applies sets by name)
     from orchestration.ssp import write_ssv
 
     for mode, switches in MODE_SWITCHES.items():
@@ -58,8 +59,7 @@ def _regenerate() -> None:
         comp, var = key.split(".", 1)
         by_component.setdefault(comp, {})[var] = value
     for comp, values in by_component.items():
-        write_ssv(REPO_ROOT / "ssp" / "components" / f"{comp}.ssv", values,
-                  name=f"{comp} defaults: maneuver 1, mode both")
+        write_ssv(REPO_ROOT / "ssp" / "components" / f"{comp}.ssv", values, name=COMPONENT_SET_NAME)
 
 
 if __name__ == "__main__":

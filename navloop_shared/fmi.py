@@ -57,3 +57,33 @@ def set_defaults(slave, variables: list[Var], defaults: dict[str, object]) -> No
 
 def parameter_values(slave, variables: list[Var]) -> dict[str, object]:
     return {v.name: getattr(slave, v.name) for v in variables if v.causality == "parameter"}
+
+
+#: the component-level parameter set of the SSP (`ssp/components/<Name>.ssv`) that
+#: `navloop build` bundles into each FMU's resources/ under this name
+DEFAULTS_FILE = "navloop_defaults.ssv"
+
+
+def start_values(core_defaults: dict[str, object], resources: str | None) -> dict[str, object]:
+    """The FMU's start values: its core's defaults, overlaid with the bundled component-level
+    set (`DEFAULTS_FILE` in `resources`), so that the FMU alone, and the SSP in a host that
+    ignores parameter bindings, fly the documented default case (maneuver 1, mode both).
+
+    The file is the one `navloop build` copied from the SSP sources into this FMU, not user
+    input, so the standard library's parser is enough here (no defusedxml inside an FMU)."""
+    import os
+    from xml.etree import ElementTree as ET
+
+    out = dict(core_defaults)
+    path = os.path.join(resources, DEFAULTS_FILE) if resources else None
+    if not path or not os.path.isfile(path):
+        return out
+    ns = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+    convert = {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}
+    for p in ET.parse(path).getroot().iter(ns + "Parameter"):
+        for kind, conv in convert.items():
+            v = p.find(ns + kind)
+            if v is not None:
+                out[p.get("name")] = conv(v.get("value"))
+                break
+    return out

@@ -19,6 +19,9 @@ from navloop.errors import InputError
 from orchestration.runs import RunSpec, _value, parameter_sets, validate_spec
 from orchestration.ssp import SspPackage, read_ssd, write_ssv
 
+#: every component-level set gets this one name (ecos applies sets by name: `--parameterSet NavLoop`)
+COMPONENT_SET_NAME = "NavLoop"
+
 
 def merged_component_parameters(package: SspPackage, structure, spec: RunSpec) -> tuple[dict[str, dict], float]:
     """{component: {variable: value}} as the master would bind them, and the run's duration."""
@@ -58,7 +61,7 @@ def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
                     raise InputError(f"{package.path}: {structure.file.name}: Component {comp.name!r}",
                                      "needs a component-level ParameterBinding file under resources/ "
                                      "to carry its defaults")
-                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=f"{comp.name}: {spec.key}")
+                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=COMPONENT_SET_NAME)
                 entries[source] = path.read_bytes()
                 written[comp.name] = {"source": source, "parameters": len(merged[comp.name])}
     write_deterministic_zip(target, entries)

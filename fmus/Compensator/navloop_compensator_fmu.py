@@ -2,7 +2,7 @@
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
+from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
 from navloop_shared.sensor_parameters import error_model_doc
 import navloop_compensator as core
 
@@ -62,7 +62,7 @@ class Compensator(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, core.flat_defaults())
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
         register(self, VARIABLES)
         self.model = None
         self._restarts_logged = 0

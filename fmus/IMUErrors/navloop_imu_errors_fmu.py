@@ -1,7 +1,7 @@
 """pythonfmu adapter of the IMUErrors FMU: declares the interface and calls `navloop_imu_errors`."""
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
+from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
 from navloop_shared.sensor_parameters import error_model_doc
 import navloop_imu_errors as core
 
@@ -57,6 +57,14 @@ VARIABLES = [_parameter_var(n, d) for n, d in core.flat_defaults().items()] + [
       for a in "xyz"],
 ]
 
+#: outputs whose initial value (after exitInitializationMode) is computed from inputs, and
+#: those inputs: the temperature reading starts in thermal equilibrium with the bay air, each
+#: magnetometer reading from the field along its own axis (`exit_initialization_mode` below).
+#: The increments start at zero; during stepping no output depends directly on an input.
+#: `navloop build` writes this into ModelStructure/InitialUnknowns.
+INITIAL_DEPENDENCIES = {"sensor_temperature_meas_degC": ("ambient_temperature_degC",),
+                        **{f"mag_{a}_meas_T": (f"mag_{a}_T",) for a in "xyz"}}
+
 
 class IMUErrors(Fmi2Slave):
     author = "NavLoop"
@@ -64,7 +72,7 @@ class IMUErrors(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, core.flat_defaults())
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
         register(self, VARIABLES)
         self.model = None
 

@@ -1,7 +1,7 @@
 """pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_guidance`."""
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
+from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
 import navloop_guidance as core
 
 _BC_DOC = {
@@ -63,7 +63,7 @@ class PursuitGuidance(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, core.flat_defaults())
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
         register(self, VARIABLES)
         self.law = None
 
