@@ -23,6 +23,8 @@ COMMANDS = [
     "calibrate",
     "export",
     "swap",
+    "simulate",
+    "describe",
 ]
 
 

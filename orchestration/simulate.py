@@ -1,0 +1,45 @@
+"""Any SSP through NavLoop's master: no maneuvers, no modes, no system-level sets.
+
+`simulate` reads one system variant of an SSP (archive or directory) with the hardened
+reader, applies its component-level parameter bindings (nothing else: what the SSD binds is
+what runs) and steps it with `orchestration.master.CoSimulation` at a fixed step.  The stop
+time and the step default to the SSD's DefaultExperiment and its OSP FixedStepAlgorithm
+annotation.  It records every Real output of every component, at every step.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from navloop.errors import InputError
+from orchestration.master import CoSimulation, Result
+from orchestration.ssp import SspPackage, read_ssd
+
+
+def real_outputs(sim: CoSimulation) -> list[str]:
+    """"Component.variable" of every Real output, in component then model-description order."""
+    return [f"{u.name}.{v.name}" for u in sim.units for v in u.variables.values()
+            if v.causality == "output" and v.type == "Real"]
+
+
+def simulate(ssp: Path | str, stop_time_s: float | None = None, step_s: float | None = None,
+             algorithm: str = "gauss-seidel", variant: str | None = None, progress=None) -> tuple[Result, dict]:
+    """Run `ssp` and return (the master's Result, a summary of what ran)."""
+    with SspPackage(ssp) as package:
+        structure = read_ssd(package, variant)
+        where = f"{package.path}: {structure.file.name}"
+        stop = structure.stop_time_s if stop_time_s is None else stop_time_s
+        step = structure.step_size_s if step_s is None else step_s
+        if stop is None:
+            raise InputError(where, "has no DefaultExperiment stopTime: give --stop")
+        if step is None:
+            raise InputError(where, "has no OSP FixedStepAlgorithm baseStepSize: give --step")
+        with CoSimulation(package, structure, None, algorithm=algorithm) as sim:
+            record = real_outputs(sim)
+            result = sim.run(stop, step, record, start_time_s=structure.start_time_s, progress=progress)
+        summary = {"ssp": str(package.path), "system": structure.name, "ssd": structure.file.name,
+                   "components": [c.name for c in structure.components],
+                   "connections": len(structure.connections),
+                   "bound_parameters": sum(len(c.parameters) for c in structure.components),
+                   "algorithm": algorithm, "start_time_s": structure.start_time_s, "stop_time_s": stop,
+                   "step_s": step, "steps": result.steps}
+    return result, summary
