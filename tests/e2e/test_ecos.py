@@ -22,10 +22,14 @@ def ours_jacobi(built_ssp):
 
 @pytest.mark.parametrize("parameter_set", ["NavLoop", None], ids=["sets-applied", "start-values-only"])
 def test_ecos_runs_the_ssp_and_agrees_with_the_jacobi_master(built_ssp, ours_jacobi, parameter_set):
-    pytest.importorskip("ecospy")
+    import importlib.util
+
+    if importlib.util.find_spec("ecospy") is None:  # importing it needs libtbb loaded first (ecos_final)
+        pytest.skip("ecospy is not installed")
     theirs = in_fresh_process(ecos_final, str(built_ssp), ours_jacobi.duration_s, 0.1, parameter_set)
     horizontal_m, vertical_m = distance_to_ours(theirs, ours_jacobi)
     print(f"ecos ({parameter_set}) - ours (Jacobi): horizontal {horizontal_m:.4g} m, vertical {vertical_m:.4g} m")
-    # measured 0.37 m / 0.0027 m, the same as libcosim (IMUErrors starts from its un-initialised
-    # ambient input in both third-party hosts, from the bay air in ours); Jacobi vs Gauss-Seidel is 47 m
-    assert horizontal_m < 1.0 and vertical_m < 0.1
+    # measured 0.370 m / 1.0e-4 m, with and without the sets (libcosim: 0.371 m / 9.8e-5 m): in
+    # both third-party hosts IMUErrors starts from its un-initialised ambient input, in ours from
+    # the bay air handed over during initialisation; Jacobi vs Gauss-Seidel is 47 m
+    assert horizontal_m < 1.0 and vertical_m < 3e-4

@@ -49,9 +49,10 @@ def test_libcosim_runs_the_ssp_and_agrees_with_the_jacobi_master(built_ssp):
     ours, _ = run(RunSpec(1, mode="both", algorithm="jacobi"), built_ssp, keep_frame=False)
     assert ours.status == "ok"
     horizontal_m, vertical_m = libcosim_minus_ours(built_ssp, ours)
-    # measured 0.37 m after 600 s (libcosim's IMUErrors starts from its un-initialised input,
+    print(f"libcosim - ours (Jacobi): horizontal {horizontal_m:.4g} m, vertical {vertical_m:.4g} m")
+    # measured 0.371 m, 9.8e-5 m after 600 s (libcosim's IMUErrors starts from its un-initialised input,
     # ours from the bay air handed over during initialisation); Jacobi vs Gauss-Seidel is 47 m
-    assert horizontal_m < 2.0 and vertical_m < 0.1
+    assert horizontal_m < 1.0 and vertical_m < 3e-4
 
 
 def test_exported_run_is_what_libcosim_runs(built_ssp, tmp_path):

@@ -29,10 +29,11 @@ def load_tbb() -> None:
     """ecospy's library links libtbb.so.12, which `pip install tbb` puts in the environment's
     lib/ (not on the loader's path): load it first, globally, so the soname resolves."""
     import ctypes
-    import sys
-    from pathlib import Path
+    from importlib import metadata
 
-    ctypes.CDLL(str(Path(sys.prefix) / "lib" / "libtbb.so.12"), mode=ctypes.RTLD_GLOBAL)
+    files = [f for f in metadata.distribution("tbb").files or () if f.name == "libtbb.so.12"]
+    assert files, "the tbb package ships no libtbb.so.12"
+    ctypes.CDLL(str(files[0].locate()), mode=ctypes.RTLD_GLOBAL)
 
 
 def ecos_final(ssp: str, stop_time_s: float, step_s: float, parameter_set: str | None) -> list[float]:
