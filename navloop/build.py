@@ -17,7 +17,8 @@ and then post-processes what pythonfmu wrote, fixing what it cannot do itself
   component-level set `ssp/components/<Name>.ssv`, bundled as `resources/navloop_defaults.ssv`
   (one source of truth for "the documented defaults");
 * `DefaultExperiment` from `ssp/SystemStructure.ssd` (start, stop, OSP step size);
-* `needsExecutionTool="false"` (docs/fmi-runtime.md says why);
+* `needsExecutionTool="false"` (docs/fmi-runtime.md says why; parameters stay `fixed`: the
+  adapters read them once, in exit_initialization_mode);
 * `resources/requirements.txt`: exact pins of the packages the FMU imports at run time
   (found by running the adapter in a fresh interpreter), and a runtime section in
   `documentation/index.html` (Python version, packages, the incantation for C hosts);

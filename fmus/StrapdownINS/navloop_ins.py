@@ -30,10 +30,12 @@ first step there is no previous interval: coning and sculling are zero and the
 mid-interval values are those at t_0.
 
 Accuracy (README, "Accuracy"): with the Aircraft's ideal increments at 0.1 s the position
-error stays below 1 m over every maneuver of seed Table 3.  The residual scales with dt^2:
-the Aircraft's body rates jump at every communication point (held commands through
-first-order actuator lags), a step-synchronous motion that the previous-interval terms,
-built for rates varying linearly across intervals, cannot see.
+error stays below 0.07 m over every maneuver of seed Table 3.  The residual is the
+algorithm's truncation error: the Aircraft's body rates are continuous (held commands
+through second-order angle-of-attack and bank responses) but their slopes jump at every
+communication point, a step-synchronous motion that the previous-interval terms, built
+for rates varying linearly across intervals, see only approximately; halving the step cuts
+it four- to sevenfold.
 
 Gravity, Earth rate and transport rate are `navloop_shared.earth`'s, the very functions
 of the Aircraft truth model (normal gravity along the local down), so that an INS fed

@@ -10,7 +10,7 @@ from navloop import REPO_ROOT
 def register(sub) -> None:
     p = sub.add_parser("build", help="build the FMUs (build/fmus/<Name>.fmu) and pack build/NavLoop.ssp",
                        description="Build every FMU under fmus/ with pythonfmu (FMI 2.0 Co-Simulation), patch "
-                                   "its modelDescription.xml (units, InitialUnknowns, deterministic GUID) and pack "
+                                   "its modelDescription.xml (units, ranges, dependencies, exact start values, DefaultExperiment, runtime requirements, deterministic GUID) and pack "
                                    "the SSP archive from ssp/ with the FMUs under resources/.")
     p.add_argument("--out", type=Path, default=REPO_ROOT / "build", help="output folder (default: build/)")
     p.add_argument("--json", action="store_true", help="print the built paths as JSON")

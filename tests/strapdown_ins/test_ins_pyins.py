@@ -7,15 +7,16 @@ sequence as ours); `generate_imu(..., sensor_type='increment')` returns incremen
 (t_{k-1}, t_k] with the first row duplicated; `compute_increments_from_imu` applies the
 same previous-interval coning/sculling as our INS (zero at the first step thanks to the
 duplicate); its normal gravity keeps only the first-order height term
-g0 (1 - 2h/a), ~2.4e-5 m/s^2 below ours (second-order, TR8350.2 eq. 4-3) at 8 km, and its
+g0 (1 - 2h/a), 2.4e-5 m/s^2 above ours (second-order, TR8350.2 eq. 4-3) at 8 km and 50 deg N, and its
 vertical channel is undamped.
 
 Maneuver 4 (180-degree turn, 259 s) is flown at 0.1 s steps.  Tolerances and why:
 * generate_imu vs the Aircraft, per step: gyro 2e-6 rad, accel 1e-3 m/s (measured 7e-7,
   4e-4 at most; rms 2.5e-8 rad, 1.5e-5 m/s).  pyins rebuilds rates from a cubic rotation
-  spline and a Hermite spline through 10 Hz samples; the Aircraft's pitch rate jumps at
-  every step (commands held through actuator lags), which no cubic through the samples
-  reproduces, so the largest per-step differences sit on the pitch axis and cancel over
+  spline and a Hermite spline through 10 Hz samples; the slope of the Aircraft's pitch rate
+  jumps at every step (commands held through the second-order angle-of-attack response: the
+  rate is continuous, its derivative is not), which no cubic spline (continuous second
+  derivative) through the samples reproduces, so the largest per-step differences sit on the pitch axis and cancel over
   neighbouring steps.  Accumulated over the flight, after removing the known gravity-model
   difference: gyro 1e-5 rad, accel 1e-2 m/s (measured 4.7e-6, 3.1e-3).
 * our INS on pyins' increments vs the Aircraft truth: 0.1 m (measured 0.016 m): on
