@@ -103,11 +103,11 @@ def test_runtime_is_declared_with_the_lock_file_pins(built_fmus, name):
     assert "Python 3.11" in doc and "LD_PRELOAD" in doc and "PYTHONPATH" in doc and "needsExecutionTool" in doc
 
 
-def test_runtime_requirements_follow_the_imports():
+def test_runtime_requirements_follow_the_imports(built_fmus):
     """The physics that needs IGRF (Aircraft) pulls in ppigrf; the INS needs nothing but pythonfmu."""
     reqs = {}
     for name in ("Aircraft", "StrapdownINS"):
-        with zipfile.ZipFile(REPO_ROOT / "build" / "fmus" / f"{name}.fmu") as z:
+        with zipfile.ZipFile(built_fmus[name]) as z:
             reqs[name] = {line.split("==")[0] for line in z.read("resources/requirements.txt").decode().split()}
     assert {"ppigrf", "numpy", "ambiance"} <= reqs["Aircraft"]
     assert reqs["StrapdownINS"] == {"pythonfmu"}
