@@ -141,7 +141,7 @@ def patch_model_description(xml_bytes: bytes, variables, content_digest: str, st
     for i, sv in enumerate(root.iter("ScalarVariable"), start=1):
         index_of[sv.get("name")] = i
         var = by_name.get(sv.get("name"))
-        if var is not None and starts and var.causality == "parameter" and var.name in starts:
+        if var is not None and starts and var.causality in ("parameter", "input") and var.name in starts:
             typed = next(iter(sv))
             if typed.get("start") is not None:
                 typed.set("start", _start_text(starts[var.name]))
@@ -300,7 +300,7 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
                                    needsExecutionTool=False)
         with zipfile.ZipFile(raw) as zin:
             entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
-        starts = start_values(adapter.core.flat_defaults(), str(bundled))
+        starts = start_values(adapter.core.flat_defaults(), str(bundled), getattr(adapter, "INPUT_STARTS", None))
         probe_dir = tmp / "probe"
         probe_dir.mkdir()
         for name, data in entries.items():

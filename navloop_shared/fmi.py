@@ -64,10 +64,14 @@ def parameter_values(slave, variables: list[Var]) -> dict[str, object]:
 DEFAULTS_FILE = "navloop_defaults.ssv"
 
 
-def start_values(core_defaults: dict[str, object], resources: str | None) -> dict[str, object]:
+def start_values(core_defaults: dict[str, object], resources: str | None,
+                 input_starts: dict[str, str] | None = None) -> dict[str, object]:
     """The FMU's start values: its core's defaults, overlaid with the bundled component-level
     set (`DEFAULTS_FILE` in `resources`), so that the FMU alone, and the SSP in a host that
     ignores parameter bindings, fly the documented default case (maneuver 1, mode both).
+
+    `input_starts` {input: parameter} starts an input at a parameter's value (the Aircraft's
+    commands at the trimmed actuator state: alone, with no inputs set, it flies steadily).
 
     The file is the one `navloop build` copied from the SSP sources into this FMU, not user
     input, so the standard library's parser is enough here (no defusedxml inside an FMU)."""
@@ -77,7 +81,7 @@ def start_values(core_defaults: dict[str, object], resources: str | None) -> dic
     out = dict(core_defaults)
     path = os.path.join(resources, DEFAULTS_FILE) if resources else None
     if not path or not os.path.isfile(path):
-        return out
+        return _with_input_starts(out, input_starts)
     ns = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
     convert = {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}
     for p in ET.parse(path).getroot().iter(ns + "Parameter"):
@@ -86,4 +90,10 @@ def start_values(core_defaults: dict[str, object], resources: str | None) -> dic
             if v is not None:
                 out[p.get("name")] = conv(v.get("value"))
                 break
-    return out
+    return _with_input_starts(out, input_starts)
+
+
+def _with_input_starts(values: dict[str, object], input_starts: dict[str, str] | None) -> dict[str, object]:
+    for name, parameter in (input_starts or {}).items():
+        values[name] = values[parameter]
+    return values

@@ -82,6 +82,10 @@ VARIABLES = [Var(name, "parameter", *_PARAMETER_DOC[name], min=_RANGES.get(name,
     Var("mag_z_T", "output", "T", "IGRF magnetic field in body axes, z", "11"),
 ]
 
+#: the commands start at the initial (trimmed) actuator state: the FMU alone, with no input
+#: ever set, flies the steady initial path of the default maneuver
+INPUT_STARTS = {"thrust_cmd_N": "thrust0_N", "alpha_cmd_rad": "alpha0_rad", "bank_cmd_rad": "bank0_rad"}
+
 
 class Aircraft(Fmi2Slave):
     author = "NavLoop"
@@ -89,7 +93,7 @@ class Aircraft(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources, INPUT_STARTS))
         register(self, VARIABLES)
         self.model = None
 

@@ -1,4 +1,6 @@
 """pythonfmu adapter of the Compensator FMU: declares the interface and calls `navloop_compensator`."""
+from dataclasses import replace
+
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
@@ -25,9 +27,15 @@ def _parameter_doc(name: str) -> tuple[str, str, str]:
     raise KeyError(name)
 
 
+#: parameters the adapter re-reads at every step (`do_step`): switching compensation on or off
+#: mid-flight is meaningful (a compensator failing or engaging); the estimates are not re-read
+TUNABLE = ("gyro_compensation", "accel_compensation")
+
+
 def _parameter_var(name: str, default) -> Var:
     unit, meaning, eq = _parameter_doc(name)
-    return Var(name, "parameter", unit, meaning, eq, type="Boolean" if isinstance(default, bool) else "Real")
+    return Var(name, "parameter", unit, meaning, eq, type="Boolean" if isinstance(default, bool) else "Real",
+               variability="tunable" if name in TUNABLE else "")
 
 
 VARIABLES = [_parameter_var(n, d) for n, d in core.flat_defaults().items()] + [
@@ -75,6 +83,9 @@ class Compensator(Fmi2Slave):
         self.temperature_rate_estimate_degC_s = 0.0
 
     def do_step(self, current_time, step_size):
+        switches = {name: bool(getattr(self, name)) for name in TUNABLE}
+        if any(getattr(self.model.params, name) != value for name, value in switches.items()):
+            self.model.params = replace(self.model.params, **switches)  # tunable: set between steps
         (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad), (self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s) = \
             self.model.step((self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad),
                             (self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s),

@@ -1,4 +1,6 @@
 """pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_guidance`."""
+from dataclasses import replace
+
 from pythonfmu import Fmi2Slave
 
 from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
@@ -39,8 +41,13 @@ _RANGES = {"lead_time_s": (0.1, 1e4), "min_horizon_s": (0.01, 1e3), "mass_kg": (
            "latitudeT_rad": (-1.5707963267948966, 1.5707963267948966),
            "height0_m": (-500.0, 30000.0), "heightT_m": (-500.0, 30000.0)}
 
+#: parameters the adapter re-reads at every step (`do_step`): the lead time may be retuned in
+#: flight; the boundary conditions and the airframe model fix the program trajectory at start
+TUNABLE = ("lead_time_s",)
+
 VARIABLES = [Var(name, "parameter", *_BC_DOC[name], min=_RANGES.get(name, (None, None))[0],
-                 max=_RANGES.get(name, (None, None))[1]) for name in core.flat_defaults()] + [
+                 max=_RANGES.get(name, (None, None))[1], variability="tunable" if name in TUNABLE else "")
+             for name in core.flat_defaults()] + [
     Var("latitude_rad", "input", "rad", "estimated latitude", ""),
     Var("longitude_rad", "input", "rad", "estimated longitude", ""),
     Var("height_m", "input", "m", "estimated height", ""),
@@ -75,6 +82,8 @@ class PursuitGuidance(Fmi2Slave):
                       bc.flight_path_angle0_rad, bc.heading0_rad)
 
     def do_step(self, current_time, step_size):
+        if self.law.p.lead_time_s != float(self.lead_time_s):  # tunable: set between steps
+            self.law.p = replace(self.law.p, lead_time_s=float(self.lead_time_s))
         # inputs hold the estimate at the end of this step (Gauss-Seidel order); the
         # command is held over the next step
         self._command(current_time + step_size, self.latitude_rad, self.longitude_rad, self.height_m,

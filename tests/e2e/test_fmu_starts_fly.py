@@ -2,6 +2,8 @@
 parameter set (fmpy's simulate_ssp, FMU Container, ecos without --parameterSet) lands where
 `navloop run --maneuver 1 --mode both` lands; and the dependencies the model descriptions
 declare are what the FMUs do (issue 13, item 3)."""
+import math
+
 import pytest
 
 from third_party_hosts import in_fresh_process
@@ -101,3 +103,100 @@ def test_declared_dependencies_are_what_the_fmus_do(built_fmus, tmp_path):
         assert found[name]["feedthrough"] == set(), name
         assert found[name]["initial"] == declared, name
     assert found["IMUErrors"]["initial"]["sensor_temperature_meas_degC"] == {"ambient_temperature_degC"}
+
+
+def _aircraft_alone(fmu: str) -> dict:
+    """fmpy's simulate_fmu on the Aircraft FMU alone: no input set, no parameter set, the
+    DefaultExperiment's stop time and step."""
+    from fmpy import simulate_fmu
+
+    result = simulate_fmu(fmu, output=["latitude_rad", "longitude_rad", "height_m", "speed_m_s"])
+    return {name: float(result[name][-1]) for name in result.dtype.names} | {"n": len(result)}
+
+
+def test_the_aircraft_alone_flies_the_trimmed_initial_path(built_fmus):
+    """Commands start at the trimmed actuator state: alone, the Aircraft cruises from the start
+    of maneuver 1 toward its target (no guidance: only the Earth's rotation bends the path)."""
+    from navloop.maneuvers import maneuver
+    from navloop_shared import earth
+
+    final = in_fresh_process(_aircraft_alone, str(built_fmus["Aircraft"]))
+    bc = maneuver(1).boundary_conditions()
+    assert final["time"] == pytest.approx(600.0)
+    miss_m = earth.distance_m(final["latitude_rad"], final["longitude_rad"], final["height_m"],
+                              bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+    print(f"Aircraft alone: {miss_m:.1f} m from the target after 600 s, height {final['height_m']:.2f} m, "
+          f"speed {final['speed_m_s']:.3f} m/s")
+    # measured 10.7 m, 0.035 m/s: steady flight (zero commands would stall it out of the sky)
+    assert abs(final["height_m"] - bc.height0_m) < 30.0 and abs(final["speed_m_s"] - bc.speed0_m_s) < 0.1
+    # unguided, it misses the target by the Coriolis deflection of a straight northward path,
+    # Omega sin(phi) V T^2 = 4860 m (measured 4889 m, 0.6 % more)
+    coriolis_m = earth.OMEGA_IE_RAD_S * math.sin(bc.latitude0_rad) * bc.speed0_m_s * 600.0 ** 2
+    assert abs(miss_m - coriolis_m) < 0.02 * coriolis_m
+
+
+def _tunable_probe(folders: dict) -> dict:
+    """Set a tunable parameter between steps and see whether the FMU acts on it."""
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    def load(name, instance):
+        md = read_model_description(folders[name])
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=folders[name], modelIdentifier=name, instanceName=instance)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        return fmu, vr
+
+    out = {}
+    comp, vr = load("Compensator", "c")
+    meas = [vr[f"dtheta_{a}_meas_rad"] for a in "xyz"]
+    dtheta = [vr[f"dtheta_{a}_rad"] for a in "xyz"]
+    comp.setReal(meas + [vr["sensor_temperature_meas_degC"]], [1e-3, 2e-3, 3e-3, 30.0])
+    comp.doStep(0.0, 0.1)
+    out["compensated"] = comp.getReal(dtheta)
+    comp.setBoolean([vr["gyro_compensation"]], [False])
+    comp.doStep(0.1, 0.1)
+    out["switched_off"] = comp.getReal(dtheta)
+    comp.terminate()
+
+    results = []
+    for instance, change in (("g1", False), ("g2", True)):
+        guid, vr = load("PursuitGuidance", instance)
+        state = [vr[n] for n in ("latitude_rad", "longitude_rad", "height_m", "speed_m_s", "flight_path_angle_rad",
+                                 "heading_rad")]
+        start = guid.getReal([vr[n.replace("_rad", "0_rad").replace("_m_s", "0_m_s").replace("height_m", "height0_m")]
+                              for n in ("latitude_rad", "longitude_rad", "height_m", "speed_m_s",
+                                        "flight_path_angle_rad", "heading_rad")])
+        commands = []
+        for k in range(20):
+            if change and k == 10:
+                guid.setReal([vr["lead_time_s"]], [40.0])
+            guid.setReal(state, start)
+            guid.doStep(0.1 * k, 0.1)
+            commands.append(guid.getReal([vr["thrust_cmd_N"], vr["alpha_cmd_rad"]]))
+        guid.terminate()
+        results.append(commands)
+    out["guidance"] = results
+    return out
+
+
+def test_tunable_parameters_act_between_steps(built_fmus, tmp_path):
+    from fmpy import read_model_description
+    from orchestration.ssp import safe_extract
+
+    folders = {}
+    for name in ("Compensator", "PursuitGuidance"):
+        safe_extract(built_fmus[name], tmp_path / name)
+        folders[name] = str(tmp_path / name)
+    tunable = {name: {v.name for v in read_model_description(folder).modelVariables if v.variability == "tunable"}
+               for name, folder in folders.items()}
+    assert tunable == {"Compensator": {"gyro_compensation", "accel_compensation"},
+                       "PursuitGuidance": {"lead_time_s"}}
+    out = in_fresh_process(_tunable_probe, folders)
+    assert out["compensated"] != [1e-3, 2e-3, 3e-3]
+    assert out["switched_off"] == [1e-3, 2e-3, 3e-3]       # passed through once switched off
+    fixed, retuned = out["guidance"]
+    assert fixed[:10] == retuned[:10] and all(a != b for a, b in zip(fixed[10:], retuned[10:]))
