@@ -18,7 +18,7 @@ def register(sub) -> None:
                     "every component is recorded at every step into DIR/timeseries.csv; the final values are "
                     "printed. Stop time and step default to the SSD's DefaultExperiment and OSP step annotation.",
         epilog="Example:\n  navloop simulate build/NavLoop.ssp --stop 600 --step 0.1 --algorithm jacobi --out /tmp/sim\n"
-               "  navloop simulate tests/data/ball.ssp --stop 3 --step 0.001 --json",
+               "  navloop simulate my_system.ssp --stop 3 --step 0.001 --json   # any FMI 2.0 CS SSP",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("ssp", type=Path, metavar="SSP", help="the .ssp archive or an SSP directory")
     p.add_argument("--stop", type=float, default=None, metavar="T",
