@@ -11,7 +11,8 @@ and then post-processes what pythonfmu wrote, fixing what it cannot do itself
 * `ModelStructure`: `dependencies=""` on every output (no direct feedthrough: the adapters
   compute outputs only in doStep) and an `InitialUnknowns` entry per output whose
   `dependencies` list every parameter (conservatively) and exactly the inputs the adapter's
-  exitInitializationMode reads for it (`INITIAL_DEPENDENCIES` of the adapter);
+  exitInitializationMode reads for it (`INITIAL_DEPENDENCIES` of the adapter), or nothing for
+  outputs that start at a constant (`INITIAL_CONSTANTS`);
 * start values written exactly (repr, 17 digits; pythonfmu writes 16) from the same
   `start_values` the FMU uses at run time: the core's defaults overlaid with the SSP's
   component-level set `ssp/components/<Name>.ssv`, bundled as `resources/navloop_defaults.ssv`
@@ -131,7 +132,7 @@ def _start_text(value) -> str:
 
 def patch_model_description(xml_bytes: bytes, variables, content_digest: str, starts: dict | None = None,
                             initial_dependencies: dict | None = None,
-                            default_experiment: dict | None = None) -> bytes:
+                            default_experiment: dict | None = None, initial_constants=()) -> bytes:
     """Units, starts, ModelStructure dependencies, DefaultExperiment, options and a
     deterministic GUID (see module docstring)."""
     root = ET.fromstring(xml_bytes)
@@ -182,7 +183,8 @@ def patch_model_description(xml_bytes: bytes, variables, content_digest: str, st
             unknown_inputs = [index_of[n] for n in read]
             if any(n not in inputs for n in read):
                 raise ValueError(f"INITIAL_DEPENDENCIES: {read} must name inputs of the FMU")
-            deps = sorted(set(parameters) | set(unknown_inputs))
+            constant = names[int(unknown.get("index"))] in initial_constants
+            deps = [] if constant else sorted(set(parameters) | set(unknown_inputs))
             ET.SubElement(initial, "Unknown", index=unknown.get("index"), dependencies=" ".join(map(str, deps)))
     root.attrib.pop("generationDateAndTime", None)
     root.set("guid", "{%s}" % uuid.uuid5(uuid.NAMESPACE_URL, "navloop:" + content_digest))
@@ -325,7 +327,8 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     digest.update(repr((sorted(starts.items()), sorted(experiment.items()))).encode())
     entries["modelDescription.xml"] = patch_model_description(
         md, src.variables(), digest.hexdigest(), starts=starts,
-        initial_dependencies=getattr(adapter, "INITIAL_DEPENDENCIES", {}), default_experiment=experiment)
+        initial_dependencies=getattr(adapter, "INITIAL_DEPENDENCIES", {}), default_experiment=experiment,
+        initial_constants=getattr(adapter, "INITIAL_CONSTANTS", ()))
     target = out_dir / f"{src.name}.fmu"
     write_deterministic_zip(target, entries)
     return target

@@ -63,6 +63,10 @@ IMU_LINKS = {
     "IMUErrors->Compensator": [(v.name, v.name) for v in VARIABLES if v.causality == "input"],
 }
 
+#: outputs whose initial value is a constant (zero before the first step, see
+#: exit_initialization_mode): in ModelStructure/InitialUnknowns they depend on nothing
+INITIAL_CONSTANTS = tuple(v.name for v in VARIABLES if v.causality == "output")
+
 
 class Compensator(Fmi2Slave):
     author = "NavLoop"

@@ -64,6 +64,9 @@ VARIABLES = [_parameter_var(n, d) for n, d in core.flat_defaults().items()] + [
 #: `navloop build` writes this into ModelStructure/InitialUnknowns.
 INITIAL_DEPENDENCIES = {"sensor_temperature_meas_degC": ("ambient_temperature_degC",),
                         **{f"mag_{a}_meas_T": (f"mag_{a}_T",) for a in "xyz"}}
+#: outputs whose initial value is a constant (zero increments before the first step): they
+#: depend on no known at all during initialisation
+INITIAL_CONSTANTS = tuple(f"dtheta_{a}_meas_rad" for a in "xyz") + tuple(f"dv_{a}_meas_m_s" for a in "xyz")
 
 
 class IMUErrors(Fmi2Slave):

@@ -75,15 +75,17 @@ def _probe_dependencies(fmu_dir_by_name: dict) -> dict:
         for v in inputs:
             base_fmu.setReal([v.valueReference], [float(v.start or 0.0) + 10.0])
             feedthrough |= {o.name for o, a, b in zip(outputs, base, base_fmu.getReal(out_vrs)) if a != b}
-        initial = {}
+        initial, zero = {}, {o.name for o, a in zip(outputs, base) if a == 0.0}
         for v in inputs:
             fmu, after = initialised(v)
             for o, a, b in zip(outputs, base, after):
                 if a != b:
                     initial.setdefault(o.name, set()).add(v.name)
+                if b != 0.0:
+                    zero.discard(o.name)
             fmu.terminate()
         base_fmu.terminate()
-        found[name] = {"initial": initial, "feedthrough": feedthrough}
+        found[name] = {"initial": initial, "feedthrough": feedthrough, "zero": zero}
     return found
 
 
@@ -102,6 +104,8 @@ def test_declared_dependencies_are_what_the_fmus_do(built_fmus, tmp_path):
                                                   {}).items()}
         assert found[name]["feedthrough"] == set(), name
         assert found[name]["initial"] == declared, name
+        constants = set(getattr(load_adapter(sources[name].adapter), "INITIAL_CONSTANTS", ()))
+        assert constants <= found[name]["zero"], name   # declared constant: zero whatever the inputs
     assert found["IMUErrors"]["initial"]["sensor_temperature_meas_degC"] == {"ambient_temperature_degC"}
 
 

@@ -64,8 +64,12 @@ def test_outputs_have_no_direct_feedthrough_and_initial_unknowns_name_their_inpu
     params = {v.name for v in md.modelVariables if v.causality == "parameter"}
     assert md.outputs and all(u.dependencies == [] for u in md.outputs)
     assert [u.variable.name for u in md.initialUnknowns] == [u.variable.name for u in md.outputs]
+    constants = set(getattr(_adapter(name), "INITIAL_CONSTANTS", ()))
     for u in md.initialUnknowns:
         names = {v.name for v in u.dependencies}
+        if u.variable.name in constants:
+            assert names == set(), u.variable.name  # starts at a constant
+            continue
         inputs = {n for n in names if n not in params}
         assert names >= params                      # parameters: conservatively all
         assert inputs == adapter_deps.get(u.variable.name, set()), u.variable.name
