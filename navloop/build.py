@@ -261,9 +261,9 @@ def _runtime_html(name: str, requirements: dict[str, str]) -> str:
     libpython = ("import sysconfig, os; print(os.path.join(sysconfig.get_config_var('LIBDIR'), "
                  "sysconfig.get_config_var('LDLIBRARY')))")
     purelib = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
-    commands = "\n".join([f"pip install -r requirements.txt   # into a Python {py} environment",
-                          f'export LD_PRELOAD=$(python{py} -c "{libpython}")',
-                          f'export PYTHONPATH=$(python{py} -c "{purelib}")',
+    commands = "\n".join([f"python{py} -m venv fmu-env && fmu-env/bin/pip install -r requirements.txt",
+                          f'export LD_PRELOAD=$(fmu-env/bin/python -c "{libpython}")',
+                          f'export PYTHONPATH=$(fmu-env/bin/python -c "{purelib}")',
                           f"your-host {name}.fmu"])
     return (f"<h2>Runtime</h2><p>{html.escape(name)} is a pythonfmu FMU: its binary embeds CPython {py} "
             f"(it links <code>libpython{py}.so</code>) and runs the Python sources under "
