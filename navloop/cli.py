@@ -25,6 +25,8 @@ COMMANDS = [
     "swap",
     "record",
     "replay",
+    "simulate",
+    "describe",
 ]
 
 
