@@ -258,8 +258,12 @@ def outcome_of_job(spec: RunSpec, result) -> RunOutcome:
 
 
 def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-        keep_frame: bool = True, isolate: bool = True, timeout_s: float | None = None):
+        keep_frame: bool = True, isolate: bool = True, extra_record: tuple[str, ...] = (),
+        timeout_s: float | None = None):
     """Run one maneuver; returns (RunOutcome, recorded DataFrame or None).
+
+    The frame holds the Aircraft's true state, the guidance program and commands, the INS
+    estimate, and any "Component.variable" of `extra_record`, every `record_interval_s`.
 
     A failing component does not raise: the outcome has status "failed" and an `error`
     naming the component, the variable or FMI function, and the time.
@@ -282,7 +286,8 @@ def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float =
 
         validate_spec(spec)
         results = []
-        job = Job("run", _run_in_child, (spec, str(ssp), record_interval_s, bool(progress), keep_frame),
+        job = Job("run", _run_in_child, (spec, str(ssp), record_interval_s, bool(progress), keep_frame,
+                                         tuple(extra_record)),
                   timeout_s or default_timeout_s(spec))
         run_jobs([job], 1, isolated_context(), results.append)
         result = results[0]
@@ -294,13 +299,13 @@ def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float =
             outcome, frame = outcome_of_job(spec, result), None
         outcome.isolated = True
         return outcome, frame
-    return _run_here(spec, ssp, record_interval_s, progress, keep_frame)
+    return _run_here(spec, ssp, record_interval_s, progress, keep_frame, tuple(extra_record))
 
 
 def _run_in_child(spec: RunSpec, ssp: str, record_interval_s: float, progress: bool, keep_frame: bool,
-                  beacon=None):
+                  extra_record: tuple[str, ...] = (), beacon=None):
     """`run` in a job's process (orchestration.isolation calls it with a beacon)."""
-    return _run_here(spec, ssp, record_interval_s, progress, keep_frame, beacon=beacon)
+    return _run_here(spec, ssp, record_interval_s, progress, keep_frame, extra_record, beacon=beacon)
 
 
 def _progress_bar(spec: RunSpec, duration_s: float):
@@ -319,7 +324,7 @@ def _progress_bar(spec: RunSpec, duration_s: float):
 
 
 def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-              keep_frame: bool = True, beacon=None):
+              keep_frame: bool = True, extra_record: tuple[str, ...] = (), beacon=None):
     """`run` in this process (see there)."""
     from navloop.maneuvers import maneuver
     from navloop_shared import earth
@@ -339,6 +344,7 @@ def _run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: f
         record = [f"Aircraft.{v}" for v in RECORD_AIRCRAFT] + [f"PursuitGuidance.{v}" for v in RECORD_GUIDANCE]
         if "StrapdownINS" in names:
             record += [f"StrapdownINS.{v}" for v in TRUE_STATE]
+        record += [v for v in extra_record if v not in record]
         outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
                              duration_s, spec.step_s, seed=spec.seed)
         frame = None

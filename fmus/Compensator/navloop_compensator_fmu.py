@@ -1,8 +1,10 @@
 """pythonfmu adapter of the Compensator FMU: declares the interface and calls `navloop_compensator`."""
+from dataclasses import replace
+
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
+from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
 from navloop_shared.sensor_parameters import error_model_doc
 import navloop_compensator as core
 
@@ -25,9 +27,15 @@ def _parameter_doc(name: str) -> tuple[str, str, str]:
     raise KeyError(name)
 
 
+#: parameters the adapter re-reads at every step (`do_step`): switching compensation on or off
+#: mid-flight is meaningful (a compensator failing or engaging); the estimates are not re-read
+TUNABLE = ("gyro_compensation", "accel_compensation")
+
+
 def _parameter_var(name: str, default) -> Var:
     unit, meaning, eq = _parameter_doc(name)
-    return Var(name, "parameter", unit, meaning, eq, type="Boolean" if isinstance(default, bool) else "Real")
+    return Var(name, "parameter", unit, meaning, eq, type="Boolean" if isinstance(default, bool) else "Real",
+               variability="tunable" if name in TUNABLE else "")
 
 
 VARIABLES = [_parameter_var(n, d) for n, d in core.flat_defaults().items()] + [
@@ -55,6 +63,10 @@ IMU_LINKS = {
     "IMUErrors->Compensator": [(v.name, v.name) for v in VARIABLES if v.causality == "input"],
 }
 
+#: outputs whose initial value is a constant (zero before the first step, see
+#: exit_initialization_mode): in ModelStructure/InitialUnknowns they depend on nothing
+INITIAL_CONSTANTS = tuple(v.name for v in VARIABLES if v.causality == "output")
+
 
 class Compensator(Fmi2Slave):
     author = "NavLoop"
@@ -62,7 +74,7 @@ class Compensator(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, core.flat_defaults())
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
         register(self, VARIABLES)
         self.model = None
         self._restarts_logged = 0
@@ -75,6 +87,9 @@ class Compensator(Fmi2Slave):
         self.temperature_rate_estimate_degC_s = 0.0
 
     def do_step(self, current_time, step_size):
+        switches = {name: bool(getattr(self, name)) for name in TUNABLE}
+        if any(getattr(self.model.params, name) != value for name, value in switches.items()):
+            self.model.params = replace(self.model.params, **switches)  # tunable: set between steps
         (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad), (self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s) = \
             self.model.step((self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad),
                             (self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s),
