@@ -418,3 +418,99 @@ def test_calibrate_options(lat, lon, height, k, b):
     assert lat is None or -90 <= lat <= 90
     assert lon is None or -180 <= lon <= 360
     assert math.isfinite(height) and (k is None or (math.isfinite(k) and k > 0))
+
+
+# -- flight records and the thermal model's term language (merged from main) -------------------
+def _valid_record_rows(n=5):
+    from navloop.flight import record as fr
+
+    rows = []
+    for k in range(n):
+        row = {c: "0.0" for c in fr.REQUIRED}
+        row[fr.TIME] = repr(0.1 * k)
+        row["temperature_C"] = "20.5"
+        row["baro_height_m"] = "1000.0"
+        row["ref_latitude_deg"], row["ref_longitude_deg"], row["ref_height_m"] = "50.0", "36.0", "1000.0"
+        row["ref_heading_deg"] = "90.0"
+        rows.append(row)
+    return rows
+
+
+@settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_flight_record_reader(data):
+    import csv
+    import io
+
+    from navloop.flight import record as fr
+
+    rows = _valid_record_rows()
+    columns = list(fr.REQUIRED)
+    for _ in range(data.draw(st.integers(0, 3))):
+        op = data.draw(st.sampled_from(["cell", "cell", "cell", "drop", "dup", "rename"]))
+        if op == "cell":
+            k = data.draw(st.integers(0, len(rows) - 1))
+            c = data.draw(st.sampled_from(columns))
+            rows[k][c] = data.draw(st.one_of(st.sampled_from(HOSTILE_CELLS + ["n/a", "null", "NaN", "1e5", "-1e4",
+                                                                             "0.30000000000000004"]),
+                                            ANY_FLOAT.map(repr)))
+        elif op == "drop":
+            columns.remove(data.draw(st.sampled_from(columns)))
+        elif op == "dup":
+            columns.append(data.draw(st.sampled_from(columns)))
+        else:
+            i = data.draw(st.integers(0, len(columns) - 1))
+            columns[i] = data.draw(st.sampled_from(["time_ms", "dtheta_x_deg", "x", "temperature_K"]))
+    text = ",".join(columns) + "\n" + "".join(",".join(r.get(c, "0") for c in columns) + "\n" for r in rows)
+    path = SCRATCH / "flight.csv"
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    try:
+        rec = fr.read_record(path)
+    except InputError as exc:
+        assert all(line.startswith(str(path)) for line in str(exc).splitlines()), str(exc)
+        return
+    parsed = list(csv.reader(io.StringIO(path.read_text(encoding="utf-8", errors="replace"))))
+    header, body = parsed[0], parsed[1:]
+    assert len(rec.frame) == len(body)
+    for c in fr.REQUIRED:
+        j = header.index(c)
+        for value, row in zip(rec.frame[c], body):
+            cell = row[j].strip()
+            if cell in ("", "NaN", "nan"):
+                assert math.isnan(value)
+            else:
+                assert value == float(cell), (c, value, cell)
+    assert all(math.isfinite(v) for v in rec.frame[fr.TIME])
+    assert rec.step_s > 0
+
+
+TERM_TOKENS = st.sampled_from(["1", "tau", "dtau", "^2", "^3", "^9", "**2", "*", "+", " ", "(", ")", "8", "4",
+                               "x", "tau^0", "-"])
+
+
+@MANY
+@given(st.lists(TERM_TOKENS, max_size=9).map("".join))
+def test_thermal_term_language(text):
+    from navloop.calibration.thermal import SEED_MODELS, TERM_NAMES, parse_model
+
+    try:
+        terms = parse_model(text)
+    except InputError as exc:
+        assert exc.where == "--model"
+        return
+    assert terms and len(set(terms)) == len(terms) and set(terms) <= set(TERM_NAMES)
+    num = text.strip().strip("()")
+    if num.isdigit():
+        assert terms == SEED_MODELS[int(num)]
+        return
+    # the grammar read another way: each "+"-separated term is a product of 1 / tau^i / dtau^j
+    expected = []
+    for raw in text.split("+"):
+        i = j = 0
+        for factor in raw.replace("**", "^").replace(" ", "").split("*"):
+            base, _, power = factor.partition("^")
+            p = int(power) if power else 1
+            i += p if base == "tau" else 0
+            j += p if base == "dtau" else 0
+        expected.append(f"K{i}{j}")
+    assert sorted(terms) == sorted(expected)
