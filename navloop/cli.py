@@ -13,6 +13,7 @@ import importlib
 import sys
 
 from navloop.errors import InputError
+from orchestration.isolation import ChildFailed
 from navloop.outputs import printable
 
 #: sub-command modules, in the order `navloop --help` lists them
@@ -76,6 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("navloop: interrupted", file=sys.stderr)
         return 130
+    except ChildFailed as exc:  # an FMU crashed or hung in a child process: not a NavLoop bug
+        print(f"navloop: {printable(exc)}", file=sys.stderr)
+        return 1
     except Exception as exc:  # a bug, not bad input: one line, the traceback on request
         if args.debug:
             import traceback

@@ -28,10 +28,21 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable
 
-__all__ = ["Beacon", "Job", "JobResult", "run_jobs"]
+__all__ = ["Beacon", "ChildFailed", "Job", "JobResult", "run_jobs", "run_one"]
 
 #: how often the parent wakes up to check deadlines, s
 _POLL_S = 0.2
+
+
+class ChildFailed(RuntimeError):
+    """A job's process crashed or timed out (`run_one`); the message says which and where.
+    Not a bug of the host: the CLI prints it as one line with exit status 1."""
+
+    def __init__(self, result: "JobResult"):
+        where = " ".join(x for x in (result.component, None if result.time_s is None else
+                                     f"at t = {result.time_s:.3f} s") if x)
+        super().__init__(f"{result.status}: {where + ': ' if where else ''}{result.message}")
+        self.result = result
 
 
 class Beacon:
@@ -202,3 +213,16 @@ def run_jobs(jobs: list[Job], workers: int, ctx, on_done: Callable[[JobResult], 
                 pass
             shutil.rmtree(r.scratch, ignore_errors=True)
         raise
+
+
+def run_one(target: Callable, args: tuple, timeout_s: float, ctx):
+    """`target(*args, beacon=...)` in a process of its own (see `run_jobs`): its value, its
+    exception re-raised here, or `ChildFailed` when the process crashed or timed out."""
+    results: list[JobResult] = []
+    run_jobs([Job("one", target, args, timeout_s)], 1, ctx, results.append)
+    r = results[0]
+    if r.status == "ok":
+        return r.value
+    if r.status == "raised":
+        raise r.value
+    raise ChildFailed(r)

@@ -189,18 +189,18 @@ def replay_many(record: fr.FlightRecord, variants, calibration=None, overrides=(
     variants = [tuple(v) for v in variants]
     args = (record, variants, calibration, tuple(overrides), ssp, bool(imu_noise), bool(progress))
     if isolate and not multiprocessing.current_process().daemon:
-        from concurrent.futures import ProcessPoolExecutor
+        # a process of its own (orchestration.isolation): a crashing or hanging FMU ends as
+        # ChildFailed (one line, exit 1) after a wall-clock limit of the campaign's kind
+        from orchestration.isolation import run_one
+        from orchestration.runs import TIMEOUT_BASE_S, TIMEOUT_PER_STEP_S, isolated_context
 
-        from orchestration.master import hard_exit_at_shutdown
-        from orchestration.runs import isolated_context
-
-        with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
-                                 initializer=hard_exit_at_shutdown) as pool:
-            return pool.submit(_replay_here, *args).result()
+        timeout_s = TIMEOUT_BASE_S + TIMEOUT_PER_STEP_S * len(record.frame) * max(1, len(variants))
+        return run_one(_replay_here, args, timeout_s, isolated_context())
     return _replay_here(*args)
 
 
-def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progress) -> list[ReplayResult]:
+def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progress, beacon=None) \
+        -> list[ReplayResult]:
     import time
 
     from orchestration.master import CoSimulation
@@ -229,7 +229,7 @@ def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progr
                 sets = base + [("variant", Parameter(name, "Boolean" if isinstance(value, bool) else
                                                      "Integer" if isinstance(value, int) else "Real", value))
                                for name, value in variant]
-                with CoSimulation(package, structure, sets) as sim:
+                with CoSimulation(package, structure, sets, beacon=beacon) as sim:
                     used = {f"{c}.{n}": sim.parameter_value(c, n) for c, n in
                             (("Compensator", "gyro_compensation"), ("Compensator", "accel_compensation"))}
                     result = sim.run(record.stop_time_s, record.step_s, record_names,

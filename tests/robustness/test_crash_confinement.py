@@ -95,3 +95,17 @@ def test_ctrl_c_stops_everything_and_keeps_finished_runs(faulty_ssps, tmp_path):
     assert not alive
     finished = [json.loads(p.read_text()) for p in runs.glob("*.json") if not p.name.endswith("failed.json")]
     assert [r["mode"] for r in finished] == ["both"]
+
+
+def test_replay_on_a_crashing_fmu_is_child_failed(faulty_ssps, built_ssp, tmp_path):
+    from navloop.flight.record import read_record
+    from navloop.flight.replay import replay_many
+    from orchestration.isolation import ChildFailed
+
+    path = tmp_path / "m4.csv"
+    proc = _navloop("record", "--maneuver", 4, "--mode", "both", "--set", "PursuitGuidance.duration_s=6",
+                    "--out", path, "--ssp", built_ssp)
+    assert proc.returncode == 0, proc.stderr
+    gyro_only = (("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", False))
+    with pytest.raises(ChildFailed, match=r"crashed: Compensator at t = 2\.000 s: .*SIGSEGV"):
+        replay_many(read_record(path), [gyro_only], ssp=faulty_ssps["segv"])
