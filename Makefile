@@ -1,14 +1,16 @@
 # Fresh machine: `make campaign` (main job) or `make test` (the whole suite).
 # Both create .venv, install the exact versions of requirements.lock, then NavLoop itself
 # (no dependency resolution at install time), and build the FMUs and the SSP.
-# `make lock` re-resolves pyproject.toml's dependencies in a scratch venv and rewrites the lock.
+# `make lock` re-resolves pyproject.toml's dependencies (all extras) in a scratch venv and rewrites the lock.
 PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PIP_VERSION := 26.3.1
+# two workers, one test file each at a time (files keep their module-level caches)
+PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
 
-.PHONY: setup build campaign test test-fast bench lock clean
+.PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e check-wheel bench lock clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -25,23 +27,41 @@ build: setup
 campaign: build
 	$(BIN)/navloop campaign --out results/campaign
 
-# two workers, one test file each at a time (files keep their module-level caches)
-test: build
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+# ruff, then the import-linter contracts of the layers (docs/architecture.md)
+lint: setup
+	$(BIN)/ruff check src tests benchmarks fmus hatch_build.py
+	$(BIN)/lint-imports
 
-test-fast: build
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
+# the test pyramid, in order: lint, unit (no build), fmu (each built FMU alone), e2e (the loop),
+# then the installed wheel outside the checkout
+test: lint test-unit test-fmu test-e2e check-wheel
+
+# lint and the unit tier: no build
+test-fast: lint
+	$(PYTEST) tests/unit -m "not slow"
+
+test-unit: setup
+	$(PYTEST) tests/unit
+
+test-fmu: build
+	$(PYTEST) tests/fmu
+
+test-e2e: build
+	$(PYTEST) tests/e2e
+
+check-wheel: setup
+	PIP_VERSION=$(PIP_VERSION) PYTHON=$(PYTHON) tests/install/check_wheel.sh
 
 bench: build
 	$(BIN)/python benchmarks/run_benchmarks.py
 
-# Refresh the lock: resolve the newest versions pyproject.toml allows, with the test extra.
+# Refresh the lock: resolve the newest versions pyproject.toml allows, with every extra.
 lock:
 	rm -rf build/lock-venv
 	$(PYTHON) -m venv build/lock-venv
 	build/lock-venv/bin/python -m pip install --quiet pip==$(PIP_VERSION)
-	build/lock-venv/bin/python -m pip install --quiet '.[test]'
-	( echo "# Exact versions for NavLoop and its test extra ($(PYTHON)); made by 'make lock' on $$(date -u +%Y-%m-%d)."; \
+	build/lock-venv/bin/python -m pip install --quiet '.[all]'
+	( echo "# Exact versions for NavLoop and all its extras ($(PYTHON)); made by 'make lock' on $$(date -u +%Y-%m-%d)."; \
 	  echo "# The Makefile installs these with pip, then NavLoop with --no-deps."; \
 	  build/lock-venv/bin/python -m pip freeze --exclude-editable | grep -v -i '^navloop' ) > requirements.lock
 	rm -rf build/lock-venv

@@ -14,9 +14,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from navloop import REPO_ROOT
-from navloop.build import FMU_NAMES
+from navloop.authoring.build import FMU_NAMES
 
+REPO_ROOT = Path(__file__).resolve().parents[1]
 BUILD = REPO_ROOT / "build"
 
 
@@ -25,7 +25,7 @@ def fmu_step_cost_us(name: str, steps: int = 2000, h: float = 0.1, fmu: Path | N
     from fmpy import read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from orchestration.ssp import safe_extract
+    from navloop.cosim.ssp import safe_extract
 
     fmu = fmu or BUILD / "fmus" / f"{name}.fmu"
     with tempfile.TemporaryDirectory() as tmp:
@@ -56,7 +56,7 @@ def fmu_step_cost_us(name: str, steps: int = 2000, h: float = 0.1, fmu: Path | N
 
 
 def one_run_s(maneuver: int, variant: str, mode: str | None) -> dict:
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     outcome, _ = run(RunSpec(maneuver, mode=mode, variant=variant), BUILD / "NavLoop.ssp", keep_frame=False)
     return {"wall_s": outcome.wall_time_s, "sim_s": outcome.duration_s, "steps": int(round(outcome.duration_s / 0.1)),
@@ -64,8 +64,8 @@ def one_run_s(maneuver: int, variant: str, mode: str | None) -> dict:
 
 
 def campaign_s(variant: str, modes: list[str | None], workers: int) -> dict:
-    from orchestration.campaign import run_campaign
-    from orchestration.runs import RunSpec
+    from navloop.study.campaign import run_campaign
+    from navloop.study.runs import RunSpec
 
     specs = [RunSpec(n, mode=m, variant=variant) for n in range(1, 13) for m in modes]
     with tempfile.TemporaryDirectory() as tmp:

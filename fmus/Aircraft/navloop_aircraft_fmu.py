@@ -1,8 +1,9 @@
-"""pythonfmu adapter of the Aircraft FMU: declares the interface and calls `navloop_aircraft`."""
+"""pythonfmu adapter of the Aircraft FMU: declares the interface and calls `navloop_models.aircraft`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
-import navloop_aircraft as core
+from navloop_models import aircraft as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults
 
 _PARAMETER_DOC = {
     "mass_kg": ("kg", "aircraft mass m", "17"),
@@ -90,7 +91,7 @@ class Aircraft(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, core.flat_defaults())
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.model = None
 
     def exit_initialization_mode(self):

@@ -1,10 +1,11 @@
-"""pythonfmu adapter of the Compensator FMU: declares the interface and calls `navloop_compensator`."""
+"""pythonfmu adapter of the Compensator FMU: declares the interface and calls `navloop_models.compensator`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
-from navloop_shared.sensor_parameters import error_model_doc
-import navloop_compensator as core
+from navloop_models import compensator as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults
+from navloop_models.sensor_parameters import error_model_doc
 
 
 def _parameter_doc(name: str) -> tuple[str, str, str]:
@@ -63,7 +64,7 @@ class Compensator(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, core.flat_defaults())
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.model = None
         self._restarts_logged = 0
 

@@ -1,10 +1,10 @@
-"""pythonfmu adapter of the IMUErrors FMU: declares the interface and calls `navloop_imu_errors`."""
+"""pythonfmu adapter of the IMUErrors FMU: declares the interface and calls `navloop_models.imu_errors`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
-from navloop_shared.sensor_parameters import error_model_doc
-import navloop_imu_errors as core
-
+from navloop_models import imu_errors as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults
+from navloop_models.sensor_parameters import error_model_doc
 
 
 def _parameter_doc(name: str) -> tuple[str, str, str]:
@@ -65,7 +65,7 @@ class IMUErrors(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, core.flat_defaults())
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.model = None
 
     def exit_initialization_mode(self):

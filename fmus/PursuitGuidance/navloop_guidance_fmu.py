@@ -1,8 +1,9 @@
-"""pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_guidance`."""
+"""pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_models.guidance`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
-import navloop_guidance as core
+from navloop_models import guidance as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults
 
 _BC_DOC = {
     "latitude0_rad": ("rad", "initial latitude phi0 of the maneuver", "14"),
@@ -64,7 +65,7 @@ class PursuitGuidance(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, core.flat_defaults())
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.law = None
 
     def exit_initialization_mode(self):

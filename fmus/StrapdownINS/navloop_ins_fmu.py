@@ -1,8 +1,9 @@
-"""pythonfmu adapter of the StrapdownINS FMU: declares the interface and calls `navloop_ins`."""
+"""pythonfmu adapter of the StrapdownINS FMU: declares the interface and calls `navloop_models.strapdown_ins`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults
-import navloop_ins as core
+from navloop_models import strapdown_ins as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults
 
 _PARAMETER_DOC = {
     "latitude0_rad": ("rad", "initial geodetic latitude phi0", "14"),
@@ -49,7 +50,7 @@ class StrapdownINS(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, core.flat_defaults())
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.ins = None
 
     def exit_initialization_mode(self):

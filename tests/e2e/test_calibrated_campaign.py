@@ -1,12 +1,12 @@
 """Virtual-lab calibration in the loop (issue 5 acceptance), through the built FMUs."""
 import pytest
 
-from navloop import REPO_ROOT
 from navloop.calibration.virtual_lab import true_value_estimates, virtual_lab_estimates
-from orchestration.campaign import run_campaign
-from orchestration.runs import RunSpec
-from orchestration.ssp import read_ssv, write_ssv
+from navloop.cosim.ssp import read_ssv, write_ssv
+from navloop.study.campaign import run_campaign
+from navloop.study.runs import RunSpec
 
+from repo_paths import REPO_ROOT
 
 # The thermal and magnetic estimates come out of L-BFGS maximum-likelihood fits (statsmodels'
 # SARIMAX, scipy's defaults: factr = 1e7, so the fit stops once the log-likelihood changes by

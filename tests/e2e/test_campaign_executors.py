@@ -1,8 +1,8 @@
 """Campaign executors: the local process pool and Dask give the same bit-identical records."""
 import pytest
 
-from orchestration.campaign import run_campaign
-from orchestration.runs import RunSpec
+from navloop.study.campaign import run_campaign
+from navloop.study.runs import RunSpec
 
 SHORT = (("PursuitGuidance.duration_s", 30.0),)
 

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from orchestration.campaign import run_campaign
-from orchestration.runs import RunSpec, run
+from navloop.study.campaign import run_campaign
+from navloop.study.runs import RunSpec, run
 
 # seed Table 4 maneuvers: 10 is the longest (753 s), 4 the sharpest turn
 LONGEST = 10

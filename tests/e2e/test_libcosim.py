@@ -30,8 +30,8 @@ def _libcosim_final(ssp: str, stop_time_s: float) -> list[float]:
 def libcosim_minus_ours(ssp, ours) -> tuple[float, float]:
     """(horizontal, vertical) metres between libcosim's final Aircraft position on `ssp`, run
     to the same time in a fresh process, and that of our run `ours`."""
-    from orchestration.master import hard_exit_at_shutdown
-    from orchestration.runs import isolated_context
+    from navloop.cosim.master import hard_exit_at_shutdown
+    from navloop.study.runs import isolated_context
 
     with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
                              initializer=hard_exit_at_shutdown) as pool:
@@ -44,7 +44,7 @@ def libcosim_minus_ours(ssp, ours) -> tuple[float, float]:
 
 def test_libcosim_runs_the_ssp_and_agrees_with_the_jacobi_master(built_ssp):
     pytest.importorskip("libcosimpy")
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     ours, _ = run(RunSpec(1, mode="both", algorithm="jacobi"), built_ssp, keep_frame=False)
     assert ours.status == "ok"
@@ -59,7 +59,7 @@ def test_exported_run_is_what_libcosim_runs(built_ssp, tmp_path):
     libcosim then runs maneuver 4, uncompensated, seed 5, not the archive's maneuver-1 defaults."""
     pytest.importorskip("libcosimpy")
     from navloop.cli import main
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     target = tmp_path / "m4.ssp"
     assert main(["export", str(target), "--maneuver", "4", "--mode", "uncompensated", "--seed", "5",

@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from navloop.maneuvers import all_maneuvers, seed_tables
-from orchestration.campaign import run_campaign
-from orchestration.runs import RunSpec, run
+from navloop.study.campaign import run_campaign
+from navloop.study.maneuvers import all_maneuvers, seed_tables
+from navloop.study.runs import RunSpec, run
 
 SEED_IDEAL = {int(k): v["ideal"] for k, v in seed_tables()["table4_terminal_error_m"].items()}
 

@@ -4,14 +4,14 @@ import zipfile
 import pytest
 
 from navloop.cli import main
-from orchestration.runs import RunSpec, run
+from navloop.study.runs import RunSpec, run
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
 def c_fmu(built_ssp):
-    from navloop.build_c import build_c_compensator
+    from navloop.authoring.build_c import build_c_compensator
 
     path = built_ssp.parent / "vendor" / "CCompensator.fmu"
     if not path.exists():

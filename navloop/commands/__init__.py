@@ -1,1 +1,0 @@
-"""One module per `navloop` sub-command; each provides `register(subparsers)`."""

@@ -1,0 +1,156 @@
+"""Calibration estimates -> a Compensator parameter set (SSP 1.0 ``.ssv``).
+
+Names are the Compensator FMU's (``compensator.ESTIMATE_NAMES``), qualified
+``Compensator.<name>``, values SI.  Conversions, each from the lab's convention to the model's:
+
+* accelerometer: eq. (2) divides by (k_H + d_k) while the IMUErrors / Compensator model
+  multiplies by (1 + e): e = 1 / (1 + d_k/k_H) - 1; the zero offset d_a is the same number.
+  Needs d_k/k_H relative to the *nominal* scale (``--k-nominal``), not the up/down k_H.
+* gyro thermal: K in deg/h -> rad/s; the Compensator's K00 is K00 - Omega_ref (seed eq. (10)),
+  Omega_ref = Omega_ie sin(latitude) for the chamber's upward axis; terms outside the fitted
+  model are written as 0 so that an earlier set cannot leave stale terms behind.
+* gyro magnetic: deg/h per uT -> rad/s per T; the turntable's module frame (X fwd, Y left,
+  Z up, see :mod:`magnetic`) -> the IMU body frame (x fwd, y right, z down):
+  mu(body) = D mu(module) D, D = diag(1, -1, -1).  The z-gyro row is not measured by the
+  seed's procedure and is not written.  dOmega_X, dOmega_Y (the bias at the turntable's
+  temperature) are not written: the thermal model's K00 is the Compensator's bias term.
+"""
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+
+from navloop.errors import InputError
+from navloop_models.sensor_parameters import AXES, TERM_NAMES
+from navloop_models.units import DEG_H_PER_UT_TO_RAD_S_PER_T, DEG_H_TO_RAD_S
+
+__all__ = ["compensator_names", "COMPONENT", "from_accel", "from_magnetic", "from_thermal", "read_ssv", "SSC_NS",
+           "SSV_NS", "unit_of", "UNITS", "write_ssv"]
+
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+COMPONENT = "Compensator"
+#: SI units and their base-unit exponents (ssc:BaseUnit attributes)
+UNITS = {"m/s2": {"m": "1", "s": "-2"}, "1": {}, "rad/s": {"rad": "1", "s": "-1"},
+         "rad/(s.T)": {"rad": "1", "s": "-1", "kg": "-1", "A": "1"}}
+_UNIT_OF_SUFFIX = (("_m_s2", "m/s2"), ("_rad_s_T", "rad/(s.T)"), ("_rad_s", "rad/s"))
+
+
+def compensator_names() -> tuple[str, ...]:
+    """The Compensator's estimate parameter names (from its physics core)."""
+    try:
+        from navloop_models import compensator
+    except ImportError:  # pragma: no cover - the FMU source ships with the repository
+        return ()
+    return tuple(compensator.ESTIMATE_NAMES)
+
+
+def unit_of(name: str) -> str:
+    for suffix, unit in _UNIT_OF_SUFFIX:
+        if name.endswith(suffix):
+            return unit
+    return "1"
+
+
+def _axis(axis: str) -> str:
+    a = str(axis).lower()
+    if a not in AXES:
+        raise InputError("--axis", f"'{axis}' is not one of x, y, z")
+    return a
+
+
+def _qualify(values: dict) -> dict:
+    known = compensator_names()
+    unknown = [n for n in values if known and n not in known]
+    if unknown:  # a programming error, not a user error: the names are ours
+        raise KeyError(f"not Compensator parameters: {unknown}")
+    return {f"{COMPONENT}.{n}": float(v) for n, v in values.items()}
+
+
+def from_accel(result, axis: str = "x") -> dict:
+    """From a :class:`tilt_table.TiltTableResult`: zero offset and scale-factor error."""
+    a = _axis(axis)
+    if result.k_nominal_m_s2_per_count is None:
+        raise InputError("--k-nominal", "the scale-factor error relative to the up/down k_H is not the "
+                                        "Compensator's; give the nominal scale (m/s2 per count) to write a set")
+    p = result.parameters()
+    s = p["scale_factor_error_rel"]["estimate"]
+    return _qualify({f"accel_{a}_zero_offset_m_s2": p["zero_offset_m_s2"]["estimate"],
+                     f"accel_{a}_scale_factor_error": 1.0 / (1.0 + s) - 1.0})
+
+
+def from_thermal(result, axis: str = "x", latitude_deg: float = 50.0) -> dict:
+    """From a :class:`thermal.ThermalResult`: the ten eq. (4) coefficients, K00 less Omega_ref."""
+    from navloop_models.earth import OMEGA_IE_RAD_S
+
+    a = _axis(axis)
+    est = result.fit.estimate
+    out = {}
+    for t in TERM_NAMES:
+        k_rad_s = est.get(t, 0.0) * DEG_H_TO_RAD_S
+        if t == "K00":
+            k_rad_s -= OMEGA_IE_RAD_S * math.sin(math.radians(latitude_deg))
+        out[f"gyro_{a}_{t}_rad_s"] = k_rad_s
+    return _qualify(out)
+
+
+def from_magnetic(result) -> dict:
+    """From a :class:`magnetic.MagneticResult`: the x and y rows of mu in the body frame."""
+    e = result.estimate
+    sign = {"X": 1.0, "Y": -1.0, "Z": -1.0}        # D = diag(1, -1, -1)
+    out = {}
+    for row in ("X", "Y"):
+        for col in ("X", "Y", "Z"):
+            name = f"mu_{row}{col}"
+            if name in e:
+                out[f"gyro_mu_{row.lower()}{col.lower()}_rad_s_T"] = (
+                    sign[row] * sign[col] * e[name] * DEG_H_PER_UT_TO_RAD_S_PER_T)
+    return _qualify(out)
+
+
+def read_ssv(path) -> dict:
+    """``{qualified name: value}`` of an .ssv file written by :func:`write_ssv` (or any SSV 1.0)."""
+    name = os.path.basename(str(path))
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise InputError(name, f"not a readable .ssv file ({exc})") from None
+    out = {}
+    for p in root.iter(f"{{{SSV_NS}}}Parameter"):
+        real = p.find(f"{{{SSV_NS}}}Real")
+        if real is not None:
+            out[p.get("name")] = float(real.get("value"))
+    return out
+
+
+def write_ssv(values: dict, path, set_name: str = "calibration", merge: bool = True,
+              description: str | None = None) -> dict:
+    """Write ``{qualified name: SI value}`` as an SSP 1.0 ParameterSet; with ``merge`` the
+    parameters already in ``path`` are kept unless ``values`` replaces them.  Returns the set."""
+    allv = dict(read_ssv(path)) if merge and os.path.exists(path) else {}
+    allv.update(values)
+    ET.register_namespace("ssv", SSV_NS)
+    ET.register_namespace("ssc", SSC_NS)
+    root = ET.Element(f"{{{SSV_NS}}}ParameterSet", {"version": "1.0", "name": set_name})
+    if description:
+        root.set("description", description)
+    params = ET.SubElement(root, f"{{{SSV_NS}}}Parameters")
+    used = []
+    for n in sorted(allv):
+        unit = unit_of(n)
+        used.append(unit)
+        p = ET.SubElement(params, f"{{{SSV_NS}}}Parameter", {"name": n})
+        attrs = {"value": repr(float(allv[n]))}
+        if unit != "1":
+            attrs["unit"] = unit
+        ET.SubElement(p, f"{{{SSV_NS}}}Real", attrs)
+    units = [u for u in UNITS if u in used and u != "1"]
+    if units:
+        ue = ET.SubElement(root, f"{{{SSV_NS}}}Units")
+        for u in units:
+            unit_el = ET.SubElement(ue, f"{{{SSC_NS}}}Unit", {"name": u})
+            ET.SubElement(unit_el, f"{{{SSC_NS}}}BaseUnit", UNITS[u])
+    ET.indent(root)
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return allv

@@ -1,0 +1,140 @@
+"""PNG reports of the calibrations: data with the model overlaid, residuals, estimates with intervals."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from navloop.study.plots import pyplot, save_figure
+
+__all__ = ["accel_report", "magnetic_report", "thermal_report"]
+
+
+def accel_report(result, out_dir) -> list[str]:
+    from navloop.calibration.tilt_table import PARAMETERS, UNITS
+    plt = pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    files = []
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for f in result.fits:
+        pts = f.points[f.points["position"].isin(["horizontal", "vertical"])]
+        for pos, mk in (("horizontal", "o"), ("vertical", "s")):
+            q = pts[pts["position"] == pos]
+            a1.plot(q["angle_deg"], q["measured_m_s2"], mk, ms=3, alpha=0.6, label=f"series {f.series} {pos}")
+            a1.plot(q["angle_deg"], q["model_m_s2"], "-", lw=0.8, color="k")
+            a2.plot(q["angle_deg"], q["residual_m_s2"], mk, ms=3, alpha=0.7)
+    a1.set_ylabel("specific force, m/s2 (data; model eq. (2) black)")
+    a2.set_ylabel("residual, m/s2")
+    a2.set_xlabel("set table angle, deg")
+    a2.axhline(0, color="k", lw=0.5)
+    a1.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "accel_fit.png"))))
+
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.8))
+    for ax, p in zip(axes, PARAMETERS):
+        x = np.arange(len(result.fits))
+        est = [f.estimate[p] for f in result.fits]
+        lo_hi = np.array([f.interval(p, result.confidence) for f in result.fits])
+        ax.errorbar(x, est, yerr=[np.array(est) - lo_hi[:, 0], lo_hi[:, 1] - np.array(est)], fmt="o", capsize=3)
+        s = result.summary.loc[p]
+        ax.axhspan(s["ci_lo"], s["ci_hi"], color="C1", alpha=0.3, label="CI over series")
+        if s["int_lo"] <= s["int_hi"]:
+            ax.axhspan(s["int_lo"], s["int_hi"], color="C2", alpha=0.3, label="intersection")
+        ax.set_xticks(x, [f.series for f in result.fits])
+        ax.set_title(f"{p} [{UNITS[p]}]", fontsize=9)
+        ax.set_xlabel("series")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "accel_estimates.png"))))
+
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.5))
+    for ax, p in zip(axes, PARAMETERS):
+        for f in result.fits:
+            ax.plot(f.stabilisation["tilt_points"], f.stabilisation[p], lw=1, label=f"series {f.series}")
+        ax.set_title(f"stabilisation: {p}", fontsize=9)
+        ax.set_xlabel("tilt points used")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "accel_stabilisation.png"))))
+    return files
+
+
+def thermal_report(result, out_dir) -> list[str]:
+    plt = pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    w = result.windows
+    used = w[w["ok"]]
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    th = used["t_s"] / 3600.0
+    a1.plot(w["t_s"] / 3600.0, w["rate_deg_h"], ".", ms=2, label="60-s means")
+    a1.plot(th, result.fit.fitted, "-", color="k", lw=1, label=f"model {result.fit.name}")
+    rej = w[~w["ok"]]
+    if len(rej):
+        a1.plot(rej["t_s"] / 3600.0, rej["rate_deg_h"], "x", color="r", label="rejected")
+    a1.set_ylabel("rate, deg/h")
+    a1.legend(fontsize=7)
+    a2.plot(th, result.fit.residuals, ".", ms=2)
+    a2.axhline(0, color="k", lw=0.5)
+    a2.set_ylabel("residual, deg/h")
+    a3.plot(w["t_s"] / 3600.0, w["temperature_C"], "-", label="T, degC")
+    a3b = a3.twinx()
+    a3b.plot(w["t_s"] / 3600.0, w["rate_C_s"] * 60.0, "-", color="C1", lw=0.8)
+    a3b.set_ylabel("dT/dt, degC/min", color="C1")
+    a3.set_ylabel("T, degC")
+    a3.set_xlabel("time, h")
+    fig.tight_layout()
+    files = [str(save_figure(fig, os.path.join(out_dir, "thermal_fit.png")))]
+
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    terms = list(result.fit.terms)
+    est = np.array([result.fit.estimate[t] for t in terms])
+    lo = np.array([result.fit.ci[t][0] for t in terms])
+    hi = np.array([result.fit.ci[t][1] for t in terms])
+    show = [i for i, t in enumerate(terms) if t != "K00"]
+    ax.errorbar(np.arange(len(show)), est[show], yerr=[est[show] - lo[show], hi[show] - est[show]], fmt="o", capsize=3)
+    ax.set_xticks(np.arange(len(show)), [terms[i] for i in show])
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("deg/h")
+    ax.set_title(f"model {result.fit.name}: estimates and {result.fit.confidence * 100:g} % intervals "
+                 f"(K00 = {result.fit.estimate.get('K00', float('nan')):.4f})", fontsize=9)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "thermal_estimates.png"))))
+    return files
+
+
+def magnetic_report(result, out_dir) -> list[str]:
+    from navloop.calibration.magnetic import PARAMETERS
+    plt = pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    for col, axis in enumerate(("X", "Y")):
+        for o, mk in (("up", "o"), ("down", "s")):
+            f = result.fits.get((axis, o))
+            if f is None:
+                continue
+            pts = f.points.sort_values("heading_deg")
+            axes[0, col].plot(pts["heading_deg"], pts["dOmega_deg_h"], mk, ms=3, alpha=0.6, label=o)
+            axes[0, col].plot(pts["heading_deg"], pts["model_deg_h"], "-", lw=1)
+            axes[1, col].plot(pts["heading_deg"], pts["residual_deg_h"], mk, ms=3, alpha=0.7)
+        axes[0, col].set_title(f"axis {axis}: rate less Earth rate, eq. (11)", fontsize=9)
+        axes[1, col].axhline(0, color="k", lw=0.5)
+        axes[1, col].set_xlabel("heading of the axis, deg")
+        axes[0, col].legend(fontsize=7)
+    axes[0, 0].set_ylabel("deg/h")
+    axes[1, 0].set_ylabel("residual, deg/h")
+    fig.tight_layout()
+    files = [str(save_figure(fig, os.path.join(out_dir, "magnetic_fit.png")))]
+
+    names = [p for p in PARAMETERS if p in result.estimate and p.startswith("mu")]
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    est = np.array([result.estimate[p] for p in names])
+    lo = np.array([result.ci[p][0] for p in names])
+    hi = np.array([result.ci[p][1] for p in names])
+    ax.errorbar(np.arange(len(names)), est, yerr=[est - lo, hi - est], fmt="o", capsize=3)
+    ax.set_xticks(np.arange(len(names)), names)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("deg/h per uT")
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "magnetic_estimates.png"))))
+    return files

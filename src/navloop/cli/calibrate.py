@@ -1,0 +1,241 @@
+"""`navloop calibrate`: estimate sensor-error parameters from laboratory data (seed DIGEST §2-§4)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+
+from navloop.errors import InputError
+
+__all__ = ["EPILOG", "register", "run"]
+
+EPILOG = """\
+Data formats (CSV, one header row, one row per raw sample; docs/calibration.md):
+  accel     series,position,angle_deg,counts        position: horizontal|vertical|up|down
+  thermal   time_s,temperature_C,rate_deg_h         optional Bx_uT,By_uT,Bz_uT,heading_deg
+  magnetic  axis,orientation,heading_deg,rate_deg_h axis: X|Y, orientation: up|down
+
+Examples:
+  navloop lab accel --out tilt.csv --json
+  navloop calibrate accel tilt.csv --k-nominal 0.012 --out calibration.ssv --report rep/
+  navloop calibrate thermal chamber.csv --model 8            # or --model "1 + tau + dtau + tau*dtau"
+  navloop calibrate thermal unit1.csv unit2.csv unit3.csv     # one model structure for a gyro type
+  navloop calibrate magnetic turntable.csv --bn 19.5 --be 1.5 --bh -45.5 --out calibration.ssv
+  navloop calibrate magnetic turntable.csv --latitude 50 --longitude 36 --date 2024-06-01
+
+--out merges into an existing .ssv, so the three calibrations can fill one Compensator
+parameter set; `navloop run/campaign --calibration FILE` applies it.  --json prints
+{"kind", "parameters": {NAME: {"estimate", "ci95", "unit"}}, ...} and nothing else.
+Bad input gives one line naming the file and row, and exit status 2.
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate", help="estimate accelerometer / gyro error parameters from lab data",
+        description="Estimate the sensor-error parameters of the seed's models from laboratory CSV data "
+                    "(real, or written by `navloop lab`), print them with confidence intervals in the "
+                    "seed's table layout, and optionally write a Compensator parameter set (.ssv).",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("kind", choices=("accel", "thermal", "magnetic"),
+                   help="accel: tilt table, eq. (2)-(3); thermal: chamber, eq. (4)-(9); magnetic: turntable, eq. (11)-(13)")
+    p.add_argument("data", metavar="DATA", nargs="+",
+                   help="the CSV file; thermal also takes several files, one per unit of one gyro type: "
+                        "each unit gets its own coefficients, the model selection is pooled (seed Table 2)")
+    p.add_argument("--out", metavar="FILE.ssv", help="write (merge into) a Compensator parameter set")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--report", metavar="DIR", help="write PNG plots into DIR")
+    p.add_argument("--axis", default="x", choices=("x", "y", "z"),
+                   help="IMU axis the accel/thermal estimates belong to in the .ssv (default x)")
+    p.add_argument("--confidence", type=float, default=0.95, help="confidence level (default 0.95)")
+    p.add_argument("--latitude", type=float, default=None, metavar="DEG",
+                   help="site latitude: gravity for accel (WGS-84 normal gravity), Omega_ref for thermal, "
+                        "Earth rate and IGRF for magnetic (default 50)")
+    g = p.add_argument_group("accel")
+    g.add_argument("--g", type=float, default=None, metavar="M_S2",
+                   help="local gravity (default: from --latitude, else 9.80665)")
+    g.add_argument("--k-nominal", type=float, default=None, metavar="M_S2_PER_COUNT",
+                   help="nominal (datasheet) scale factor; the scale-factor error is relative to it. "
+                        "Without it the error is relative to each series' up/down k_H (seed step 2) "
+                        "and no .ssv can be written")
+    g.add_argument("--ignore-angle-error", action="store_true",
+                   help="fix the table angle error at 0 (to see the bias it causes)")
+    g = p.add_argument_group("thermal")
+    g.add_argument("--model", default="8",
+                   help="seed model 4-9 or a term list, e.g. \"1 + tau + dtau + tau*dtau\" (default 8)")
+    g.add_argument("--ci", default=None, choices=("arma", "hac", "ols"),
+                   help="interval method: arma (default; regression with ARMA errors), hac (Newey-West), "
+                        "ols (naive, too narrow when the bias wanders); magnetic: arma or ols")
+    g.add_argument("--no-select", action="store_true", help="skip the model-selection table over (4)-(9)")
+    g.add_argument("--diagnose", action="store_true",
+                   help="rank the physical effects the fitted --model lacks (missing eq. (4) terms, elapsed "
+                        "time, and the magnetic field and heading if the data carry them) by how much of the "
+                        "misfit each explains; add the best with --model and watch the residual fall")
+    g = p.add_argument_group("magnetic")
+    g.add_argument("--bn", type=float, default=None, metavar="UT", help="north field component, uT")
+    g.add_argument("--be", type=float, default=None, metavar="UT", help="east field component, uT")
+    g.add_argument("--bh", type=float, default=None, metavar="UT",
+                   help="vertical field along the module's upright Z axis, uT, positive UP "
+                        "(IGRF's Z is down: at 50 N about -46 uT)")
+    g.add_argument("--longitude", type=float, default=None, metavar="DEG", help="for IGRF (with --latitude)")
+    g.add_argument("--date", default=None, help="for IGRF: YYYY-MM-DD or decimal year (default today)")
+    g.add_argument("--height", type=float, default=0.0, metavar="M", help="for IGRF (default 0)")
+    p.set_defaults(func=run)
+
+
+def _gravity(args) -> float:
+    if args.g is not None:
+        if not 9.0 < args.g < 10.5:
+            raise InputError("--g", f"{args.g:g} m/s2 is not a plausible local gravity")
+        return args.g
+    if args.latitude is not None:
+        from navloop_models.earth import normal_gravity_m_s2
+        return normal_gravity_m_s2(math.radians(args.latitude), 0.0)
+    from navloop_models.units import STANDARD_GRAVITY_M_S2
+
+    return STANDARD_GRAVITY_M_S2
+
+
+def run(args) -> int:
+    from navloop.calibration import compensator_set, formats
+
+    if not 0.5 < args.confidence < 1.0:
+        raise InputError("--confidence", f"{args.confidence:g} is not between 0.5 and 1")
+    latitude = 50.0 if args.latitude is None else args.latitude
+    if len(args.data) > 1:
+        return _run_units(args)
+    args.data = args.data[0]
+    data = formats.LOADERS[args.kind](args.data)
+    out: dict = {"kind": args.kind, "data": args.data}
+
+    if args.kind == "accel":
+        from navloop.calibration.tilt_table import calibrate_tilt_table
+        g = _gravity(args)
+        result = calibrate_tilt_table(data.frame, g, args.k_nominal, args.confidence,
+                                      not args.ignore_angle_error, data.name)
+        text = result.table1()
+        out.update(g_m_s2=g, k_nominal_m_s2_per_count=args.k_nominal,
+                   series=[{"series": f.series, "k_updown_m_s2_per_count": f.k_updown_m_s2_per_count,
+                            "stable": f.stable, "residual_sd_m_s2": f.residual_sd_m_s2,
+                            "estimate": f.estimate, "se": f.se} for f in result.fits],
+                   intersection={p: [float(result.summary.loc[p, "int_lo"]), float(result.summary.loc[p, "int_hi"])]
+                                 for p in result.summary.index})
+        ssv = (lambda: compensator_set.from_accel(result, args.axis))
+        plots = "accel_report"
+    elif args.kind == "thermal":
+        from navloop.calibration.thermal import calibrate_thermal
+        result = calibrate_thermal(data.frame, args.model, args.ci or "arma", args.confidence,
+                                   not args.no_select, data.name)
+        text = result.table2() + _selection_text(result.selection)
+        out.update(model=result.fit.name, ci_method=result.fit.ci_method, windows=result.fit.n,
+                   error_model=result.fit.error_model, selection=_selection_json(result.selection))
+        if args.diagnose:
+            from navloop.calibration.thermal import missing_effects
+            effects = missing_effects(result, args.ci or "arma")
+            out["missing_effects"] = json.loads(effects.to_json(orient="records"))
+            text += _effects_text(effects, result.fit.name)
+        ssv = (lambda: compensator_set.from_thermal(result, args.axis, latitude))
+        plots = "thermal_report"
+    else:
+        from navloop.calibration.magnetic import calibrate_turntable, field_from_igrf
+        given = [v is not None for v in (args.bn, args.be, args.bh)]
+        if all(given):
+            b = (args.bn, args.be, args.bh)
+            source = "given"
+        elif any(given):
+            raise InputError("--bn/--be/--bh", "give all three field components, or none (IGRF)")
+        else:
+            if args.latitude is None or args.longitude is None:
+                raise InputError("--bn/--be/--bh", "give the site's field, or --latitude and --longitude "
+                                                   "(and --date) for IGRF")
+            b = field_from_igrf(args.latitude, args.longitude, args.date, args.height)
+            source = "IGRF"
+        result = calibrate_turntable(data.frame, *b, latitude_deg=latitude, confidence=args.confidence,
+                                     name=data.name, ci=args.ci or "arma")
+        text = result.table()
+        out.update(field_uT={"B_N": b[0], "B_E": b[1], "B_H_up": b[2], "source": source},
+                   fits=[{"axis": a, "orientation": o, "dOmega_hat_deg_h": f.offset_deg_h,
+                          "S_deg_h": f.amplitude_deg_h, "dphi_rad": f.phase_rad}
+                         for (a, o), f in result.fits.items()])
+        ssv = (lambda: compensator_set.from_magnetic(result))
+        plots = "magnetic_report"
+
+    out["parameters"] = result.parameters()
+    notes = list(getattr(result, "notes", []))
+    out["notes"] = notes
+    if args.out:
+        values = ssv()
+        compensator_set.write_ssv(values, args.out, description="navloop calibrate")
+        out["ssv"] = {"file": args.out, "parameters": values}
+    if args.report:
+        from navloop.calibration import plots as plot_module
+        out["report"] = getattr(plot_module, plots)(result, args.report)
+    if args.json:
+        print(json.dumps(out, indent=2, default=float))
+    else:
+        print(text)
+        for n in notes:
+            print(f"note: {n}")
+        if args.out:
+            print(f"wrote {len(out['ssv']['parameters'])} Compensator parameters to {args.out}")
+        if args.report:
+            print(f"plots: {', '.join(out['report'])}")
+    return 0
+
+
+def _selection_text(selection, pooled: bool = False) -> str:
+    if selection is None:
+        return ""
+    what = "pooled over the units, " if pooled else ""
+    return (f"\n\nModel selection over (4)-(9) ({what}pick: smallest BIC):\n"
+            + selection.to_string(float_format=lambda v: f"{v:.4g}"))
+
+
+def _effects_text(effects, model: str) -> str:
+    shown = effects[["effect", "df", "lr", "p_value", "delta_bic", "rms_before", "rms_after", "estimate"]]
+    best = effects.iloc[0] if len(effects) and bool(effects.iloc[0]["supported"]) else None
+    verdict = (f"most supported: {best['effect']} (delta BIC {best['delta_bic']:.1f}, residual RMS "
+               f"{best['rms_before']:.4g} -> {best['rms_after']:.4g} deg/h)" if best is not None
+               else "no candidate effect lowers BIC: nothing the data can show is missing")
+    return (f"\n\nMissing-effect check for model {model} (each candidate added alone, same error model; "
+            f"negative delta BIC = supported):\n" + shown.to_string(index=False, float_format=lambda v: f"{v:.4g}")
+            + f"\n{verdict}")
+
+
+def _selection_json(selection):
+    return None if selection is None else json.loads(selection.reset_index().to_json(orient="records"))
+
+
+def _run_units(args) -> int:
+    """Several thermal-chamber files, one per unit: per-unit coefficients, pooled selection."""
+    from navloop.calibration import formats
+    from navloop.calibration.thermal import calibrate_thermal_units
+
+    if args.kind != "thermal":
+        raise InputError("DATA", f"{args.kind} takes one data file ({len(args.data)} given); "
+                                 "several files (one per unit) are for thermal")
+    if args.out:
+        raise InputError("--out", "a Compensator set holds one unit: calibrate that unit's file alone, "
+                                  "with the --model the pooled selection chose")
+    loaded = [formats.load_thermal(path) for path in args.data]
+    result = calibrate_thermal_units([(d.frame, d.name) for d in loaded], args.model, args.ci or "arma",
+                                     args.confidence, not args.no_select)
+    out = {"kind": "thermal", "data": list(args.data), "model": result.units[0][1].fit.name,
+           "units": [{"data": name, "windows": r.fit.n, "error_model": r.fit.error_model,
+                      "parameters": r.parameters(), "notes": r.notes} for name, r in result.units],
+           "selection": _selection_json(result.selection)}
+    if args.report:
+        from navloop.calibration import plots as plot_module
+        out["report"] = [f for i, (_, r) in enumerate(result.units, 1)
+                         for f in plot_module.thermal_report(r, os.path.join(args.report, f"unit{i}"))]
+    if args.json:
+        print(json.dumps(out, indent=2, default=float))
+    else:
+        print(result.table2() + _selection_text(result.selection, pooled=True))
+        for name, r in result.units:
+            for n in r.notes:
+                print(f"note: {name}: {n}")
+        if args.report:
+            print(f"plots: {', '.join(out['report'])}")
+    return 0

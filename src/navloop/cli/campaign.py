@@ -1,0 +1,96 @@
+"""`navloop campaign`: maneuvers x modes (x noise seeds) in parallel -> the analogue of seed Table 4."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from navloop.errors import InputError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    from navloop.cli.run import add_run_options
+
+    p = sub.add_parser(
+        "campaign", help="run maneuvers x modes in parallel and write the analogue of seed Table 4",
+        description="Run every selected maneuver of seed Table 3 in every selected mode, in parallel "
+                    "processes (or on Dask), and write Markdown and CSV tables beside the seed's Table 4 and a "
+                    "grouped bar chart. Finished runs are kept in OUT/runs/; rerunning skips them.",
+        epilog="Examples: navloop campaign --out results/campaign ; "
+               "navloop campaign --variant truth-navigation --maneuvers 1-4 ; "
+               "navloop campaign --modes uncompensated,both --seeds 5 --executor dask")
+    p.add_argument("--maneuvers", default="1-12", metavar="LIST", help="maneuvers, e.g. 1-12 or 1,4,7-9 (default 1-12)")
+    p.add_argument("--modes", default="ideal,uncompensated,gyro,accel,both", metavar="LIST",
+                   help="comma-separated modes of the full loop (default all five)")
+    p.add_argument("--seeds", type=int, default=1, metavar="K",
+                   help="repeat every cell over K noise seeds (1..K) and report mean and SD (default 1)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="parallel processes (default: all cores)")
+    p.add_argument("--executor", default="processes", choices=("processes", "dask"),
+                   help="local process pool (default) or a dask.distributed cluster")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler address (default: a local cluster of --workers processes)")
+    p.add_argument("--out", type=Path, default=Path("results") / "campaign", metavar="DIR",
+                   help="output folder (default results/campaign)")
+    add_run_options(p, single=False)
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from navloop.cli.run import parse_overrides
+    from navloop.study.campaign import run_campaign
+    from navloop.study.maneuvers import parse_selection
+    from navloop.study.plots import campaign_plot, plots_available
+    from navloop.study.report import table4, to_markdown
+    from navloop.study.runs import MODES, RunSpec, validate_spec
+
+    maneuvers = parse_selection(args.maneuvers)
+    if args.variant == "truth-navigation":
+        modes = [None]
+    else:
+        modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+        for m in modes:
+            if m not in MODES:
+                raise InputError("--modes", f"unknown mode {m!r} (choose from {', '.join(MODES)})")
+    if args.seeds < 1:
+        raise InputError("--seeds", f"{args.seeds}: need at least one seed")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"{args.workers}: need at least one worker")
+    if not Path(args.ssp).exists():
+        raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
+    overrides = parse_overrides(args.overrides)
+    seeds = [None] if (args.seeds == 1 or modes == [None]) else list(range(1, args.seeds + 1))
+    specs = [RunSpec(n, mode=m, variant=args.variant, step_s=args.step, lead_time_s=args.tau, seed=s,
+                     calibration=str(args.calibration) if args.calibration else None, overrides=overrides,
+                     algorithm=args.algorithm)
+             for n in maneuvers for m in modes for s in seeds]
+    for spec in specs:
+        validate_spec(spec)
+    outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
+                            scheduler=args.scheduler, progress=not args.json)
+    table = table4(outcomes)
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = "table4" if args.variant == "full" else "truth_navigation"
+    table.to_csv(args.out / f"{stem}.csv")
+    (args.out / f"{stem}.md").write_text(to_markdown(table))
+    written = [args.out / f"{stem}.md", args.out / f"{stem}.csv"]
+    if plots_available():
+        campaign_plot(table, args.out / f"{stem}.png", f"terminal error, {args.variant} ({len(outcomes)} runs)")
+        written.append(args.out / f"{stem}.png")
+    else:
+        print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): no PNG", file=sys.stderr)
+    (args.out / "runs.json").write_text(json.dumps(outcomes, indent=1))
+    failed = [o for o in outcomes if o.get("status") != "ok"]
+    if args.json:
+        print(json.dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
+                                                   "step_s", "seed", "status", "error") if k in o}
+                          for o in outcomes]))
+    else:
+        print(to_markdown(table))
+        print("wrote " + ", ".join(str(p) for p in written))
+        for o in failed:
+            e = o.get("error") or {}
+            print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: {e.get('component')}: "
+                  f"{e.get('variable')} at t = {e.get('time_s')}: {e.get('message')}")
+    return 1 if failed else 0

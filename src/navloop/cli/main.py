@@ -1,0 +1,81 @@
+"""`navloop` command line: a thin layer over the library.
+
+Each sub-command lives in its module `navloop.cli.<name>` and provides `register(subparsers)`;
+the function it registers returns an exit status.  Bad input surfaces as
+`navloop.errors.InputError`, printed as one line with exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from navloop.errors import InputError
+
+__all__ = ["COMMANDS", "build_parser", "entry", "main"]
+
+#: sub-command modules, in the order `navloop --help` lists them
+COMMANDS = [
+    "build",
+    "run",
+    "campaign",
+    "identify_aero",
+    "terminal_error",
+    "lab",
+    "calibrate",
+    "export",
+    "swap",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="navloop",
+        description="Co-simulate a strapdown-INS-fed flight-control loop built from FMUs "
+                    "(Aircraft, IMUErrors, Compensator, StrapdownINS, PursuitGuidance) and study "
+                    "how compensating inertial-sensor errors improves terminal accuracy.",
+        epilog="Start with `navloop build`, then `navloop run --maneuver 1` or `navloop campaign`. "
+               "Every command takes --help.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"navloop.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"navloop.cli.{name}":
+                continue  # command not built yet in this checkout
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"navloop: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("navloop: interrupted", file=sys.stderr)
+        return 130
+
+
+def entry() -> None:
+    """Console-script entry point: `main`, then a clean exit even with FMU binaries loaded."""
+    from navloop.cosim.process import exit_process
+
+    exit_process(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,106 @@
+"""`navloop run`: one maneuver through the SSP; terminal error, CSV time series, PNG."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from navloop.errors import InputError
+
+__all__ = ["add_run_options", "parse_overrides", "register"]
+
+
+def add_run_options(p, single: bool) -> None:
+    """Options shared by `run` and `campaign`."""
+    from navloop.study.runs import DEFAULT_SSP, DEFAULT_STEP_S, VARIANTS
+
+    p.add_argument("--variant", default="full", choices=VARIANTS,
+                   help="system variant: 'full' = SystemStructure.ssd (sensors and INS in the loop), "
+                        "'truth-navigation' = guidance fed the true state (default: full)")
+    p.add_argument("--step", type=float, default=DEFAULT_STEP_S, metavar="S",
+                   help=f"communication step, s (default {DEFAULT_STEP_S}, fixed by the convergence test)")
+    p.add_argument("--tau", type=float, default=None, metavar="S",
+                   help="lead time tau of the pursuit guidance, s (default: the maneuver set's, 20 s)")
+    p.add_argument("--ssp", type=Path, default=DEFAULT_SSP, metavar="FILE",
+                   help="SSP archive or directory to run (default build/NavLoop.ssp; `navloop build` makes it)")
+    p.add_argument("--calibration", type=Path, default=None, metavar="FILE",
+                   help="Compensator parameter set (.ssv) from `navloop calibrate`")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter, e.g. --set PursuitGuidance.min_horizon_s=3 (repeatable)")
+    p.add_argument("--algorithm", default="gauss-seidel", choices=("gauss-seidel", "jacobi"),
+                   help="master algorithm (default gauss-seidel in loop order)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+
+
+def parse_overrides(items: list[str]) -> tuple[tuple[str, float], ...]:
+    out = []
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or "." not in name:
+            raise InputError("--set", f"{item!r} is not Component.variable=VALUE")
+        try:
+            out.append((name.strip(), float(value)))
+        except ValueError:
+            raise InputError("--set", f"{item!r}: {value!r} is not a number") from None
+    return tuple(out)
+
+
+def register(sub) -> None:
+    from navloop.study.runs import MODES
+
+    p = sub.add_parser(
+        "run", help="run one maneuver of seed Table 3 and report its terminal error",
+        description="Co-simulate one maneuver of seed Table 3 through the SSP with fmpy: the aircraft flies "
+                    "the program trajectory under leading-point pursuit, fed by the strapdown INS (or the "
+                    "truth). Prints the terminal error - metres between the true final position and the "
+                    "target point - and writes a CSV time series and a PNG (ground track, height profile).",
+        epilog="Example: navloop run --maneuver 4 --mode uncompensated --out results/m4")
+    p.add_argument("--maneuver", type=int, required=True, metavar="N", help="maneuver number 1-12 (seed Table 3)")
+    p.add_argument("--mode", default="both", choices=MODES,
+                   help="sensor/compensation mode of the full loop (seed Table 4 columns; default both)")
+    p.add_argument("--seed", type=int, default=None, help="noise seed of the IMUErrors FMU")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="folder for the CSV and PNG (default results/run_mNN_<variant>_<mode>)")
+    add_run_options(p, single=True)
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from navloop.study.maneuvers import maneuver
+    from navloop.study.plots import plots_available, run_plot
+    from navloop.study.runs import RunSpec, run
+
+    spec = RunSpec(args.maneuver, mode=args.mode, variant=args.variant, step_s=args.step, lead_time_s=args.tau,
+                   seed=args.seed, calibration=str(args.calibration) if args.calibration else None,
+                   overrides=parse_overrides(args.overrides), algorithm=args.algorithm)
+    man = maneuver(args.maneuver)
+    outcome, frame = run(spec, args.ssp, progress=(not args.json and sys.stderr.isatty()))
+    out = args.out or Path("results") / f"run_m{man.number:02d}_{spec.variant}_{outcome.mode or 'truth'}"
+    payload = outcome.as_json()
+    payload.pop("final_state", None)
+    if frame is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        frame.to_csv(out / "timeseries.csv")
+        verdict = (f"terminal error {outcome.terminal_error_m:.3g} m" if outcome.status == "ok"
+                   else f"FAILED at t = {outcome.error['time_s']:.1f} s ({outcome.error['component']})")
+        payload["csv"] = str(out / "timeseries.csv")
+        payload["png"] = None
+        if plots_available():
+            run_plot(frame, man, out / "trajectory.png",
+                     f"maneuver {man.number} ({man.name}), {spec.variant}, mode {outcome.mode or '-'}: {verdict}")
+            payload["png"] = str(out / "trajectory.png")
+        else:
+            print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): no trajectory.png",
+                  file=sys.stderr)
+    if args.json:
+        print(json.dumps(payload))
+    elif outcome.status == "ok":
+        print(f"maneuver {man.number} ({man.name}), variant {spec.variant}, mode {outcome.mode or '-'}: "
+              f"terminal error {outcome.terminal_error_m:.3f} m after T = {outcome.duration_s:g} s "
+              f"(step {spec.step_s:g} s, {outcome.wall_time_s:.1f} s wall)")
+        print(f"wrote {payload['csv']}" + (f" and {payload['png']}" if payload["png"] else ""))
+    else:
+        e = outcome.error
+        print(f"maneuver {man.number}: run failed: {e['component']}: {e['variable']} at t = {e['time_s']:.3f} s: "
+              f"{e['message']}", file=sys.stderr)
+    return 0 if outcome.status == "ok" else 1

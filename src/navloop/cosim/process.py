@@ -1,0 +1,55 @@
+"""Process isolation for co-simulations that load pythonfmu binaries.
+
+pythonfmu binaries run Python inside the host interpreter; a process that loaded one must
+leave without the interpreter's finalisation (`exit_process`), and runs are best kept one per
+fresh process forked from a clean, preloaded server (`isolated_context`).
+"""
+from __future__ import annotations
+
+__all__ = ["exit_process", "hard_exit_at_shutdown", "isolated_context", "mark_fmu_binaries_loaded"]
+
+
+#: set once a pythonfmu binary has been loaded into this process (see `exit_process`)
+_fmu_binaries_loaded = False
+
+
+def mark_fmu_binaries_loaded() -> None:
+    """Record that this process has loaded an FMU binary (`exit_process` then skips finalisation)."""
+    global _fmu_binaries_loaded
+    _fmu_binaries_loaded = True
+
+
+def exit_process(code: int = 0) -> None:
+    """Leave the process with `code`.  Once FMU binaries are loaded, skip the interpreter's
+    finalisation (os._exit after flushing): pythonfmu binaries whose Python objects are torn
+    down during finalisation can corrupt the heap at exit ("corrupted double-linked list",
+    SIGABRT), turning a finished, successful run into a crash.  Everything worth keeping has
+    been written and flushed by then."""
+    import os
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:
+            pass
+    if _fmu_binaries_loaded:
+        os._exit(code)
+    sys.exit(code)
+
+
+def hard_exit_at_shutdown() -> None:
+    """For worker processes: register `exit_process(0)` to run after the other exit handlers."""
+    import atexit
+
+    atexit.register(exit_process, 0)
+
+
+def isolated_context(preload: list[str] | tuple[str, ...] = ()):
+    """A multiprocessing context whose children start from a clean, single-threaded server
+    process with the modules `preload` imported ("forkserver"): fast to start, safe to fork."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(preload))
+    return ctx

@@ -1,0 +1,368 @@
+"""Reading SSP 1.0 packages: the archive, the system structure (.ssd) and parameter sets (.ssv).
+
+fmpy's `read_ssd` reads only `SystemStructure.ssd` of a zipped package, ignores parameter
+sets for simulation and parses with lxml's defaults.  NavLoop needs system variants
+(other root .ssd files), parameter bindings, and safety with archives from elsewhere, so
+this module reads the SSP itself:
+
+* archives are unpacked by `safe_extract` (no absolute paths, no `..`, no links, a size
+  cap: zip-slip and zip bombs are refused with a clear error);
+* XML is parsed with defusedxml (no DTDs, no entity expansion: XXE and billion-laughs are
+  refused) and validated against the SSP 1.0 XSDs that fmpy ships, with xmlschema;
+* every problem surfaces as `navloop.errors.InputError` naming the file and element.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import stat
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from navloop.errors import InputError
+
+__all__ = ["Component", "Connection", "Connector", "load_schema", "MAX_MEMBERS", "MAX_UNPACKED_BYTES", "NS",
+           "Parameter", "parameters_from_element", "parse_xml", "read_ssd", "read_ssv", "safe_extract", "SCHEMAS",
+           "SspPackage", "SystemStructure", "write_ssv"]
+
+NS = {
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
+    "ssb": "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+MAX_UNPACKED_BYTES = 2 << 30
+MAX_MEMBERS = 10000
+
+
+# -- archives -------------------------------------------------------------------------
+def safe_extract(archive: Path, target: Path) -> None:
+    """Unpack a zip (an .ssp or an .fmu) into `target`, refusing hostile members."""
+    try:
+        zf = zipfile.ZipFile(archive)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise InputError(str(archive), f"not a readable zip archive ({exc})") from None
+    with zf:
+        members = zf.infolist()
+        if len(members) > MAX_MEMBERS:
+            raise InputError(str(archive), f"{len(members)} members: more than {MAX_MEMBERS}")
+        total = 0
+        root = target.resolve()
+        for info in members:
+            name = info.filename
+            mode = info.external_attr >> 16
+            if name.startswith(("/", "\\")) or ":" in name.split("/")[0] or ".." in Path(name).parts \
+                    or "\\" in name:
+                raise InputError(f"{archive}: {name}", "member path escapes the archive (zip-slip)")
+            if stat.S_ISLNK(mode):
+                raise InputError(f"{archive}: {name}", "symbolic links are not allowed in the archive")
+            dest = (root / name).resolve()
+            if root not in dest.parents and dest != root:
+                raise InputError(f"{archive}: {name}", "member path escapes the archive (zip-slip)")
+            total += info.file_size
+            if total > MAX_UNPACKED_BYTES:
+                raise InputError(str(archive), "unpacks to more than 2 GiB (zip bomb?)")
+        for info in members:
+            dest = root / info.filename
+            if info.is_dir():
+                dest.mkdir(parents=True, exist_ok=True)
+                continue
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                with zf.open(info) as src, open(dest, "wb") as out:
+                    shutil.copyfileobj(src, out)
+            except (zipfile.BadZipFile, OSError, EOFError) as exc:
+                raise InputError(f"{archive}: {info.filename}", f"cannot be unpacked ({exc})") from None
+
+
+class SspPackage:
+    """An SSP as a directory: an unpacked .ssp archive or a source directory like `ssp/`."""
+
+    def __init__(self, path: Path | str):
+        self.path = Path(path)
+        self._tmp = None
+        if not self.path.exists():
+            raise InputError(str(self.path), "no such file or directory")
+        if self.path.is_dir():
+            self.root = self.path
+        else:
+            self._tmp = tempfile.TemporaryDirectory(prefix="navloop_ssp_")
+            self.root = Path(self._tmp.name)
+            safe_extract(self.path, self.root)
+
+    def close(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def ssd_path(self, variant: str | None = None) -> Path:
+        name = "SystemStructure.ssd" if variant in (None, "", "full") else f"{variant}.ssd"
+        p = self.root / name
+        if not p.is_file():
+            variants = sorted(q.stem for q in self.root.glob("*.ssd") if q.name != "SystemStructure.ssd")
+            raise InputError(f"{self.path}", f"has no system variant {name!r} (variants: full, {', '.join(variants)})")
+        return p
+
+    def resource(self, source: str) -> Path:
+        """A file referenced from the SSD (relative to the package root).  In a source
+        directory like `ssp/`, `resources/x` may also stand at `x`."""
+        if source.startswith(("/", "\\")) or ".." in Path(source).parts or "://" in source:
+            raise InputError(f"{self.path}", f"reference {source!r} points outside the package")
+        path = self.root / source
+        if not path.exists() and source.startswith("resources/") and (self.root / source[10:]).exists():
+            return self.root / source[10:]
+        return path
+
+    def variants(self) -> list[str]:
+        return ["full"] + sorted(q.stem for q in self.root.glob("*.ssd") if q.name != "SystemStructure.ssd")
+
+
+# -- XML --------------------------------------------------------------------------------
+#: the SSP 1.0 schemas NavLoop validates against (they ship inside fmpy)
+SCHEMAS = ("SystemStructureDescription.xsd", "SystemStructureParameterValues.xsd")
+
+
+@cache
+def load_schema(name: str):
+    """The SSP 1.0 XSD `name` (one of SCHEMAS), loaded once per process."""
+    import fmpy
+    import xmlschema
+
+    return xmlschema.XMLSchema10(str(Path(fmpy.__file__).parent / "ssp" / "schema" / name))
+
+
+def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
+    """Parse untrusted XML safely and (optionally) validate it against an SSP 1.0 XSD."""
+    import defusedxml.ElementTree as DET
+    from defusedxml import DefusedXmlException
+
+    try:
+        root = DET.fromstring(data, forbid_dtd=True)
+    except DefusedXmlException as exc:
+        raise InputError(where, f"refused unsafe XML ({type(exc).__name__}: DTDs and entities are not allowed)") from None
+    except ET.ParseError as exc:
+        raise InputError(where, f"malformed XML ({exc})") from None
+    if schema:
+        errors = list(load_schema(schema).iter_errors(root))
+        if errors:
+            err = errors[0]
+            path = getattr(err, "path", None) or ""
+            for prefix, uri in NS.items():
+                path = path.replace("{%s}" % uri, prefix + ":")
+            reason = (getattr(err, "reason", None) or str(err)).splitlines()[0]
+            reason = reason.split(" of [")[0]  # drop the XSD's regular expressions
+            raise InputError(where, f"not valid SSP 1.0 at {path}: {reason}")
+    return root
+
+
+# -- parameter sets ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    type: str  # Real | Integer | Boolean | String
+    value: object
+    unit: str | None = None
+
+
+def _convert(type_: str, raw: str, where: str):
+    try:
+        if type_ == "Real":
+            value = float(raw)
+            if not math.isfinite(value):
+                raise ValueError
+            return value
+        if type_ == "Integer":
+            return int(raw)
+        if type_ == "Boolean":
+            if raw not in ("true", "false", "1", "0"):
+                raise ValueError
+            return raw in ("true", "1")
+        return raw
+    except (TypeError, ValueError):
+        raise InputError(where, f"{raw!r} is not a valid {type_} value") from None
+
+
+def parameters_from_element(element: ET.Element, where: str) -> list[Parameter]:
+    out = []
+    for p in element.findall("ssv:Parameters/ssv:Parameter", NS):
+        name = p.get("name")
+        for type_ in ("Real", "Integer", "Boolean", "String"):
+            v = p.find(f"ssv:{type_}", NS)
+            if v is not None:
+                out.append(Parameter(name, type_, _convert(type_, v.get("value"), f"{where}: parameter {name!r}"),
+                                     v.get("unit")))
+                break
+        else:
+            raise InputError(f"{where}: parameter {name!r}", "only Real, Integer, Boolean and String values are supported")
+    return out
+
+
+def read_ssv(path: Path, where: str | None = None) -> list[Parameter]:
+    where = where or str(path)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise InputError(where, f"cannot be read ({exc.strerror})") from None
+    root = parse_xml(data, where, "SystemStructureParameterValues.xsd")
+    return parameters_from_element(root, where)
+
+
+def write_ssv(path: Path, values: dict[str, object], name: str, units: dict[str, str] | None = None) -> Path:
+    """Write an SSP 1.0 parameter set with literal `ssv:` prefixes (readable by libcosim)."""
+    ET.register_namespace("ssv", NS["ssv"])
+    root = ET.Element(f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=name)
+    params = ET.SubElement(root, f"{{{NS['ssv']}}}Parameters")
+    for key in values:
+        value = values[key]
+        p = ET.SubElement(params, f"{{{NS['ssv']}}}Parameter", name=key)
+        if isinstance(value, bool):
+            ET.SubElement(p, f"{{{NS['ssv']}}}Boolean", value="true" if value else "false")
+        elif isinstance(value, int):
+            ET.SubElement(p, f"{{{NS['ssv']}}}Integer", value=str(value))
+        elif isinstance(value, str):
+            ET.SubElement(p, f"{{{NS['ssv']}}}String", value=value)
+        else:
+            attrs = {"value": repr(float(value))}
+            if units and units.get(key):
+                attrs["unit"] = units[key]
+            ET.SubElement(p, f"{{{NS['ssv']}}}Real", attrs)
+    ET.indent(root)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n")
+    return path
+
+
+# -- system structure ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Connector:
+    name: str
+    kind: str
+    type: str
+
+
+@dataclass
+class Component:
+    name: str
+    source: str
+    connectors: list[Connector] = field(default_factory=list)
+    #: component-level parameter values, in binding order (later ones override)
+    parameters: list[tuple[str, Parameter]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Connection:
+    start_element: str
+    start_connector: str
+    end_element: str
+    end_connector: str
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass
+class SystemStructure:
+    name: str
+    file: Path
+    components: list[Component]
+    connections: list[Connection]
+    start_time_s: float = 0.0
+    stop_time_s: float | None = None
+    step_size_s: float | None = None
+
+    def component(self, name: str) -> Component:
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+def read_ssd(package: SspPackage, variant: str | None = None) -> SystemStructure:
+    """Read one system variant of a package: components in loop order, connections,
+    component-level parameter bindings and the default experiment."""
+    path = package.ssd_path(variant)
+    where = f"{package.path}: {path.name}" if package.path != package.root or package.path.is_file() else str(path)
+    root = parse_xml(path.read_bytes(), where, "SystemStructureDescription.xsd")
+    system = root.find("ssd:System", NS)
+    components: list[Component] = []
+    for el in system.findall("ssd:Elements/ssd:System", NS):
+        raise InputError(f"{where}: System {el.get('name')!r}", "nested systems are not supported (flat systems only)")
+    for c in system.findall("ssd:Elements/ssd:Component", NS):
+        name, source = c.get("name"), c.get("source")
+        if c.get("type") not in (None, "application/x-fmu-sharedlibrary"):
+            raise InputError(f"{where}: Component {name!r}", f"type {c.get('type')!r} is not an FMU")
+        comp = Component(name, source)
+        for k in c.findall("ssd:Connectors/ssd:Connector", NS):
+            typed = [t for t in ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+                     if k.find(f"ssc:{t}", NS) is not None]
+            comp.connectors.append(Connector(k.get("name"), k.get("kind"), typed[0] if typed else "Real"))
+        for b in c.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
+            b_where = f"{where}: Component {name!r} ParameterBinding"
+            if b.get("source"):
+                ref = package.resource(b.get("source"))
+                if not ref.is_file():
+                    raise InputError(b_where, f"parameter set {b.get('source')!r} is missing from the package")
+                params = read_ssv(ref, f"{package.path}: {b.get('source')}")
+            else:
+                params = []
+                for s in b.findall("ssd:ParameterValues/ssv:ParameterSet", NS):
+                    params += parameters_from_element(s, b_where)
+            prefix = b.get("prefix") or ""
+            for p in params:
+                pname = p.name[len(prefix):] if prefix and p.name.startswith(prefix) else p.name
+                comp.parameters.append((b.get("source") or "inline", Parameter(pname, p.type, p.value, p.unit)))
+        components.append(comp)
+    names = {c.name for c in components}
+    connections = []
+    for k in system.findall("ssd:Connections/ssd:Connection", NS):
+        attrs = {a: k.get(a) for a in ("startElement", "startConnector", "endElement", "endConnector")}
+        k_where = f"{where}: Connection {attrs['startElement']}.{attrs['startConnector']} -> " \
+                  f"{attrs['endElement']}.{attrs['endConnector']}"
+        if attrs["startElement"] not in names or attrs["endElement"] not in names:
+            raise InputError(k_where, "connections must join two components of the system (no system connectors)")
+        lt = k.find("ssc:LinearTransformation", NS)
+        connections.append(Connection(attrs["startElement"], attrs["startConnector"], attrs["endElement"],
+                                      attrs["endConnector"],
+                                      float(lt.get("factor", 1.0)) if lt is not None else 1.0,
+                                      float(lt.get("offset", 0.0)) if lt is not None else 0.0))
+    structure = SystemStructure(system.get("name") or root.get("name"), path, components, connections)
+    exp = root.find("ssd:DefaultExperiment", NS)
+    if exp is not None:
+        structure.start_time_s = float(exp.get("startTime", 0.0))
+        if exp.get("stopTime") is not None:
+            structure.stop_time_s = float(exp.get("stopTime"))
+        algo = exp.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
+        if algo is not None and algo.get("baseStepSize"):
+            structure.step_size_s = float(algo.get("baseStepSize"))
+    _check_structure(structure, where)
+    return structure
+
+
+def _check_structure(s: SystemStructure, where: str) -> None:
+    for conn in s.connections:
+        start = {k.name: k for k in s.component(conn.start_element).connectors}
+        end = {k.name: k for k in s.component(conn.end_element).connectors}
+        c_where = f"{where}: Connection {conn.start_element}.{conn.start_connector} -> " \
+                  f"{conn.end_element}.{conn.end_connector}"
+        if conn.start_connector not in start or conn.end_connector not in end:
+            raise InputError(c_where, "names a connector the component does not declare")
+        if start[conn.start_connector].kind != "output" or end[conn.end_connector].kind != "input":
+            raise InputError(c_where, "connections must run from an output to an input")
+    seen = {}
+    for conn in s.connections:
+        key = (conn.end_element, conn.end_connector)
+        if key in seen:
+            raise InputError(f"{where}: {key[0]}.{key[1]}", "input is driven by two connections")
+        seen[key] = conn

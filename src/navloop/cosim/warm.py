@@ -1,0 +1,17 @@
+"""Imported once by the forkserver that starts every run's process (`navloop.cosim.process.isolated_context`).
+
+A fresh process per run keeps runs apart (see `runs.run`), but a cold one pays about two
+seconds before its first step: ambiance imports scipy.optimize (1.4 s), xmlschema and the SSP
+1.0 XSDs take about 1 s to import and build.  Doing that here, in the server, means every
+forked child starts with them in memory.  Nothing here loads an FMU.
+"""
+import ambiance  # noqa: F401  (imports scipy.optimize)
+import ppigrf  # noqa: F401
+import pymap3d  # noqa: F401
+import xmlschema  # noqa: F401
+from fmpy import read_model_description  # noqa: F401
+
+from navloop.cosim.ssp import SCHEMAS, load_schema
+
+for _name in SCHEMAS:
+    load_schema(_name)

@@ -1,0 +1,137 @@
+"""Heavy-transport aerodynamics and propulsion of seed eq. (17), and the control law (16).
+
+Seed eq. (17):   X = C_X * rho V^2/2 * S_op,   Y = C_Y * rho V^2/2 * S_op,
+                 C_Y = 2 pi l^2 / (l^2 - 2 S_wing) * (alpha - alpha0)      [as printed]
+                 C_X = a0 + a1 C_Y + a2 C_Y^2 + a3 C_Y^3 + a4 C_Y^4 + a5 C_Y^5
+Load factors:    n_x = (P cos(alpha + alpha_P) - X) / (m g),
+                 n_y = (P sin(alpha + alpha_P) + Y) / (m g)
+Control law (16): P = sqrt((m g n_x + X)^2 + (m g n_y - Y)^2),
+                 alpha = atan((m g n_y - Y) / (m g n_x + X)) - alpha_P.
+
+(16) is implicit in alpha (X and Y depend on alpha), so `control_law_16` solves the pair
+of force equations behind it by Newton's method in alpha.
+
+The lift slope is used as printed in the seed (7.96 /rad for l = 57.66 m, S_wing = 350 m^2).
+The usual finite-wing estimate 2 pi A / (A + 2) with A = l^2/S_wing = 9.50 gives 5.19 /rad;
+the printed form exceeds the 2-D thin-aerofoil value 2 pi, so it is probably a typesetting
+slip, but the seed's recovered S_op and alpha_P were obtained with it, so we keep it and
+say so (README, "Modelling choices").
+
+Drag polar (the seed does not print a0..a5): a parabolic polar for a heavy transport,
+C_X = C_X0 + K C_Y^2, with C_X0 = 0.020 (Raymer, *Aircraft Design*, 6th ed., §12.5:
+equivalent skin-friction estimate for jet transports, C_fe ~ 0.0030 times a wetted-to-
+reference ratio ~ 6.5, rounded) and K = 1/(pi e A) = 0.0419 for e = 0.80, A = 9.50.
+a1 = a3 = a4 = a5 = 0: no camber-drag offset, no compressibility or separation terms.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from navloop_models.units import STANDARD_GRAVITY_M_S2
+
+__all__ = ["aero_forces_N", "AircraftData", "control_law_16", "drag_coefficient", "level_trim", "lift_coefficient",
+           "specific_force_wind"]
+
+
+@dataclass(frozen=True)
+class AircraftData:
+    """Constructive parameters of the seed's heavy transport (tables.json "aircraft")."""
+
+    mass_kg: float = 117000.0
+    wing_area_m2: float = 350.0
+    span_m: float = 57.66
+    wetted_area_m2: float = 386.5
+    engine_setting_angle_rad: float = math.radians(2.5)
+    zero_lift_aoa_rad: float = math.radians(-2.5)
+    drag_coefficients: tuple[float, ...] = field(default=(0.020, 0.0, 0.0419, 0.0, 0.0, 0.0))
+
+    @property
+    def lift_slope_per_rad(self) -> float:
+        """dC_Y/dalpha of seed eq. (17), as printed."""
+        l2 = self.span_m ** 2
+        return 2.0 * math.pi * l2 / (l2 - 2.0 * self.wing_area_m2)
+
+
+def lift_coefficient(data: AircraftData, alpha_rad: float) -> float:
+    """C_Y of seed eq. (17)."""
+    return data.lift_slope_per_rad * (alpha_rad - data.zero_lift_aoa_rad)
+
+
+def drag_coefficient(data: AircraftData, c_y: float) -> float:
+    """C_X polynomial of seed eq. (17), evaluated by Horner's rule."""
+    c = 0.0
+    for a in reversed(data.drag_coefficients):
+        c = c * c_y + a
+    return c
+
+
+def aero_forces_N(data: AircraftData, alpha_rad: float, speed_m_s: float, density_kg_m3: float) -> tuple[float, float]:
+    """Drag X and lift Y, N (seed eq. (17))."""
+    q_s = 0.5 * density_kg_m3 * speed_m_s * speed_m_s * data.wetted_area_m2
+    c_y = lift_coefficient(data, alpha_rad)
+    return drag_coefficient(data, c_y) * q_s, c_y * q_s
+
+
+def specific_force_wind(data: AircraftData, thrust_N: float, alpha_rad: float, speed_m_s: float,
+                        density_kg_m3: float) -> tuple[float, float]:
+    """Specific force along the velocity and along the lift direction, m/s^2.
+
+    These are g*n_x and g*n_y of seed eq. (17) (thrust along the engine axis at
+    alpha + alpha_P to the velocity; lift normal to it in the symmetry plane).
+    """
+    drag, lift = aero_forces_N(data, alpha_rad, speed_m_s, density_kg_m3)
+    ang = alpha_rad + data.engine_setting_angle_rad
+    m = data.mass_kg
+    return (thrust_N * math.cos(ang) - drag) / m, (thrust_N * math.sin(ang) + lift) / m
+
+
+def control_law_16(data: AircraftData, f_along_m_s2: float, f_normal_m_s2: float, speed_m_s: float,
+                   density_kg_m3: float, alpha_guess_rad: float = 0.0,
+                   alpha_limits_rad: tuple[float, float] = (-0.2, 0.35)) -> tuple[float, float]:
+    """Thrust P (N) and angle of attack alpha (rad) that produce the wanted specific
+    forces m*g*n_x = m*f_along and m*g*n_y = m*f_normal: seed eq. (16) solved exactly.
+
+    Newton iteration on h(alpha) = Y(alpha) + P(alpha) sin(alpha + alpha_P) - m f_normal with
+    P(alpha) = (m f_along + X(alpha)) / cos(alpha + alpha_P), i.e. (16)'s two equations.
+    alpha is kept inside `alpha_limits_rad`; thrust may come out negative when the wanted
+    deceleration exceeds the drag (the Aircraft clips it at zero).
+    """
+    m = data.mass_kg
+    ap = data.engine_setting_angle_rad
+    q_s = 0.5 * density_kg_m3 * speed_m_s * speed_m_s * data.wetted_area_m2
+    slope = data.lift_slope_per_rad
+    lo, hi = alpha_limits_rad
+    alpha = min(max(alpha_guess_rad, lo), hi)
+    thrust = 0.0
+    for _ in range(30):
+        c_y = slope * (alpha - data.zero_lift_aoa_rad)
+        drag = drag_coefficient(data, c_y) * q_s
+        lift = c_y * q_s
+        ang = alpha + ap
+        ca, sa = math.cos(ang), math.sin(ang)
+        thrust = (m * f_along_m_s2 + drag) / ca
+        h = lift + thrust * sa - m * f_normal_m_s2
+        # dC_X/dC_Y for the derivative of the drag
+        dcx = 0.0
+        coeffs = data.drag_coefficients
+        for i in range(len(coeffs) - 1, 0, -1):
+            dcx = dcx * c_y + i * coeffs[i]
+        d_drag = dcx * slope * q_s
+        d_thrust = d_drag / ca + thrust * sa / ca
+        dh = slope * q_s + d_thrust * sa + thrust * ca
+        step = h / dh
+        alpha_new = min(max(alpha - step, lo), hi)
+        if abs(alpha_new - alpha) < 1e-12:
+            alpha = alpha_new
+            break
+        alpha = alpha_new
+    c_y = slope * (alpha - data.zero_lift_aoa_rad)
+    thrust = (m * f_along_m_s2 + drag_coefficient(data, c_y) * q_s) / math.cos(alpha + ap)
+    return thrust, alpha
+
+
+def level_trim(data: AircraftData, speed_m_s: float, density_kg_m3: float,
+               gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> tuple[float, float]:
+    """Thrust (N) and alpha (rad) of steady level flight (n_x = 0, n_y = 1)."""
+    return control_law_16(data, 0.0, gravity_m_s2, speed_m_s, density_kg_m3)

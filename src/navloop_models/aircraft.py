@@ -1,0 +1,292 @@
+"""Point-mass heavy transport over the rotating WGS-84 Earth: the physics of the Aircraft FMU.
+
+Seed eq. (17) writes the motion in a flat, non-rotating topocentric frame:
+    V' = g (n_x - sin theta),  theta' = (g/V)(n_y cos gamma - cos theta),
+    psi' = g n_y sin gamma / (V cos theta).
+Here the same forces act on a point mass over the rotating ellipsoid, so that an
+error-free strapdown INS (which solves the rotating-Earth navigation equation) reproduces
+the truth exactly.  The state holds the geodetic position and the velocity relative to
+the Earth in north-east-down (NED) axes; the navigation equation is
+    v_n' = C_nw f_w + g_n - (2 omega_ie + omega_en) x v_n        (Titterton & Weston eq. 3.70)
+with f_w = (g n_x, 0, -g n_y) the specific force of (17) in the banked velocity ("wind")
+frame.  Resolving v_n' along the velocity, the flight-path normal and the horizontal
+normal gives back (17) plus the Coriolis and transport-rate terms that (17) drops.
+
+Body axes are the wind axes turned by the angle of attack about the wing axis (no
+sideslip): C_nb = Rz(psi) Ry(theta) Rx(gamma) Ry(alpha).  The commanded P, alpha, gamma
+reach the airframe through actuator dynamics: a first-order lag for the thrust (engine
+spool-up) and critically-damped-like second-order responses for the angle of attack
+(short-period mode under the autopilot) and the bank (roll response), so that attitude,
+body rates and specific force are continuous across communication points - a held
+command would otherwise make the body rates jump at every step, which is unphysical and
+defeats the coning and sculling corrections of any strapdown algorithm.  Commands are
+limited to the declared thrust, angle-of-attack and bank ranges.
+
+Alongside the motion, the integrator carries the two quadratures an ideal strapdown
+IMU measures over each communication step (seed fig. 6, block "4"):
+    dtheta_b = integral of omega_ib^b dt,   dv_b = integral of f^b dt.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from navloop_models import aero, atmosphere, earth, geomagnetic
+from navloop_models.rotations import euler_zyx_from_dcm, mat_mul, mat_t_vec, quat_from_dcm, rot_x, rot_y, rot_z
+
+__all__ = ["AircraftModel", "AircraftParameters", "DRAG_NAMES", "flat_defaults", "parameters_from_flat"]
+
+_IDX_INCREMENTS = 11  # state[11:14] = dtheta_b, state[14:17] = dv_b
+
+
+@dataclass(frozen=True)
+class AircraftParameters:
+    """Declared parameters of the Aircraft FMU (SI; angles in rad)."""
+
+    airframe: aero.AircraftData = field(default_factory=aero.AircraftData)
+    thrust_max_N: float = 600000.0
+    alpha_min_rad: float = math.radians(-6.0)
+    alpha_max_rad: float = math.radians(14.0)
+    bank_max_rad: float = math.radians(40.0)
+    thrust_time_constant_s: float = 1.0
+    alpha_natural_frequency_rad_s: float = 2.5
+    alpha_damping_ratio: float = 0.8
+    bank_natural_frequency_rad_s: float = 1.5
+    bank_damping_ratio: float = 0.9
+    internal_step_s: float = 0.05
+    #: the IMU sits in the conditioned avionics bay: its air follows the outside air weakly
+    bay_setpoint_degC: float = 22.0
+    bay_outside_coupling: float = 0.1
+    magnetic_date_year: float = 2026.0
+    field_update_interval_s: float = 30.0
+    # initial state
+    latitude0_rad: float = math.radians(50.0)
+    longitude0_rad: float = math.radians(36.0)
+    height0_m: float = 11000.0
+    speed0_m_s: float = 241.7
+    flight_path_angle0_rad: float = 0.0
+    heading0_rad: float = 0.0
+    # initial actuator state; `trimmed()` fills these for steady flight on the initial path
+    thrust0_N: float = 95742.19
+    alpha0_rad: float = -0.0088366
+    bank0_rad: float = 0.0
+
+    def trimmed(self) -> AircraftParameters:
+        """The same parameters with thrust0/alpha0/bank0 of steady flight at the initial
+        speed, height and flight-path angle (n_x = sin theta0, n_y = cos theta0, seed eq. (16))."""
+        g = earth.normal_gravity_m_s2(self.latitude0_rad, self.height0_m)
+        rho = atmosphere.density_kg_m3(self.height0_m)
+        thrust, alpha = aero.control_law_16(self.airframe, g * math.sin(self.flight_path_angle0_rad),
+                                            g * math.cos(self.flight_path_angle0_rad), self.speed0_m_s, rho,
+                                            alpha_limits_rad=(self.alpha_min_rad, self.alpha_max_rad))
+        return replace(self, thrust0_N=min(max(thrust, 0.0), self.thrust_max_N), alpha0_rad=alpha, bank0_rad=0.0)
+
+
+def _wind_dcm(heading: float, fpa: float, bank: float) -> tuple:
+    return mat_mul(mat_mul(rot_z(heading), rot_y(fpa)), rot_x(bank))
+
+
+class AircraftModel:
+    """Integrates the point mass between communication points (fixed-step RK4, sub-steps of
+    at most `internal_step_s`); the actuators start at thrust0/alpha0/bank0.
+
+    `step(h, thrust_cmd, alpha_cmd, bank_cmd)` advances by h seconds with the commands
+    held; afterwards `increments` holds (dtheta_b, dv_b) over that step.
+    """
+
+    def __init__(self, params: AircraftParameters):
+        self.p = params
+        self.time_s = 0.0
+        v0 = params.speed0_m_s
+        c_t, s_t = math.cos(params.flight_path_angle0_rad), math.sin(params.flight_path_angle0_rad)
+        c_p, s_p = math.cos(params.heading0_rad), math.sin(params.heading0_rad)
+        self.state = [params.latitude0_rad, params.longitude0_rad, params.height0_m,
+                      v0 * c_t * c_p, v0 * c_t * s_p, -v0 * s_t,
+                      params.thrust0_N, params.alpha0_rad, params.bank0_rad,  # actuators
+                      0.0, 0.0,  # d(alpha)/dt, d(bank)/dt
+                      0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # IMU quadratures
+        self.increments = (0.0,) * 6
+        self._field_ned_T = (0.0, 0.0, 0.0)
+        self._field_time_s = -math.inf
+        self._dcm_cache = None
+
+    # -- equations of motion ---------------------------------------------------------
+    def derivatives(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
+        """d/dt of the state; see the module docstring for the equations."""
+        p = self.p
+        lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
+        speed = math.sqrt(vn * vn + ve * ve + vd * vd)
+        vh = math.hypot(vn, ve)
+
+        rho = atmosphere.density_kg_m3(h)
+        f_along, f_normal = aero.specific_force_wind(p.airframe, thrust, alpha, speed, rho)
+        # C_nw = Rz(psi) Ry(theta) Rx(gamma), written out (this runs 4x per RK4 sub-step)
+        s_t, c_t = -vd / speed, vh / speed
+        s_p, c_p = ve / vh, vn / vh
+        s_g, c_g = math.sin(bank), math.cos(bank)
+        s_a, c_a = math.sin(alpha), math.cos(alpha)
+        col0 = (c_p * c_t, s_p * c_t, -s_t)
+        col1 = (-s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g)
+        col2 = (s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g)
+        # f_n = C_nw (f_along, 0, -f_normal)
+        f_n = (f_along * col0[0] - f_normal * col2[0], f_along * col0[1] - f_normal * col2[1],
+               f_along * col0[2] - f_normal * col2[2])
+
+        w_ie = earth.earth_rate_ned(lat)
+        w_en = earth.transport_rate_ned(lat, h, vn, ve)
+        g = earth.normal_gravity_m_s2(lat, h)
+        cx, cy, cz = 2.0 * w_ie[0] + w_en[0], 2.0 * w_ie[1] + w_en[1], 2.0 * w_ie[2] + w_en[2]
+        an = f_n[0] - (cy * vd - cz * ve)
+        ae = f_n[1] - (cz * vn - cx * vd)
+        ad = f_n[2] + g - (cx * ve - cy * vn)
+
+        lat_dot, lon_dot, h_dot = earth.position_rates(lat, h, vn, ve, vd)
+
+        # actuator responses toward the (limited) commands
+        thrust_c = min(max(cmd[0], 0.0), p.thrust_max_N)
+        alpha_c = min(max(cmd[1], p.alpha_min_rad), p.alpha_max_rad)
+        bank_c = min(max(cmd[2], -p.bank_max_rad), p.bank_max_rad)
+        thrust_dot = (thrust_c - thrust) / p.thrust_time_constant_s
+        w_a, w_b = p.alpha_natural_frequency_rad_s, p.bank_natural_frequency_rad_s
+        alpha_ddot = w_a * w_a * (alpha_c - alpha) - 2.0 * p.alpha_damping_ratio * w_a * alpha_dot
+        bank_ddot = w_b * w_b * (bank_c - bank) - 2.0 * p.bank_damping_ratio * w_b * bank_dot
+
+        # rates of the velocity direction relative to NED
+        heading_dot = (vn * ae - ve * an) / (vh * vh)
+        fpa_dot = (-ad * vh + vd * (vn * an + ve * ae) / vh) / (speed * speed)
+
+        # omega_nb^b of C_nb = Rz(psi) Ry(theta) Rx(gamma) Ry(alpha):
+        # Ry(a)^T [Rx(g)^T (Ry(t)^T (0, 0, psi') + (0, theta', 0)) + (gamma', 0, 0)] + (0, alpha', 0)
+        wx = -s_t * heading_dot + bank_dot
+        wy = c_g * fpa_dot + s_g * c_t * heading_dot
+        wz = -s_g * fpa_dot + c_g * c_t * heading_dot
+        # plus omega_in resolved in body axes: Ry(a)^T C_nw^T (omega_ie + omega_en)
+        ix, iy, iz = w_ie[0] + w_en[0], w_ie[1] + w_en[1], w_ie[2] + w_en[2]
+        wx += col0[0] * ix + col0[1] * iy + col0[2] * iz
+        wy += col1[0] * ix + col1[1] * iy + col1[2] * iz
+        wz += col2[0] * ix + col2[1] * iy + col2[2] * iz
+        return [lat_dot, lon_dot, h_dot, an, ae, ad, thrust_dot, alpha_dot, bank_dot, alpha_ddot, bank_ddot,
+                c_a * wx - s_a * wz, wy + alpha_dot, s_a * wx + c_a * wz,
+                c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
+
+    def step(self, h: float, thrust_cmd: float, alpha_cmd: float, bank_cmd: float) -> None:
+        """Advance by h seconds with the commands held (RK4, sub-steps <= internal_step_s)."""
+        p = self.p
+        cmd = (thrust_cmd, alpha_cmd, bank_cmd)
+        x = self.state
+        x[11:17] = [0.0] * 6
+        n = max(1, int(math.ceil(h / p.internal_step_s - 1e-9)))
+        dt = h / n
+        f = self.derivatives
+        for _ in range(n):
+            k1 = f(x, cmd)
+            k2 = f([a + 0.5 * dt * b for a, b in zip(x, k1)], cmd)
+            k3 = f([a + 0.5 * dt * b for a, b in zip(x, k2)], cmd)
+            k4 = f([a + dt * b for a, b in zip(x, k3)], cmd)
+            x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        self.state = x
+        self.increments = tuple(x[11:17])
+        self.time_s += h
+
+    # -- outputs ---------------------------------------------------------------------
+    @property
+    def latitude_rad(self) -> float:
+        return self.state[0]
+
+    @property
+    def longitude_rad(self) -> float:
+        return self.state[1]
+
+    @property
+    def height_m(self) -> float:
+        return self.state[2]
+
+    @property
+    def velocity_ned_m_s(self) -> tuple[float, float, float]:
+        return self.state[3], self.state[4], self.state[5]
+
+    @property
+    def speed_m_s(self) -> float:
+        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[0]
+
+    @property
+    def flight_path_angle_rad(self) -> float:
+        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[1]
+
+    @property
+    def heading_rad(self) -> float:
+        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[2]
+
+    @property
+    def actuators(self) -> tuple[float, float, float]:
+        """Actual thrust (N), angle of attack (rad), bank (rad)."""
+        return self.state[6], self.state[7], self.state[8]
+
+    def body_dcm(self) -> tuple:
+        """C_nb, body to NED (computed once per state)."""
+        cached = self._dcm_cache
+        if cached is not None and cached[0] is self.state:
+            return cached[1]
+        c_nw = _wind_dcm(self.heading_rad, self.flight_path_angle_rad, self.state[8])
+        dcm = mat_mul(c_nw, rot_y(self.state[7]))
+        self._dcm_cache = (self.state, dcm)
+        return dcm
+
+    def attitude_euler_rad(self) -> tuple[float, float, float]:
+        """Body yaw, pitch, roll (3-2-1) relative to NED, rad."""
+        return euler_zyx_from_dcm(self.body_dcm())
+
+    def attitude_quaternion(self) -> tuple[float, float, float, float]:
+        return quat_from_dcm(self.body_dcm())
+
+    def outside_air_temperature_degC(self) -> float:
+        return atmosphere.temperature_K(self.height_m) - 273.15
+
+    def ambient_temperature_degC(self) -> float:
+        """Air temperature around the IMU: the avionics bay, held at `bay_setpoint_degC` and
+        pulled toward the outside air by `bay_outside_coupling` (a modelling choice: the seed
+        is silent; it makes the sensor temperature vary with height, as in flight)."""
+        p = self.p
+        return p.bay_setpoint_degC + p.bay_outside_coupling * (self.outside_air_temperature_degC() - p.bay_setpoint_degC)
+
+    def static_pressure_Pa(self) -> float:
+        return atmosphere.pressure_Pa(self.height_m)
+
+    def barometric_height_m(self) -> float:
+        return atmosphere.pressure_altitude_m(self.static_pressure_Pa())
+
+    def magnetic_field_body_T(self) -> tuple[float, float, float]:
+        """IGRF field at the true position resolved in body axes (re-evaluated every
+        `field_update_interval_s` of flight; the body rotation is applied every call)."""
+        if self.time_s - self._field_time_s >= self.p.field_update_interval_s:
+            self._field_ned_T = geomagnetic.field_ned_T(self.latitude_rad, self.longitude_rad, self.height_m,
+                                                        self.p.magnetic_date_year)
+            self._field_time_s = self.time_s
+        return mat_t_vec(self.body_dcm(), self._field_ned_T)
+
+
+
+
+
+
+# -- flat parameter view (the FMU interface) ---------------------------------------
+_AIRFRAME_FIELDS = ("mass_kg", "wing_area_m2", "span_m", "wetted_area_m2", "engine_setting_angle_rad",
+                    "zero_lift_aoa_rad")
+DRAG_NAMES = tuple(f"drag_a{i}" for i in range(6))
+
+
+def flat_defaults() -> dict[str, float]:
+    """Every declared parameter of the FMU with its default, by FMU variable name
+    (the initial actuator state trimmed for the default initial state)."""
+    p = AircraftParameters().trimmed()
+    out = {name: getattr(p.airframe, name) for name in _AIRFRAME_FIELDS}
+    out.update(zip(DRAG_NAMES, p.airframe.drag_coefficients))
+    out.update({k: v for k, v in vars(p).items() if k != "airframe"})
+    return out
+
+
+def parameters_from_flat(values: dict[str, float]) -> AircraftParameters:
+    airframe = aero.AircraftData(**{name: float(values[name]) for name in _AIRFRAME_FIELDS},
+                                 drag_coefficients=tuple(float(values[n]) for n in DRAG_NAMES))
+    rest = {k: float(values[k]) for k in vars(AircraftParameters()) if k != "airframe"}
+    return AircraftParameters(airframe=airframe, **rest)

@@ -1,0 +1,76 @@
+"""International Standard Atmosphere (ISO 2533) for the FMUs, from the `ambiance` package.
+
+`ambiance` evaluates the ISA exactly but costs tens of microseconds per call; the Aircraft
+needs the density four times per integration sub-step.  So the table is sampled from
+`ambiance` once, on a uniform 5 m grid from -1 km to 30 km, and interpolated linearly
+here (interpolation error < 1e-6 relative in density).  Nothing of the ISA is
+re-derived by hand.
+"""
+from __future__ import annotations
+
+import math
+
+__all__ = ["density_kg_m3", "pressure_altitude_m", "pressure_Pa", "temperature_K"]
+
+_H0_M = -1000.0
+_DH_M = 5.0
+_N = 6201  # -1 km .. 30 km
+
+_table: tuple[list[float], list[float], list[float]] | None = None
+
+
+def _load() -> tuple[list[float], list[float], list[float]]:
+    global _table
+    if _table is None:
+        import numpy as np
+        from ambiance import Atmosphere
+
+        h = _H0_M + _DH_M * np.arange(_N)
+        atm = Atmosphere(h)
+        _table = (atm.density.tolist(), atm.temperature.tolist(), atm.pressure.tolist())
+    return _table
+
+
+def _interp(column: list[float], height_m: float) -> float:
+    x = (height_m - _H0_M) / _DH_M
+    if x <= 0.0:
+        return column[0]
+    i = int(x)
+    if i >= _N - 1:
+        return column[-1]
+    w = x - i
+    return column[i] + w * (column[i + 1] - column[i])
+
+
+def density_kg_m3(height_m: float) -> float:
+    """ISA air density at geometric height (clamped to the -1..30 km table)."""
+    return _interp(_load()[0], height_m)
+
+
+def temperature_K(height_m: float) -> float:
+    """ISA static air temperature at geometric height, K."""
+    return _interp(_load()[1], height_m)
+
+
+def pressure_Pa(height_m: float) -> float:
+    """ISA static pressure at geometric height, Pa."""
+    return _interp(_load()[2], height_m)
+
+
+def pressure_altitude_m(pressure: float) -> float:
+    """Height at which the ISA pressure equals `pressure` (Pa): a barometric altimeter."""
+    p = _load()[2]
+    if pressure >= p[0]:
+        return _H0_M
+    if pressure <= p[-1]:
+        return _H0_M + _DH_M * (_N - 1)
+    lo, hi = 0, _N - 1  # pressure falls monotonically with height
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if p[mid] > pressure:
+            lo = mid
+        else:
+            hi = mid
+    # log-linear between grid points: pressure is near-exponential in height
+    w = math.log(p[lo] / pressure) / math.log(p[lo] / p[hi])
+    return _H0_M + _DH_M * (lo + w)

@@ -1,0 +1,121 @@
+"""WGS-84 Earth model shared by every NavLoop FMU: radii of curvature, normal gravity,
+Earth rate and transport rate in the local-level (north-east-down, NED) frame.
+
+These few closed forms are written by hand rather than taken from a library because
+they sit in the per-step hot path of two FMUs (Aircraft and StrapdownINS), where the
+truth model and the navigation algorithm must use *the same* Earth so that an
+error-free INS reproduces the truth exactly.  pymap3d (geodetic <-> ECEF) and pyins
+(`pyins.earth`) are used to check them in the tests.
+
+References: NIMA TR8350.2 (WGS-84), §3 and eq. (4-1), (4-3); Titterton & Weston,
+*Strapdown Inertial Navigation Technology*, 2nd ed., §3.5; Groves, *Principles of GNSS,
+Inertial and Multisensor Integrated Navigation Systems*, 2nd ed., §2.4 and §5.4.
+"""
+from __future__ import annotations
+
+import math
+
+__all__ = ["A_M", "B_M", "dcm_ecef_to_ned", "distance_m", "E2", "earth_rate_ned", "ecef_to_geodetic", "F",
+           "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV",
+           "normal_gravity_m_s2", "OMEGA_IE_RAD_S", "position_rates", "radii_of_curvature", "speed_path_angle_heading",
+           "transport_rate_ned"]
+
+#: WGS-84 semi-major axis, m
+A_M = 6378137.0
+#: WGS-84 flattening
+F = 1.0 / 298.257223563
+#: first eccentricity squared
+E2 = F * (2.0 - F)
+#: semi-minor axis, m
+B_M = A_M * (1.0 - F)
+#: Earth rotation rate, rad/s (WGS-84)
+OMEGA_IE_RAD_S = 7.292115e-5
+#: Earth gravitational constant GM, m^3/s^2 (WGS-84)
+GM_M3_S2 = 3.986004418e14
+#: normal gravity at the equator and at the poles, m/s^2 (TR8350.2 table 3.4)
+GAMMA_E_M_S2 = 9.7803253359
+GAMMA_P_M_S2 = 9.8321849378
+#: Somigliana constant k = (b*gamma_p)/(a*gamma_e) - 1
+K_SOMIGLIANA = (B_M * GAMMA_P_M_S2) / (A_M * GAMMA_E_M_S2) - 1.0
+#: m = omega^2 a^2 b / GM
+M_GRAV = OMEGA_IE_RAD_S ** 2 * A_M ** 2 * B_M / GM_M3_S2
+
+
+def radii_of_curvature(lat_rad: float) -> tuple[float, float]:
+    """Meridian radius R_N and prime-vertical radius R_E (m) at geodetic latitude."""
+    s2 = math.sin(lat_rad) ** 2
+    d = 1.0 - E2 * s2
+    r_e = A_M / math.sqrt(d)
+    r_n = A_M * (1.0 - E2) / (d * math.sqrt(d))
+    return r_n, r_e
+
+
+def normal_gravity_m_s2(lat_rad: float, height_m: float) -> float:
+    """Magnitude of WGS-84 normal gravity (gravitation plus centrifugal), m/s^2.
+
+    Somigliana's closed form on the ellipsoid with the second-order height expansion of
+    NIMA TR8350.2 eq. (4-3).  The vector points along the local "down" of the NED frame
+    (the small north component of normal gravity off the ellipsoid, < 1e-4 m/s^2 at
+    11 km, is neglected in both truth and INS alike).
+    """
+    s2 = math.sin(lat_rad) ** 2
+    g0 = GAMMA_E_M_S2 * (1.0 + K_SOMIGLIANA * s2) / math.sqrt(1.0 - E2 * s2)
+    return g0 * (1.0 - 2.0 / A_M * (1.0 + F + M_GRAV - 2.0 * F * s2) * height_m
+                 + 3.0 / A_M ** 2 * height_m ** 2)
+
+
+def earth_rate_ned(lat_rad: float) -> tuple[float, float, float]:
+    """Earth rotation rate omega_ie resolved in NED axes, rad/s."""
+    return (OMEGA_IE_RAD_S * math.cos(lat_rad), 0.0, -OMEGA_IE_RAD_S * math.sin(lat_rad))
+
+
+def transport_rate_ned(lat_rad: float, height_m: float, v_n: float, v_e: float) -> tuple[float, float, float]:
+    """Transport rate omega_en (rotation of NED relative to the Earth) in NED axes, rad/s."""
+    r_n, r_e = radii_of_curvature(lat_rad)
+    re_h = r_e + height_m
+    return (v_e / re_h, -v_n / (r_n + height_m), -v_e * math.tan(lat_rad) / re_h)
+
+
+def position_rates(lat_rad: float, height_m: float, v_n: float, v_e: float, v_d: float) -> tuple[float, float, float]:
+    """d(latitude)/dt, d(longitude)/dt (rad/s) and d(height)/dt (m/s) from NED velocity."""
+    r_n, r_e = radii_of_curvature(lat_rad)
+    return (v_n / (r_n + height_m), v_e / ((r_e + height_m) * math.cos(lat_rad)), -v_d)
+
+
+def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[float, float, float]:
+    """Geodetic coordinates to ECEF, m (delegates to pymap3d)."""
+    import pymap3d
+
+    x, y, z = pymap3d.geodetic2ecef(lat_rad, lon_rad, height_m, deg=False)
+    return float(x), float(y), float(z)
+
+
+def ecef_to_geodetic(x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
+    """ECEF to geodetic latitude, longitude (rad) and height (m) (delegates to pymap3d)."""
+    import pymap3d
+
+    lat, lon, h = pymap3d.ecef2geodetic(x_m, y_m, z_m, deg=False)
+    return float(lat), float(lon), float(h)
+
+
+def dcm_ecef_to_ned(lat_rad: float, lon_rad: float) -> tuple[tuple[float, float, float], ...]:
+    """Rows of the direction-cosine matrix C_ne that resolves an ECEF vector in NED axes."""
+    sl, cl = math.sin(lat_rad), math.cos(lat_rad)
+    so, co = math.sin(lon_rad), math.cos(lon_rad)
+    return ((-sl * co, -sl * so, cl),
+            (-so, co, 0.0),
+            (-cl * co, -cl * so, -sl))
+
+
+def distance_m(lat1_rad: float, lon1_rad: float, h1_m: float,
+               lat2_rad: float, lon2_rad: float, h2_m: float) -> float:
+    """Straight-line (ECEF) distance between two geodetic points, m."""
+    p = geodetic_to_ecef(lat1_rad, lon1_rad, h1_m)
+    q = geodetic_to_ecef(lat2_rad, lon2_rad, h2_m)
+    return math.dist(p, q)
+
+
+def speed_path_angle_heading(v_n: float, v_e: float, v_d: float) -> tuple[float, float, float]:
+    """Speed V (m/s), flight-path angle theta and heading psi (rad) of a NED velocity."""
+    horizontal = math.hypot(v_n, v_e)
+    return math.sqrt(horizontal * horizontal + v_d * v_d), math.atan2(-v_d, horizontal), math.atan2(v_e, v_n)

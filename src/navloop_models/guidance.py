@@ -1,0 +1,243 @@
+"""Leading-point pursuit guidance (seed ch. 3, fig. 4): the physics of the PursuitGuidance FMU.
+
+Program trajectory.  The seed gives only the boundary conditions (14)-(15) of each
+maneuver (Table 3).  We join them by a cubic Hermite curve r*(t), t in [0, T], in an
+Earth-fixed Cartesian "program frame" p: the NED axes of the initial point, origin there.
+It matches the initial and terminal positions and velocity vectors (speed, flight-path
+angle, heading at each end, each resolved in its own local-level frame):
+    r*(s) = h00(s) r0 + h10(s) T v0 + h01(s) rT + h11(s) T vT,   s = t/T.
+T is chosen so that the mean speed along the curve equals (V0 + VT)/2 (fixed point on
+the curve length), rounded up to a whole second so that every usual communication step
+lands on it.  Beyond T the program continues in a straight line at vT.
+
+Pursuit.  At time t, with the estimated state (r, v), the leading point is taken on the
+program trajectory tau seconds ahead, r*(t + tau), v*(t + tau); near the end it is clamped
+to the terminal point, so the horizon shrinks to T - t (and never below
+`min_horizon_s`, past which the leading point follows the straight extension).  The
+current trajectory is the cubic from (r, v) at t to the leading point after the horizon
+tau_h; its acceleration at t is
+    a = 6 (r_L - r) / tau_h^2 - (4 v + 2 v_L) / tau_h,
+which makes the linearised tracking error obey e'' + (4/tau) e' + (6/tau^2) e = 0 (poles
+(-2 +- i sqrt 2)/tau; docs/terminal-error.md).
+
+Inverse dynamics.  The specific force that produces `a` relative to the rotating Earth is
+    f_n = C_np a - g_n + 2 omega_ie x v_n,
+split into n_x (along the velocity), n_y (normal, in the lift plane) and the bank gamma:
+the rotating-Earth form of the seed's V', theta', psi' relations (17), whose flat limit is
+    gamma = atan(psi' cos theta / (theta' + (g/V) cos theta))   (seed eq. (16)).
+The control law (16) then gives the thrust P and angle of attack alpha
+(`navloop_models.aero.control_law_16`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from navloop_models import aero, atmosphere, earth
+from navloop_models.rotations import mat_mul, mat_t_vec, mat_vec, transpose
+
+__all__ = ["BoundaryConditions", "default_boundary_conditions", "DRAG_NAMES", "flat_defaults", "GuidanceParameters",
+           "parameters_from_flat", "ProgramTrajectory", "PursuitGuidance", "velocity_ned"]
+
+# 32-point Gauss-Legendre nodes/weights on [0, 1] for the curve length
+_GL_N = 32
+
+
+def _gauss_legendre_01(n: int) -> list[tuple[float, float]]:
+    import numpy as np
+
+    x, w = np.polynomial.legendre.leggauss(n)
+    return [(0.5 * (xi + 1.0), 0.5 * wi) for xi, wi in zip(x.tolist(), w.tolist())]
+
+
+@dataclass(frozen=True)
+class BoundaryConditions:
+    """Seed eq. (14)-(15): one maneuver of Table 3 (SI, angles in rad)."""
+
+    latitude0_rad: float
+    longitude0_rad: float
+    height0_m: float
+    speed0_m_s: float
+    flight_path_angle0_rad: float
+    heading0_rad: float
+    latitudeT_rad: float
+    longitudeT_rad: float
+    heightT_m: float
+    speedT_m_s: float
+    flight_path_angleT_rad: float
+    headingT_rad: float
+
+
+@dataclass(frozen=True)
+class GuidanceParameters:
+    bc: BoundaryConditions
+    duration_s: float = 0.0  # <= 0: the mean-speed rule of the module docstring
+    lead_time_s: float = 20.0
+    min_horizon_s: float = 2.0
+    airframe: aero.AircraftData = field(default_factory=aero.AircraftData)
+    alpha_min_rad: float = math.radians(-6.0)
+    alpha_max_rad: float = math.radians(14.0)
+    bank_max_rad: float = math.radians(40.0)
+
+
+def velocity_ned(speed: float, fpa: float, heading: float) -> tuple[float, float, float]:
+    c = math.cos(fpa)
+    return (speed * c * math.cos(heading), speed * c * math.sin(heading), -speed * math.sin(fpa))
+
+
+class ProgramTrajectory:
+    """The cubic Hermite program trajectory r*(t) in the program frame (see module doc)."""
+
+    def __init__(self, bc: BoundaryConditions, duration_s: float = 0.0):
+        self.bc = bc
+        self.origin_ecef = earth.geodetic_to_ecef(bc.latitude0_rad, bc.longitude0_rad, bc.height0_m)
+        self.c_pe = earth.dcm_ecef_to_ned(bc.latitude0_rad, bc.longitude0_rad)
+        self.r0 = (0.0, 0.0, 0.0)
+        self.rT = self.position_in_frame(bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+        self.v0 = self.vector_in_frame(bc.latitude0_rad, bc.longitude0_rad,
+                                       velocity_ned(bc.speed0_m_s, bc.flight_path_angle0_rad, bc.heading0_rad))
+        self.vT = self.vector_in_frame(bc.latitudeT_rad, bc.longitudeT_rad,
+                                       velocity_ned(bc.speedT_m_s, bc.flight_path_angleT_rad, bc.headingT_rad))
+        self.duration_s = duration_s if duration_s > 0.0 else self._mean_speed_duration()
+
+    # frames
+    def position_in_frame(self, lat: float, lon: float, h: float) -> tuple[float, float, float]:
+        x = earth.geodetic_to_ecef(lat, lon, h)
+        o = self.origin_ecef
+        return mat_vec(self.c_pe, (x[0] - o[0], x[1] - o[1], x[2] - o[2]))
+
+    def c_pn(self, lat: float, lon: float):
+        """DCM from the local NED at (lat, lon) to the program frame."""
+        return mat_mul(self.c_pe, transpose(earth.dcm_ecef_to_ned(lat, lon)))
+
+    def vector_in_frame(self, lat: float, lon: float, v_ned) -> tuple[float, float, float]:
+        return mat_vec(self.c_pn(lat, lon), v_ned)
+
+    # the curve
+    def _hermite(self, s: float, T: float):
+        s2, s3 = s * s, s * s * s
+        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
+        d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
+        a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
+        r0, rT, v0, vT = self.r0, self.rT, self.v0, self.vT
+        pos = tuple(h00 * r0[i] + h10 * T * v0[i] + h01 * rT[i] + h11 * T * vT[i] for i in range(3))
+        vel = tuple((d00 * r0[i] + d01 * rT[i]) / T + d10 * v0[i] + d11 * vT[i] for i in range(3))
+        acc = tuple((a00 * r0[i] + a01 * rT[i]) / (T * T) + (a10 * v0[i] + a11 * vT[i]) / T for i in range(3))
+        return pos, vel, acc
+
+    def _length(self, T: float) -> float:
+        total = 0.0
+        for s, w in _gauss_legendre_01(_GL_N):
+            _, vel, _ = self._hermite(s, T)
+            total += w * math.sqrt(vel[0] ** 2 + vel[1] ** 2 + vel[2] ** 2) * T
+        return total
+
+    def _mean_speed_duration(self) -> float:
+        mean_speed = 0.5 * (self.bc.speed0_m_s + self.bc.speedT_m_s)
+        T = math.dist(self.r0, self.rT) / mean_speed
+        for _ in range(200):
+            T_new = self._length(T) / mean_speed
+            if abs(T_new - T) < 1e-9 * T:
+                break
+            T = 0.5 * (T + T_new)
+        return float(math.ceil(T_new - 1e-6))
+
+    def state(self, t: float):
+        """Position, velocity, acceleration of the program at time t (straight beyond T)."""
+        T = self.duration_s
+        if t <= T:
+            return self._hermite(max(t, 0.0) / T, T)
+        dt = t - T
+        return (tuple(self.rT[i] + self.vT[i] * dt for i in range(3)), self.vT, (0.0, 0.0, 0.0))
+
+
+class PursuitGuidance:
+    """Leading-point pursuit with the control law (16); `command(t, state)` -> (P, alpha, gamma)."""
+
+    def __init__(self, params: GuidanceParameters):
+        self.p = params
+        self.program = ProgramTrajectory(params.bc, params.duration_s)
+        self.alpha_rad = 0.0
+        self.leading_point = self.program.r0
+
+    @property
+    def duration_s(self) -> float:
+        return self.program.duration_s
+
+    def command(self, t: float, lat: float, lon: float, h: float, speed: float, fpa: float,
+                heading: float) -> tuple[float, float, float]:
+        p, prog = self.p, self.program
+        T = prog.duration_s
+        c_pn = prog.c_pn(lat, lon)
+        r = prog.position_in_frame(lat, lon, h)
+        v_ned = velocity_ned(speed, fpa, heading)
+        v = mat_vec(c_pn, v_ned)
+
+        horizon = max(min(p.lead_time_s, T - t), p.min_horizon_s)
+        r_l, v_l, _ = prog.state(t + horizon)
+        self.leading_point = r_l
+        a_p = tuple(6.0 * (r_l[i] - r[i]) / horizon ** 2 - (4.0 * v[i] + 2.0 * v_l[i]) / horizon for i in range(3))
+
+        # specific force needed relative to the rotating Earth, in local NED
+        a_n = mat_t_vec(c_pn, a_p)
+        w_ie = earth.earth_rate_ned(lat)
+        g = earth.normal_gravity_m_s2(lat, h)
+        cor = (w_ie[1] * v_ned[2] - w_ie[2] * v_ned[1],
+               w_ie[2] * v_ned[0] - w_ie[0] * v_ned[2],
+               w_ie[0] * v_ned[1] - w_ie[1] * v_ned[0])
+        f = (a_n[0] + 2.0 * cor[0], a_n[1] + 2.0 * cor[1], a_n[2] - g + 2.0 * cor[2])
+
+        # velocity frame at zero bank: x along v, y horizontal right, z completing (down-ish)
+        ct, st = math.cos(fpa), math.sin(fpa)
+        cp, sp = math.cos(heading), math.sin(heading)
+        x_w = (ct * cp, ct * sp, -st)
+        y_w = (-sp, cp, 0.0)
+        z_w = (st * cp, st * sp, ct)
+        f_along = f[0] * x_w[0] + f[1] * x_w[1] + f[2] * x_w[2]
+        f_right = f[0] * y_w[0] + f[1] * y_w[1]
+        f_up = -(f[0] * z_w[0] + f[1] * z_w[1] + f[2] * z_w[2])
+        bank = math.atan2(f_right, f_up) if f_up > 0.0 else math.copysign(p.bank_max_rad, f_right)
+        bank = min(max(bank, -p.bank_max_rad), p.bank_max_rad)
+        # normal load in the lift plane of the (limited) bank angle
+        f_normal = f_up * math.cos(bank) + f_right * math.sin(bank)
+
+        rho = atmosphere.density_kg_m3(h)
+        thrust, alpha = aero.control_law_16(p.airframe, f_along, f_normal, speed, rho, self.alpha_rad,
+                                            (p.alpha_min_rad, p.alpha_max_rad))
+        self.alpha_rad = alpha
+        return thrust, alpha, bank
+
+    def target_error_m(self, lat: float, lon: float, h: float) -> float:
+        """Distance from a geodetic point to the terminal point of the maneuver, m."""
+        bc = self.p.bc
+        return earth.distance_m(lat, lon, h, bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+
+
+# -- flat parameter view (the FMU interface) ---------------------------------------
+_BC_NAMES = tuple(BoundaryConditions.__dataclass_fields__)
+_AIRFRAME_FIELDS = ("mass_kg", "wing_area_m2", "span_m", "wetted_area_m2", "engine_setting_angle_rad",
+                    "zero_lift_aoa_rad")
+DRAG_NAMES = tuple(f"drag_a{i}" for i in range(6))
+_SCALARS = ("duration_s", "lead_time_s", "min_horizon_s", "alpha_min_rad", "alpha_max_rad", "bank_max_rad")
+
+
+def default_boundary_conditions() -> BoundaryConditions:
+    """Seed Table 3, maneuver 1 (cruise)."""
+    d = math.radians
+    return BoundaryConditions(d(50.0), d(36.0), 11000.0, 241.7, 0.0, 0.0, d(51.3), d(36.0), 11000.0, 241.7, 0.0, 0.0)
+
+
+def flat_defaults() -> dict[str, float]:
+    p = GuidanceParameters(bc=default_boundary_conditions())
+    out = {name: getattr(p.bc, name) for name in _BC_NAMES}
+    out.update({name: getattr(p, name) for name in _SCALARS})
+    out.update({name: getattr(p.airframe, name) for name in _AIRFRAME_FIELDS})
+    out.update(zip(DRAG_NAMES, p.airframe.drag_coefficients))
+    return out
+
+
+def parameters_from_flat(values: dict[str, float]) -> GuidanceParameters:
+    bc = BoundaryConditions(**{name: float(values[name]) for name in _BC_NAMES})
+    airframe = aero.AircraftData(**{name: float(values[name]) for name in _AIRFRAME_FIELDS},
+                                 drag_coefficients=tuple(float(values[n]) for n in DRAG_NAMES))
+    return GuidanceParameters(bc=bc, airframe=airframe, **{name: float(values[name]) for name in _SCALARS})

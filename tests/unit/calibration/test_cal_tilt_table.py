@@ -1,0 +1,103 @@
+"""Tilt-table calibration (seed eq. (2)-(3)): round trips on the virtual lab."""
+import numpy as np
+import pytest
+
+from navloop.calibration import formats, lab
+from navloop.calibration.tilt_table import PARAMETERS, calibrate_tilt_table, set_axis_tilt_rad
+
+TABLE1_UNIT1 = {"zero_offset_m_s2": 0.1, "scale_factor_error_rel": 0.119}
+
+
+def _calibrate(params, seed, **kw):
+    frame = formats.validate_tilt_table(lab.run_accel(params, seed=seed), "lab.csv")
+    return calibrate_tilt_table(frame, params["g_m_s2"], params["nominal_scale_m_s2_per_count"], **kw)
+
+
+def _coverage(params, seeds):
+    hits = []
+    for seed in seeds:
+        p = _calibrate(params, seed).parameters()
+        hits.append([p[n]["ci95"][0] <= params[n] <= p[n]["ci95"][1] for n in PARAMETERS])
+    return np.mean(hits, axis=0)
+
+
+def test_noise_free_round_trip_is_exact():
+    params = lab.default_accel()
+    params.update(TABLE1_UNIT1, noise_m_s2=0.0, bias_instability_m_s2=0.0, rate_hz=1.0)
+    params["noise_m_s2"] = 0.006  # about half a count: enough to dither Entier, not to blur
+    r = _calibrate(params, seed=1)
+    for n in PARAMETERS:
+        assert r.parameters()[n]["estimate"] == pytest.approx(params[n], abs=2e-4 if n != "table_angle_error_deg" else 5e-3)
+
+
+def test_table_angle_error_recovered():
+    params = lab.default_accel()
+    params.update(table_angle_error_deg=-0.7, rate_hz=5.0)
+    est = _calibrate(params, seed=3).parameters()["table_angle_error_deg"]
+    assert est["ci95"][0] < -0.7 < est["ci95"][1]
+    assert est["ci95"][1] - est["ci95"][0] < 0.02
+
+
+def test_ignoring_table_angle_error_biases_the_others():
+    params = lab.default_accel()
+    params.update(table_angle_error_deg=0.5, rate_hz=5.0)
+    full = _calibrate(params, seed=4)
+    blind = _calibrate(params, seed=4, fit_angle_error=False)
+    for n in ("zero_offset_m_s2", "scale_factor_error_rel"):
+        lo, hi = blind.parameters()[n]["ci95"]
+        assert not lo <= params[n] <= hi, n           # the truth is excluded ...
+        width = hi - lo
+        assert abs(blind.parameters()[n]["estimate"] - params[n]) > 3 * width   # ... by far
+        lo, hi = full.parameters()[n]["ci95"]
+        assert lo <= params[n] <= hi, n
+
+
+def test_linear_eq3_is_biased_at_table1_scale_errors():
+    """eq. (3) drops second-order terms ((d_k/k_H) d_alpha g cos a, g d_alpha^2/2, ...): with the
+    Table 1 scale error and little noise the linear solution is visibly off, the Gauss-Newton
+    refinement of eq. (2) is not."""
+    params = lab.default_accel()
+    params.update(TABLE1_UNIT1, table_angle_error_deg=1.0, bias_instability_m_s2=0.0, noise_m_s2=0.006,
+                  rate_hz=10.0, series=2)
+    r = _calibrate(params, seed=5)
+    f = r.fits[0]
+    n = "scale_factor_error_rel"
+    err_eq3 = abs(f.eq3_estimate[n] - params[n])
+    assert err_eq3 > 8 * f.se[n]
+    assert err_eq3 > 3 * abs(f.estimate[n] - params[n])
+
+
+def test_set_axis_tilt_follows_eq3():
+    a = np.radians(np.array([10.0, 10.0]))
+    alpha = set_axis_tilt_rad(np.array(["horizontal", "vertical"]), np.degrees(a))
+    assert np.sin(alpha[0]) == pytest.approx(np.sin(a[0]))
+    assert np.sin(alpha[1]) == pytest.approx(np.cos(a[1]))   # vertical: g cos a
+    assert np.cos(alpha[1]) == pytest.approx(np.sin(a[1]))   # and + g sin a d_alpha, as eq. (3)
+
+
+def test_table1_layout_and_stability():
+    params = lab.default_accel()
+    params["rate_hz"] = 5.0
+    r = _calibrate(params, seed=6)
+    text = r.table1()
+    assert "zero offset, m/s2" in text and "scale-factor error, %" in text
+    assert "95 % CI over series" in text and "intersection" in text
+    assert all(f.stable for f in r.fits)
+
+
+def test_coverage_fast():
+    params = lab.default_accel()
+    params["rate_hz"] = 2.0
+    cov = _coverage(params, range(10))
+    assert cov.mean() >= 0.8
+
+
+@pytest.mark.slow
+def test_coverage_100_seeds():
+    """Acceptance: the true parameters inside the 95 % intervals in 90-99 % of 100 seeded runs."""
+    params = lab.default_accel()
+    params.update(TABLE1_UNIT1, rate_hz=2.0)
+    cov = _coverage(params, range(1000, 1100))
+    print("accel coverage per parameter", dict(zip(PARAMETERS, cov)))
+    assert 0.90 <= cov.mean() <= 0.99
+    assert all(0.85 <= c <= 1.0 for c in cov)

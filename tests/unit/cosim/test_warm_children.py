@@ -1,0 +1,21 @@
+"""Run processes start warm: the forkserver has imported the slow modules and built the XSDs."""
+from concurrent.futures import ProcessPoolExecutor
+
+
+def _child_state():
+    import sys
+
+    from navloop.cosim.ssp import load_schema
+
+    return {"schemas_cached": load_schema.cache_info().currsize,
+            "modules": [m for m in ("scipy.optimize", "xmlschema", "ambiance", "ppigrf") if m in sys.modules]}
+
+
+def test_run_children_start_with_schemas_and_heavy_imports():
+    from navloop.study.runs import isolated_context
+
+    with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1) as pool:
+        state = pool.submit(_child_state).result()
+    assert state["modules"] == ["scipy.optimize", "xmlschema", "ambiance", "ppigrf"]
+    from navloop.cosim.ssp import SCHEMAS
+    assert state["schemas_cached"] == len(SCHEMAS)  # built in the server (about a second each time otherwise)
