@@ -1,8 +1,9 @@
-"""pythonfmu adapter of the Aircraft FMU: declares the interface and calls `navloop_aircraft`."""
+"""pythonfmu adapter of the Aircraft FMU: declares the interface and calls `navloop_models.aircraft`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
-import navloop_aircraft as core
+from navloop_models import aircraft as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
 _PARAMETER_DOC = {
     "mass_kg": ("kg", "aircraft mass m", "17"),
@@ -94,7 +95,7 @@ class Aircraft(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources, INPUT_STARTS))
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.model = None
 
     def exit_initialization_mode(self):

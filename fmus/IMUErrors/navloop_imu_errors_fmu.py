@@ -1,10 +1,10 @@
-"""pythonfmu adapter of the IMUErrors FMU: declares the interface and calls `navloop_imu_errors`."""
+"""pythonfmu adapter of the IMUErrors FMU: declares the interface and calls `navloop_models.imu_errors`."""
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
-from navloop_shared.sensor_parameters import error_model_doc
-import navloop_imu_errors as core
-
+from navloop_models import imu_errors as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
+from navloop_models.sensor_parameters import error_model_doc
 
 
 def _parameter_doc(name: str) -> tuple[str, str, str]:
@@ -76,7 +76,7 @@ class IMUErrors(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.model = None
 
     def exit_initialization_mode(self):

@@ -5,9 +5,8 @@ checked against independent solutions with scipy's solve_ivp."""
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.integrate import solve_ivp
-
 import toy_ssp
+from scipy.integrate import solve_ivp
 
 pytestmark = pytest.mark.slow
 
