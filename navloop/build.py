@@ -12,7 +12,9 @@ and then post-processes what pythonfmu wrote, fixing what it cannot do itself
 * `needsExecutionTool="false"`;
 * a deterministic GUID (a hash of the FMU's content) and no generation time stamp, and
   zip entries in a fixed order with fixed dates: the same sources give the same bytes;
-* `documentation/index.html` from the README.
+* `documentation/index.html` from the README;
+* NavLoop's FMI runtime (navloop/build_runtime.py) as the Linux binary, in place of
+  pythonfmu's, which crashes C hosts at exit.
 """
 from __future__ import annotations
 
@@ -156,6 +158,8 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     """Build `out_dir/<Name>.fmu` from `src` and return its path."""
     from pythonfmu.builder import FmuBuilder
 
+    from navloop.build_runtime import install_runtime
+
     out_dir.mkdir(parents=True, exist_ok=True)
     shared = REPO_ROOT / "navloop_shared"
     with tempfile.TemporaryDirectory(prefix="navloop_build_") as tmp:
@@ -168,6 +172,7 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
         with zipfile.ZipFile(raw) as zin:
             entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
     md = entries.pop("modelDescription.xml")
+    install_runtime(entries)  # keeps pythonfmu's binary if it cannot compile (build_all says why)
     entries["documentation/index.html"] = _readme_html(src.name, src.folder / "README.md")
     digest = hashlib.sha256()
     for name in sorted(entries):
@@ -220,6 +225,10 @@ def build_all(out_dir: Path = REPO_ROOT / "build", names: tuple[str, ...] = FMU_
             progress(src.name)
     ssp = pack_ssp(fmus, out_dir / "NavLoop.ssp")
     out = {"fmus": [str(p) for p in fmus], "ssp": str(ssp)}
+    from navloop.build_runtime import runtime_skipped
+
+    if (skipped := runtime_skipped()) is not None:
+        out["runtime_skipped"] = skipped
     if "Compensator" in names:  # the C stand-in for a vendor FMU (vendor/CCompensator)
         from navloop.build_c import build_c_compensator
         from navloop.errors import InputError

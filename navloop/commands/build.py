@@ -10,7 +10,8 @@ from navloop import REPO_ROOT
 def register(sub) -> None:
     p = sub.add_parser("build", help="build the FMUs (build/fmus/<Name>.fmu) and pack build/NavLoop.ssp",
                        description="Build every FMU under fmus/ with pythonfmu (FMI 2.0 Co-Simulation), patch "
-                                   "its modelDescription.xml (units, InitialUnknowns, deterministic GUID) and pack "
+                                   "its modelDescription.xml (units, InitialUnknowns, deterministic GUID), put NavLoop's "
+                                   "FMI runtime (runtime/, compiled with gcc) in as the Linux binary, and pack "
                                    "the SSP archive from ssp/ with the FMUs under resources/.")
     p.add_argument("--out", type=Path, default=REPO_ROOT / "build", help="output folder (default: build/)")
     p.add_argument("--json", action="store_true", help="print the built paths as JSON")
@@ -29,4 +30,6 @@ def _run(args) -> int:
             print(f"built {path} (the C Compensator, a stand-in vendor FMU)")
         if "vendor_skipped" in out:
             print(f"skipped the C Compensator: {out['vendor_skipped']}")
+        if "runtime_skipped" in out:
+            print(f"kept pythonfmu's binary in the FMUs (C hosts may crash at exit): {out['runtime_skipped']}")
     return 0

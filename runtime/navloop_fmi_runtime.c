@@ -1,0 +1,1141 @@
+/*
+ * navloop_fmi_runtime.c -- NavLoop's FMI 2.0 Co-Simulation runtime for Python slaves.
+ *
+ * One shared library per FMU (binaries/linux64/<modelIdentifier>.so), built by `navloop build`
+ * (navloop/build_runtime.py) in place of pythonfmu 0.7.0's libpythonfmu-export.  It speaks the
+ * same protocol to the Python side as pythonfmu, so the FMU's resources are unchanged:
+ *
+ *   - resources/slavemodule.txt names the slave module; the resources folder is put on sys.path
+ *     and the module imported; the slave class is the module's own class whose MRO holds
+ *     `Fmi2Slave` farthest from it (the most derived one);
+ *   - the class is called with instance_name, resources (a file-system path) and visible;
+ *   - FMI calls map to its methods setup_experiment, enter/exit_initialization_mode, do_step,
+ *     terminate, get_/set_real|integer|boolean|string (value-reference lists), _get_fmu_state,
+ *     _set_fmu_state, _fmu_state_to_bytes, _fmu_state_from_bytes;
+ *   - the slave's log messages (objects with msg, category, status) are taken from the list
+ *     returned by _get_log_queue() after every call and passed to the FMI logger.
+ *
+ * Why our own and not pythonfmu's: pythonfmu 0.7.0 finalises the interpreter it started
+ * (Py_FinalizeEx) from an ELF destructor, after the C++ exit handlers have freed memory that
+ * finalisation touches: a use-after-free that crashes C hosts at exit (issue 13).  This file
+ * therefore follows these rules:
+ *
+ *   - Py_Finalize / Py_FinalizeEx is never called.  An interpreter this library starts lives until
+ *     the process ends: the process exit reclaims its memory, while finalising it from a library
+ *     destructor would run Python code (atexit hooks, __del__, extension-module teardown such as
+ *     numpy's) at a point where other libraries, the C++ runtime and possibly the host have
+ *     already torn themselves down; and CPython cannot be re-initialised safely after
+ *     finalisation anyway (extension modules), so finalising on dlclose would also break a host
+ *     that loads the FMU a second time.  An interpreter the host started is the host's business.
+ *   - No destructors, no atexit handlers, no C++ objects: nothing runs at exit or dlclose.
+ *     Python never holds a pointer into this library (no types or callables are exported to it),
+ *     so unloading it while the interpreter lives is safe.
+ *   - Thread safety through the GIL: every entry point takes it with PyGILState_Ensure (which
+ *     nests, so a host that holds the GIL across the call, as ctypes.pydll does, is fine).  When
+ *     this library initialises Python itself it releases the GIL right after (PyEval_SaveThread).
+ *   - The library does not link libpython (like pythonfmu's): inside a Python host it uses the
+ *     running interpreter; a C host provides libpython, e.g. LD_PRELOAD=.../libpython3.11.so.
+ *   - Errors: a Python exception makes the call return fmi2Error, with one line (exception type,
+ *     message, innermost frame) sent to the FMI logger whatever the logging flag -- the FMI
+ *     logging flag switches debug logging, and a host must learn why a call failed.  An import
+ *     failure in fmi2Instantiate names the missing module and the interpreter searched.
+ *
+ * C99 + the limited CPython C API, against the FMI 2.0 headers shipped with fmpy.
+ */
+/* The limited C API of Python 3.10: the binary depends on no CPython internals and runs with
+ * any Python >= 3.10 (NavLoop's FMUs require 3.11), whatever patch release the host has. */
+#define Py_LIMITED_API 0x030A0000
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+/* ------------------------------------------------------------------------------------------ */
+/* Types                                                                                      */
+
+typedef struct {
+    /* host side */
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment env;
+    char *instance_name;
+    char *resources;      /* file-system path of the resources folder */
+    int visible;
+    int logging_on;
+    char **categories;    /* fmi2SetDebugLogging categories; NULL/0 = all */
+    size_t n_categories;
+    /* FMI status */
+    double last_successful_time;
+    int wants_to_terminate;
+    /* Python side (owned references) */
+    PyObject *cls;
+    PyObject *slave;
+    PyObject *log_queue;
+    PyObject *strings;    /* last get_string result: keeps the returned char* alive */
+} Component;
+
+/* an fmi2FMUstate: a box, so that fmi2GetFMUstate can update a state in place */
+typedef struct {
+    PyObject *state;
+} StateBox;
+
+/* ------------------------------------------------------------------------------------------ */
+/* The interpreter                                                                            */
+
+static pthread_once_t python_once = PTHREAD_ONCE_INIT;
+
+static void start_python(void) {
+    if (Py_IsInitialized()) return; /* a Python host (fmpy, libcosimpy...) or another FMU's runtime */
+    /* initsigs = 0: the C host owns SIGINT and friends, Python must not install handlers */
+    Py_InitializeEx(0);
+    /* Release the GIL taken by initialisation: every FMI call takes it with PyGILState_Ensure,
+     * from whichever thread the host uses.  The thread state is deliberately never restored:
+     * the interpreter is never finalised (see the head of this file). */
+    (void)PyEval_SaveThread();
+}
+
+/* the UTF-8 text of a str, kept by the str object itself (NULL with an exception if not a str) */
+static const char *utf8(PyObject *s) { return PyUnicode_AsUTF8AndSize(s, NULL); }
+
+/* ------------------------------------------------------------------------------------------ */
+/* Logging                                                                                    */
+
+static int category_enabled(const Component *c, const char *category) {
+    size_t i;
+    if (c->n_categories == 0) return 1;
+    if (category == NULL) return 0;
+    for (i = 0; i < c->n_categories; i++)
+        if (strcmp(c->categories[i], category) == 0) return 1;
+    return 0;
+}
+
+/* Send `text` to the host's logger.  FMI 2.0 makes the message a printf format, so a '%' in
+ * the text is doubled: hosts that format it print the text, hosts that do not (fmpy) get it
+ * with no stray "%s". */
+static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *instance,
+                 fmi2Status status, const char *category, const char *text) {
+    char small[1024], *buf = small;
+    size_t n = 0, need = 1;
+    const char *p;
+    if (logger == NULL || text == NULL) return;
+    for (p = text; *p; p++) need += (*p == '%') ? 2 : 1;
+    if (need > sizeof small && (buf = malloc(need)) == NULL) return;
+    for (p = text; *p; p++) {
+        if (*p == '%') buf[n++] = '%';
+        buf[n++] = *p;
+    }
+    buf[n] = '\0';
+    logger(env, instance ? instance : "", status, category, buf);
+    if (buf != small) free(buf);
+}
+
+/* Runtime messages (errors of this library, Python exceptions): always sent. */
+static void log_always(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *instance,
+                       fmi2Status status, const char *category, const char *fmt, ...) {
+    char buf[8192];
+    va_list ap;
+    if (logger == NULL) return;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    emit(logger, env, instance, status, category, buf);
+}
+
+static void log_text(const Component *c, fmi2Status status, const char *category, const char *text) {
+    emit(c->logger, c->env, c->instance_name, status, category, text);
+}
+
+/* Pass the slave's queued messages on and empty the queue.  Debug logging (loggingOn,
+ * categories) filters them as pythonfmu does, except that error and fatal messages always go:
+ * they explain a failing call.  Called with the GIL held; leaves no Python error set. */
+static void drain_log_queue(Component *c) {
+    Py_ssize_t i, n;
+    if (c->log_queue == NULL || !PyList_Check(c->log_queue)) return;
+    n = PyList_Size(c->log_queue);
+    if (n == 0) return;
+    for (i = 0; i < n; i++) {
+        PyObject *item = PyList_GetItem(c->log_queue, i); /* borrowed */
+        PyObject *msg = PyObject_GetAttrString(item, "msg");
+        PyObject *cat = PyObject_GetAttrString(item, "category");
+        PyObject *st = PyObject_GetAttrString(item, "status");
+        long status = st ? PyLong_AsLong(st) : (long)fmi2OK;
+        const char *msg_s = msg ? utf8(msg) : NULL;
+        const char *cat_s = (cat && cat != Py_None) ? utf8(cat) : NULL;
+        PyErr_Clear(); /* a malformed message must not fail the FMI call */
+        if (status < fmi2OK || status > fmi2Pending) status = fmi2OK;
+        if (msg_s && (status >= fmi2Error || (c->logging_on && category_enabled(c, cat_s))))
+            log_text(c, (fmi2Status)status, cat_s, msg_s);
+        Py_XDECREF(msg);
+        Py_XDECREF(cat);
+        Py_XDECREF(st);
+    }
+    if (PyList_SetSlice(c->log_queue, 0, n, NULL) != 0) PyErr_Clear();
+}
+
+/* str(obj) as a malloc'd UTF-8 string ("?" on failure).  GIL held; clears errors. */
+static char *str_of(PyObject *obj) {
+    PyObject *s = obj ? PyObject_Str(obj) : NULL;
+    const char *u = s ? utf8(s) : NULL;
+    char *out = strdup(u ? u : "?");
+    Py_XDECREF(s);
+    PyErr_Clear();
+    return out;
+}
+
+/* "Type: message (at file:line in function)" of the current exception, one line, malloc'd;
+ * clears the exception.  GIL held. */
+static char *fetch_exception_line(void) {
+    PyObject *type = NULL, *value = NULL, *tb = NULL;
+    char *tname, *text, *where = NULL, *out, *p;
+    size_t len;
+    PyErr_Fetch(&type, &value, &tb);
+    PyErr_NormalizeException(&type, &value, &tb);
+    {
+        PyObject *tn = type ? PyObject_GetAttrString(type, "__name__") : NULL;
+        tname = tn ? str_of(tn) : strdup("exception");
+        Py_XDECREF(tn);
+        PyErr_Clear();
+    }
+    text = value ? str_of(value) : strdup("");
+    if (tb) { /* innermost frame: the line that raised */
+        PyObject *t = tb, *next;
+        Py_INCREF(t);
+        while ((next = PyObject_GetAttrString(t, "tb_next")) != NULL && next != Py_None) {
+            Py_DECREF(t);
+            t = next;
+        }
+        Py_XDECREF(next);
+        PyErr_Clear();
+        {
+            PyObject *line = PyObject_GetAttrString(t, "tb_lineno");
+            PyObject *frame = PyObject_GetAttrString(t, "tb_frame");
+            PyObject *code = frame ? PyObject_GetAttrString(frame, "f_code") : NULL;
+            PyObject *file = code ? PyObject_GetAttrString(code, "co_filename") : NULL;
+            PyObject *func = code ? PyObject_GetAttrString(code, "co_name") : NULL;
+            if (line && file && func) {
+                const char *f = utf8(file), *fn = utf8(func);
+                long ln = PyLong_AsLong(line);
+                if (f && fn) {
+                    len = strlen(f) + strlen(fn) + 64;
+                    where = malloc(len);
+                    if (where) snprintf(where, len, " (at %s:%ld in %s)", f, ln, fn);
+                }
+            }
+            Py_XDECREF(line); Py_XDECREF(frame); Py_XDECREF(code); Py_XDECREF(file); Py_XDECREF(func);
+            PyErr_Clear();
+        }
+        Py_DECREF(t);
+    }
+    len = strlen(tname) + strlen(text) + (where ? strlen(where) : 0) + 4;
+    out = malloc(len);
+    if (out) snprintf(out, len, "%s: %s%s", tname, text, where ? where : "");
+    for (p = out; p && *p; p++) if (*p == '\n' || *p == '\r') *p = ' '; /* one line */
+    free(tname); free(text); free(where);
+    Py_XDECREF(type); Py_XDECREF(value); Py_XDECREF(tb);
+    PyErr_Clear();
+    return out;
+}
+
+/* Log the current Python exception for `function` and return fmi2Error.  GIL held. */
+static fmi2Status python_error(Component *c, const char *function) {
+    char *line = fetch_exception_line();
+    drain_log_queue(c); /* what the slave logged before it failed comes first */
+    log_always(c->logger, c->env, c->instance_name, fmi2Error, "logStatusError",
+               "%s: Python raised %s", function, line ? line : "an exception");
+    free(line);
+    return fmi2Error;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Instantiation helpers (GIL held)                                                          */
+
+/* "file:///a/b%20c" -> "/a/b c" (also "file:/a", "file://localhost/a" and plain paths) */
+static char *uri_to_path(const char *uri) {
+    const char *p = uri;
+    char *out, *q;
+    if (strncmp(p, "file://localhost/", 17) == 0) p += 16;
+    else if (strncmp(p, "file:///", 8) == 0) p += 7;
+    else if (strncmp(p, "file:/", 6) == 0) p += 5;
+    out = malloc(strlen(p) + 1);
+    if (out == NULL) return NULL;
+    for (q = out; *p; p++) {
+        unsigned int byte;
+        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &byte) == 1) {
+            *q++ = (char)byte;
+            p += 2;
+        } else {
+            *q++ = *p;
+        }
+    }
+    *q = '\0';
+    while (q > out + 1 && q[-1] == '/') *--q = '\0'; /* no trailing slash */
+    return out;
+}
+
+/* first line of resources/slavemodule.txt, malloc'd, or NULL */
+static char *read_module_name(const char *resources) {
+    char path[4096], line[512];
+    FILE *f;
+    size_t n;
+    snprintf(path, sizeof path, "%s/slavemodule.txt", resources);
+    f = fopen(path, "r");
+    if (f == NULL) return NULL;
+    if (fgets(line, sizeof line, f) == NULL) line[0] = '\0';
+    fclose(f);
+    n = strlen(line);
+    while (n > 0 && (line[n - 1] == '\n' || line[n - 1] == '\r' || line[n - 1] == ' ' || line[n - 1] == '\t'))
+        line[--n] = '\0';
+    return n ? strdup(line) : NULL;
+}
+
+/* sys.path[0:] joined by ':' plus the interpreter's executable, prefix and version, malloc'd */
+static char *interpreter_description(void) {
+    PyObject *sys = PyImport_ImportModule("sys");
+    PyObject *exe = sys ? PyObject_GetAttrString(sys, "executable") : NULL;
+    PyObject *prefix = sys ? PyObject_GetAttrString(sys, "prefix") : NULL;
+    PyObject *path = sys ? PyObject_GetAttrString(sys, "path") : NULL;
+    PyObject *sep = PyUnicode_FromString(":");
+    PyObject *strs = NULL, *joined = NULL;
+    char *exe_s, *prefix_s, *path_s, *out;
+    size_t len;
+    if (path && sep) {
+        Py_ssize_t i, n = PySequence_Size(path);
+        strs = PyList_New(0);
+        for (i = 0; strs && i < n; i++) {
+            PyObject *item = PySequence_GetItem(path, i);
+            PyObject *s = item ? PyObject_Str(item) : NULL;
+            if (s) PyList_Append(strs, s);
+            Py_XDECREF(s);
+            Py_XDECREF(item);
+        }
+        joined = strs ? PyUnicode_Join(sep, strs) : NULL;
+    }
+    PyErr_Clear();
+    exe_s = str_of(exe);
+    prefix_s = str_of(prefix);
+    path_s = str_of(joined);
+    len = strlen(exe_s) + strlen(prefix_s) + strlen(path_s) + 128;
+    out = malloc(len);
+    if (out) snprintf(out, len, "Python %.6s (sys.executable %s, sys.prefix %s, sys.path %s)",
+                      Py_GetVersion(), exe_s[0] ? exe_s : "''", prefix_s, path_s);
+    free(exe_s); free(prefix_s); free(path_s);
+    Py_XDECREF(sys); Py_XDECREF(exe); Py_XDECREF(prefix); Py_XDECREF(path);
+    Py_XDECREF(sep); Py_XDECREF(strs); Py_XDECREF(joined);
+    PyErr_Clear();
+    return out;
+}
+
+/* The import failure as one line: for a ModuleNotFoundError, the missing module by name and
+ * where Python looked.  Consumes the current exception. */
+static char *import_failure_line(const char *module) {
+    char *out, *where, *exc_line;
+    size_t len;
+    if (PyErr_ExceptionMatches(PyExc_ModuleNotFoundError)) {
+        PyObject *type = NULL, *value = NULL, *tb = NULL, *name;
+        char *name_s;
+        PyErr_Fetch(&type, &value, &tb);
+        PyErr_NormalizeException(&type, &value, &tb);
+        name = value ? PyObject_GetAttrString(value, "name") : NULL;
+        name_s = (name && name != Py_None) ? str_of(name) : str_of(value);
+        Py_XDECREF(name); Py_XDECREF(type); Py_XDECREF(value); Py_XDECREF(tb);
+        PyErr_Clear();
+        where = interpreter_description();
+        len = strlen(module) + strlen(name_s) + (where ? strlen(where) : 0) + 160;
+        out = malloc(len);
+        if (out) snprintf(out, len, "cannot import the FMU's Python module '%s': no module named '%s' in %s; "
+                          "install the package in that interpreter or add it to PYTHONPATH",
+                          module, name_s, where ? where : "the Python interpreter");
+        free(name_s);
+        free(where);
+        return out;
+    }
+    exc_line = fetch_exception_line();
+    where = interpreter_description();
+    len = strlen(module) + (exc_line ? strlen(exc_line) : 0) + (where ? strlen(where) : 0) + 64;
+    out = malloc(len);
+    if (out) snprintf(out, len, "cannot import the FMU's Python module '%s': %s; in %s", module,
+                      exc_line ? exc_line : "error", where ? where : "the Python interpreter");
+    free(exc_line);
+    free(where);
+    return out;
+}
+
+/* Put `dir` at the front of sys.path unless it is already on it.  0 on success. */
+static int add_to_sys_path(const char *dir) {
+    PyObject *path = PySys_GetObject("path"); /* borrowed */
+    PyObject *entry = PyUnicode_DecodeFSDefault(dir);
+    int rc = -1;
+    if (path && entry && PyList_Check(path)) {
+        int present = PySequence_Contains(path, entry);
+        if (present == 0) rc = PyList_Insert(path, 0, entry);
+        else if (present == 1) rc = 0;
+    } else if (!PyErr_Occurred()) {
+        PyErr_SetString(PyExc_RuntimeError, "sys.path is not a list");
+    }
+    Py_XDECREF(entry);
+    return rc;
+}
+
+/* The module's class deriving from Fmi2Slave that lies farthest from it, among the classes the
+ * module defines itself (own_only) or among all it holds.  New reference, or NULL with no
+ * exception set when there is none. */
+static PyObject *find_slave_class_in(PyObject *module, int own_only) {
+    PyObject *dict = PyModule_GetDict(module); /* borrowed */
+    PyObject *modname = PyObject_GetAttrString(module, "__name__");
+    PyObject *key, *value, *best = NULL;
+    Py_ssize_t pos = 0, best_depth = 0;
+    while (dict && modname && PyDict_Next(dict, &pos, &key, &value)) {
+        PyObject *owner, *mro;
+        Py_ssize_t i, n;
+        int own;
+        if (!PyType_Check(value)) continue;
+        owner = PyObject_GetAttrString(value, "__module__");
+        own = owner && PyObject_RichCompareBool(owner, modname, Py_EQ) == 1;
+        Py_XDECREF(owner);
+        PyErr_Clear();
+        if (own_only && !own) continue; /* imported classes (base classes, helpers) come second */
+        mro = PyObject_GetAttrString(value, "__mro__");
+        n = (mro && PyTuple_Check(mro)) ? PyTuple_Size(mro) : 0;
+        for (i = 1; i < n; i++) {
+            PyObject *base = PyTuple_GetItem(mro, i); /* borrowed */
+            PyObject *bname = base ? PyObject_GetAttrString(base, "__name__") : NULL;
+            const char *b = bname ? utf8(bname) : NULL;
+            int hit = b && strcmp(b, "Fmi2Slave") == 0;
+            Py_XDECREF(bname);
+            PyErr_Clear();
+            if (hit && i > best_depth) {
+                best_depth = i;
+                best = value;
+            }
+        }
+        Py_XDECREF(mro);
+        PyErr_Clear();
+    }
+    Py_XDECREF(modname);
+    PyErr_Clear();
+    Py_XINCREF(best);
+    return best;
+}
+
+static PyObject *find_slave_class(PyObject *module) {
+    PyObject *cls = find_slave_class_in(module, 1);
+    return cls ? cls : find_slave_class_in(module, 0);
+}
+
+/* Create c->slave from c->cls and fetch its log queue.  fmi2OK or a logged fmi2Error. */
+static fmi2Status construct_slave(Component *c, const char *function) {
+    PyObject *args = PyTuple_New(0);
+    PyObject *kwargs = Py_BuildValue("{s:s,s:s,s:N}", "instance_name", c->instance_name,
+                                     "resources", c->resources, "visible", PyBool_FromLong(c->visible));
+    PyObject *slave = (args && kwargs) ? PyObject_Call(c->cls, args, kwargs) : NULL;
+    Py_XDECREF(args);
+    Py_XDECREF(kwargs);
+    if (slave == NULL) return python_error(c, function);
+    Py_XDECREF(c->slave);
+    Py_XDECREF(c->log_queue);
+    c->slave = slave;
+    c->log_queue = PyObject_CallMethod(slave, "_get_log_queue", NULL);
+    if (c->log_queue == NULL) return python_error(c, function);
+    drain_log_queue(c);
+    return fmi2OK;
+}
+
+static void free_component(Component *c) {
+    size_t i;
+    if (c == NULL) return;
+    free(c->instance_name);
+    free(c->resources);
+    for (i = 0; i < c->n_categories; i++) free(c->categories[i]);
+    free(c->categories);
+    free(c);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: inquiry, instantiation, logging                                                   */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    Component *c;
+    PyGILState_STATE gil;
+    PyObject *module = NULL;
+    char *module_name = NULL;
+    fmi2CallbackLogger logger = functions ? functions->logger : NULL;
+    fmi2ComponentEnvironment env = functions ? functions->componentEnvironment : NULL;
+    const char *name = instanceName ? instanceName : "";
+    (void)fmuGUID; /* NavLoop patches the GUID after the build; the description is authoritative */
+
+    if (fmuType != fmi2CoSimulation) {
+        log_always(logger, env, name, fmi2Error, "logStatusError",
+                   "fmi2Instantiate: this FMU supports Co-Simulation only");
+        return NULL;
+    }
+    if (fmuResourceLocation == NULL) {
+        log_always(logger, env, name, fmi2Error, "logStatusError",
+                   "fmi2Instantiate: no fmuResourceLocation given (the slave's Python code lives there)");
+        return NULL;
+    }
+    c = calloc(1, sizeof *c);
+    if (c == NULL) return NULL;
+    c->logger = logger;
+    c->env = env;
+    c->instance_name = strdup(name);
+    c->resources = uri_to_path(fmuResourceLocation);
+    c->visible = visible ? 1 : 0;
+    c->logging_on = loggingOn ? 1 : 0;
+    c->last_successful_time = 0.0;
+    if (c->instance_name == NULL || c->resources == NULL) {
+        free_component(c);
+        return NULL;
+    }
+    module_name = read_module_name(c->resources);
+    if (module_name == NULL) {
+        log_always(logger, env, name, fmi2Error, "logStatusError",
+                   "fmi2Instantiate: cannot read the slave module's name from %s/slavemodule.txt", c->resources);
+        free_component(c);
+        return NULL;
+    }
+
+    pthread_once(&python_once, start_python);
+    gil = PyGILState_Ensure();
+    if (add_to_sys_path(c->resources) != 0) {
+        python_error(c, "fmi2Instantiate (sys.path)");
+        goto fail;
+    }
+    module = PyImport_ImportModule(module_name);
+    if (module == NULL) {
+        char *line = import_failure_line(module_name);
+        log_always(logger, env, name, fmi2Error, "logStatusError", "fmi2Instantiate: %s",
+                   line ? line : "cannot import the FMU's Python module");
+        free(line);
+        goto fail;
+    }
+    c->cls = find_slave_class(module);
+    if (c->cls == NULL) {
+        log_always(logger, env, name, fmi2Error, "logStatusError",
+                   "fmi2Instantiate: module '%s' defines no subclass of Fmi2Slave", module_name);
+        goto fail;
+    }
+    if (construct_slave(c, "fmi2Instantiate") != fmi2OK) goto fail;
+    Py_DECREF(module);
+    PyGILState_Release(gil);
+    free(module_name);
+    return c;
+
+fail:
+    Py_XDECREF(module);
+    Py_XDECREF(c->cls);
+    Py_XDECREF(c->slave);
+    Py_XDECREF(c->log_queue);
+    PyErr_Clear();
+    PyGILState_Release(gil);
+    free(module_name);
+    free_component(c);
+    return NULL;
+}
+
+void fmi2FreeInstance(fmi2Component component) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    if (c == NULL) return;
+    gil = PyGILState_Ensure();
+    drain_log_queue(c);
+    Py_XDECREF(c->strings);
+    Py_XDECREF(c->log_queue);
+    Py_XDECREF(c->slave); /* releases the Python slave object */
+    Py_XDECREF(c->cls);
+    PyErr_Clear();
+    PyGILState_Release(gil);
+    free_component(c);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    Component *c = (Component *)component;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    for (i = 0; i < c->n_categories; i++) free(c->categories[i]);
+    free(c->categories);
+    c->categories = NULL;
+    c->n_categories = 0;
+    c->logging_on = loggingOn ? 1 : 0;
+    if (nCategories > 0 && categories != NULL) {
+        c->categories = calloc(nCategories, sizeof *c->categories);
+        if (c->categories == NULL) return fmi2Error;
+        for (i = 0; i < nCategories; i++) {
+            c->categories[i] = strdup(categories[i] ? categories[i] : "");
+            if (c->categories[i] == NULL) return fmi2Error;
+            c->n_categories = i + 1;
+        }
+    }
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Calls into the slave                                                                       */
+
+/* result = slave.<method>(*args); fmi2OK with the result (new reference) or a logged fmi2Error.
+ * Call with the GIL held. */
+static fmi2Status call(Component *c, const char *function, PyObject **result, const char *method,
+                       const char *format, ...) {
+    PyObject *args, *callable, *res;
+    va_list ap;
+    *result = NULL;
+    if (c->slave == NULL) {
+        log_always(c->logger, c->env, c->instance_name, fmi2Error, "logStatusError",
+                   "%s: the instance has no Python slave (an earlier fmi2Reset failed)", function);
+        return fmi2Error;
+    }
+    callable = PyObject_GetAttrString(c->slave, method);
+    if (callable == NULL) return python_error(c, function);
+    if (format) {
+        va_start(ap, format);
+        args = Py_VaBuildValue(format, ap);
+        va_end(ap);
+    } else {
+        args = PyTuple_New(0);
+    }
+    if (args == NULL) {
+        Py_DECREF(callable);
+        return python_error(c, function);
+    }
+    res = PyObject_CallObject(callable, args);
+    Py_DECREF(args);
+    Py_DECREF(callable);
+    if (res == NULL) return python_error(c, function);
+    drain_log_queue(c);
+    *result = res;
+    return fmi2OK;
+}
+
+/* a call whose result is not needed */
+#define SIMPLE_CALL(function, method, ...)                                  \
+    do {                                                                      \
+        PyGILState_STATE gil_;                                               \
+        PyObject *res_;                                                      \
+        fmi2Status st_;                                                      \
+        if (c == NULL) return fmi2Error;                                     \
+        gil_ = PyGILState_Ensure();                                          \
+        st_ = call(c, function, &res_, method, __VA_ARGS__);                 \
+        Py_XDECREF(res_);                                                    \
+        PyGILState_Release(gil_);                                            \
+        return st_;                                                          \
+    } while (0)
+
+/* [vr[0], ..., vr[n-1]] as Python ints; new reference or NULL with an exception */
+static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr) {
+    PyObject *list = PyList_New((Py_ssize_t)nvr);
+    size_t i;
+    for (i = 0; list && i < nvr; i++) {
+        PyObject *v = PyLong_FromUnsignedLong(vr[i]);
+        if (v == NULL) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SetItem(list, (Py_ssize_t)i, v); /* steals v */
+    }
+    return list;
+}
+
+/* the getter's result as a list of exactly nvr items (new reference) or NULL with an exception */
+static PyObject *result_items(PyObject *res, size_t nvr, const char *method) {
+    PyObject *list;
+    if (PyList_Check(res)) {
+        Py_INCREF(res);
+        list = res;
+    } else {
+        list = PySequence_List(res);
+        if (list == NULL) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_TypeError, "%s returned %.200R, not a list", method, res);
+            return NULL;
+        }
+    }
+    if ((size_t)PyList_Size(list) != nvr) {
+        PyErr_Format(PyExc_ValueError, "%s returned %zd values for %zu value references", method,
+                     PyList_Size(list), nvr);
+        Py_DECREF(list);
+        return NULL;
+    }
+    return list;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: experiment, initialisation, termination                                           */
+
+fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *stop, *tol, *res;
+    fmi2Status st;
+    if (c == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    stop = stopTimeDefined ? PyFloat_FromDouble(stopTime) : (Py_INCREF(Py_None), Py_None);
+    tol = toleranceDefined ? PyFloat_FromDouble(tolerance) : (Py_INCREF(Py_None), Py_None);
+    if (stop == NULL || tol == NULL) st = python_error(c, "fmi2SetupExperiment");
+    else st = call(c, "fmi2SetupExperiment", &res, "setup_experiment", "(dOO)", startTime, stop, tol);
+    if (st == fmi2OK) {
+        Py_DECREF(res);
+        c->last_successful_time = startTime;
+    }
+    Py_XDECREF(stop);
+    Py_XDECREF(tol);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component component) {
+    Component *c = (Component *)component;
+    SIMPLE_CALL("fmi2EnterInitializationMode", "enter_initialization_mode", NULL);
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
+    Component *c = (Component *)component;
+    SIMPLE_CALL("fmi2ExitInitializationMode", "exit_initialization_mode", NULL);
+}
+
+fmi2Status fmi2Terminate(fmi2Component component) {
+    Component *c = (Component *)component;
+    SIMPLE_CALL("fmi2Terminate", "terminate", NULL);
+}
+
+fmi2Status fmi2Reset(fmi2Component component) {
+    /* a new slave object, as pythonfmu does: the state right after fmi2Instantiate */
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    fmi2Status st;
+    if (c == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    Py_CLEAR(c->strings);
+    st = construct_slave(c, "fmi2Reset");
+    if (st == fmi2OK) {
+        c->wants_to_terminate = 0;
+        c->last_successful_time = 0.0;
+    }
+    PyGILState_Release(gil);
+    return st;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: getters and setters                                                               */
+
+fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *vrs, *res = NULL, *seq;
+    fmi2Status st = fmi2OK;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    vrs = vr_list(vr, nvr);
+    if (vrs == NULL) st = python_error(c, "fmi2GetReal");
+    else st = call(c, "fmi2GetReal", &res, "get_real", "(O)", vrs);
+    if (st == fmi2OK) {
+        seq = result_items(res, nvr, "get_real");
+        if (seq == NULL) st = python_error(c, "fmi2GetReal");
+        for (i = 0; seq && i < nvr; i++) {
+            value[i] = PyFloat_AsDouble(PyList_GetItem(seq, (Py_ssize_t)i));
+            if (value[i] == -1.0 && PyErr_Occurred()) {
+                st = python_error(c, "fmi2GetReal");
+                break;
+            }
+        }
+        Py_XDECREF(seq);
+    }
+    Py_XDECREF(res);
+    Py_XDECREF(vrs);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[]) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *vrs, *res = NULL, *seq;
+    fmi2Status st = fmi2OK;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    vrs = vr_list(vr, nvr);
+    if (vrs == NULL) st = python_error(c, "fmi2GetInteger");
+    else st = call(c, "fmi2GetInteger", &res, "get_integer", "(O)", vrs);
+    if (st == fmi2OK) {
+        seq = result_items(res, nvr, "get_integer");
+        if (seq == NULL) st = python_error(c, "fmi2GetInteger");
+        for (i = 0; seq && i < nvr; i++) {
+            long v = PyLong_AsLong(PyList_GetItem(seq, (Py_ssize_t)i));
+            if (v == -1 && PyErr_Occurred()) {
+                st = python_error(c, "fmi2GetInteger");
+                break;
+            }
+            value[i] = (fmi2Integer)v;
+        }
+        Py_XDECREF(seq);
+    }
+    Py_XDECREF(res);
+    Py_XDECREF(vrs);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Boolean value[]) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *vrs, *res = NULL, *seq;
+    fmi2Status st = fmi2OK;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    vrs = vr_list(vr, nvr);
+    if (vrs == NULL) st = python_error(c, "fmi2GetBoolean");
+    else st = call(c, "fmi2GetBoolean", &res, "get_boolean", "(O)", vrs);
+    if (st == fmi2OK) {
+        seq = result_items(res, nvr, "get_boolean");
+        if (seq == NULL) st = python_error(c, "fmi2GetBoolean");
+        for (i = 0; seq && i < nvr; i++) {
+            int v = PyObject_IsTrue(PyList_GetItem(seq, (Py_ssize_t)i));
+            if (v < 0) {
+                st = python_error(c, "fmi2GetBoolean");
+                break;
+            }
+            value[i] = v ? fmi2True : fmi2False;
+        }
+        Py_XDECREF(seq);
+    }
+    Py_XDECREF(res);
+    Py_XDECREF(vrs);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
+                         fmi2String value[]) {
+    /* the char* handed out stay valid until the next fmi2GetString/fmi2FreeInstance: the result
+     * list (and so its str objects with their cached UTF-8) is kept in c->strings */
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *vrs, *res = NULL, *seq = NULL;
+    fmi2Status st = fmi2OK;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    vrs = vr_list(vr, nvr);
+    if (vrs == NULL) st = python_error(c, "fmi2GetString");
+    else st = call(c, "fmi2GetString", &res, "get_string", "(O)", vrs);
+    if (st == fmi2OK) {
+        seq = result_items(res, nvr, "get_string");
+        if (seq == NULL) st = python_error(c, "fmi2GetString");
+        for (i = 0; seq && i < nvr; i++) {
+            const char *s = utf8(PyList_GetItem(seq, (Py_ssize_t)i));
+            if (s == NULL) {
+                st = python_error(c, "fmi2GetString");
+                break;
+            }
+            value[i] = s;
+        }
+        if (st == fmi2OK) {
+            Py_XDECREF(c->strings);
+            c->strings = seq; /* keeps the strings alive */
+            seq = NULL;
+        }
+        Py_XDECREF(seq);
+    }
+    Py_XDECREF(res);
+    Py_XDECREF(vrs);
+    PyGILState_Release(gil);
+    return st;
+}
+
+/* set_<kind>(vrs, values) with values built by `make` from element i */
+typedef PyObject *(*MakeValue)(const void *values, size_t i);
+
+static PyObject *make_real(const void *v, size_t i) { return PyFloat_FromDouble(((const fmi2Real *)v)[i]); }
+static PyObject *make_integer(const void *v, size_t i) { return PyLong_FromLong(((const fmi2Integer *)v)[i]); }
+static PyObject *make_boolean(const void *v, size_t i) { return PyBool_FromLong(((const fmi2Boolean *)v)[i]); }
+static PyObject *make_string(const void *v, size_t i) {
+    const char *s = ((const fmi2String *)v)[i];
+    return PyUnicode_FromString(s ? s : "");
+}
+
+static fmi2Status set_values(Component *c, const char *function, const char *method,
+                             const fmi2ValueReference vr[], size_t nvr, const void *values, MakeValue make) {
+    PyGILState_STATE gil;
+    PyObject *vrs, *vals, *res = NULL;
+    fmi2Status st;
+    size_t i;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    vrs = vr_list(vr, nvr);
+    vals = PyList_New((Py_ssize_t)nvr);
+    for (i = 0; vals && i < nvr; i++) {
+        PyObject *v = make(values, i);
+        if (v == NULL) {
+            Py_CLEAR(vals);
+            break;
+        }
+        PyList_SetItem(vals, (Py_ssize_t)i, v); /* steals v */
+    }
+    if (vrs == NULL || vals == NULL) st = python_error(c, function);
+    else st = call(c, function, &res, method, "(OO)", vrs, vals);
+    Py_XDECREF(res);
+    Py_XDECREF(vrs);
+    Py_XDECREF(vals);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    return set_values((Component *)c, "fmi2SetReal", "set_real", vr, nvr, value, make_real);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    return set_values((Component *)c, "fmi2SetInteger", "set_integer", vr, nvr, value, make_integer);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    return set_values((Component *)c, "fmi2SetBoolean", "set_boolean", vr, nvr, value, make_boolean);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    return set_values((Component *)c, "fmi2SetString", "set_string", vr, nvr, value, make_string);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: FMU state (used only if the model description declares canGetAndSetFMUstate)      */
+
+fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *FMUstate) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *res = NULL;
+    fmi2Status st;
+    if (c == NULL || FMUstate == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    st = call(c, "fmi2GetFMUstate", &res, "_get_fmu_state", NULL);
+    if (st == fmi2OK) {
+        StateBox *box = (StateBox *)*FMUstate;
+        if (box == NULL) { /* a new state; otherwise the one given is overwritten in place */
+            box = calloc(1, sizeof *box);
+            if (box == NULL) {
+                Py_DECREF(res);
+                PyGILState_Release(gil);
+                return fmi2Error;
+            }
+            *FMUstate = box;
+        }
+        Py_XDECREF(box->state);
+        box->state = res;
+    }
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate FMUstate) {
+    Component *c = (Component *)component;
+    StateBox *box = (StateBox *)FMUstate;
+    if (box == NULL || box->state == NULL) return fmi2Error;
+    SIMPLE_CALL("fmi2SetFMUstate", "_set_fmu_state", "(O)", box->state);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *FMUstate) {
+    StateBox *box;
+    PyGILState_STATE gil;
+    (void)component;
+    if (FMUstate == NULL || *FMUstate == NULL) return fmi2OK;
+    box = (StateBox *)*FMUstate;
+    gil = PyGILState_Ensure();
+    Py_XDECREF(box->state);
+    PyGILState_Release(gil);
+    free(box);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+/* the state's bytes (new reference) via the slave's _fmu_state_to_bytes; GIL held */
+static fmi2Status state_bytes(Component *c, const char *function, StateBox *box, PyObject **bytes) {
+    fmi2Status st;
+    *bytes = NULL;
+    if (box == NULL || box->state == NULL) return fmi2Error;
+    st = call(c, function, bytes, "_fmu_state_to_bytes", "(O)", box->state);
+    if (st == fmi2OK && !PyBytes_Check(*bytes)) {
+        Py_CLEAR(*bytes);
+        PyErr_SetString(PyExc_TypeError, "_fmu_state_to_bytes did not return bytes");
+        st = python_error(c, function);
+    }
+    return st;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate FMUstate, size_t *size) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *bytes;
+    fmi2Status st;
+    if (c == NULL || size == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    st = state_bytes(c, "fmi2SerializedFMUstateSize", (StateBox *)FMUstate, &bytes);
+    if (st == fmi2OK) *size = (size_t)PyBytes_Size(bytes);
+    Py_XDECREF(bytes);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
+                                 size_t size) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *bytes;
+    fmi2Status st;
+    if (c == NULL || serializedState == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    st = state_bytes(c, "fmi2SerializeFMUstate", (StateBox *)FMUstate, &bytes);
+    if (st == fmi2OK) {
+        if ((size_t)PyBytes_Size(bytes) != size) {
+            log_always(c->logger, c->env, c->instance_name, fmi2Error, "logStatusError",
+                       "fmi2SerializeFMUstate: buffer of %zu bytes for a state of %zd", size, PyBytes_Size(bytes));
+            st = fmi2Error;
+        } else {
+            memcpy(serializedState, PyBytes_AsString(bytes), size);
+        }
+    }
+    Py_XDECREF(bytes);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *bytes, *state = NULL;
+    fmi2Status st;
+    if (c == NULL || FMUstate == NULL || (serializedState == NULL && size > 0)) return fmi2Error;
+    gil = PyGILState_Ensure();
+    bytes = PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
+    if (bytes == NULL) st = python_error(c, "fmi2DeSerializeFMUstate");
+    else st = call(c, "fmi2DeSerializeFMUstate", &state, "_fmu_state_from_bytes", "(O)", bytes);
+    Py_XDECREF(bytes);
+    if (st == fmi2OK) {
+        StateBox *box = (StateBox *)*FMUstate;
+        if (box == NULL) {
+            box = calloc(1, sizeof *box);
+            if (box == NULL) {
+                Py_DECREF(state);
+                PyGILState_Release(gil);
+                return fmi2Error;
+            }
+            *FMUstate = box;
+        }
+        Py_XDECREF(box->state);
+        box->state = state;
+    }
+    PyGILState_Release(gil);
+    return st;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: not supported (pythonfmu slaves offer no derivatives, no asynchronous steps)      */
+
+static fmi2Status unsupported(fmi2Component component, const char *function) {
+    Component *c = (Component *)component;
+    if (c) log_always(c->logger, c->env, c->instance_name, fmi2Error, "logStatusError",
+                      "%s is not supported by this FMU", function);
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives");
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c, "fmi2CancelStep"); }
+
+/* ------------------------------------------------------------------------------------------ */
+/* FMI 2.0: stepping and status                                                               */
+
+fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *res = NULL;
+    fmi2Status st;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (c == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    st = call(c, "fmi2DoStep", &res, "do_step", "(dd)", currentCommunicationPoint, communicationStepSize);
+    if (st == fmi2OK) {
+        int ok = PyObject_IsTrue(res);
+        if (ok < 0) {
+            st = python_error(c, "fmi2DoStep");
+        } else if (ok) {
+            c->last_successful_time = currentCommunicationPoint + communicationStepSize;
+        } else { /* do_step returned False: the slave wants to stop here */
+            c->last_successful_time = currentCommunicationPoint;
+            c->wants_to_terminate = 1;
+            st = fmi2Discard;
+        }
+    }
+    Py_XDECREF(res);
+    PyGILState_Release(gil);
+    return st;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetStatus"); /* only meaningful for asynchronous steps */
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
+    Component *c = (Component *)component;
+    if (c == NULL || value == NULL) return fmi2Error;
+    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    *value = c->last_successful_time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)c; (void)s; (void)value;
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
+    Component *c = (Component *)component;
+    if (c == NULL || value == NULL) return fmi2Error;
+    if (s != fmi2Terminated) return fmi2Discard;
+    *value = c->wants_to_terminate ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)c; (void)s; (void)value;
+    return fmi2Discard;
+}
