@@ -117,6 +117,7 @@ int main(int argc, char **argv) {
             printf("\n");
         }
     }
+    fflush(stdout); /* the outputs are out even if the FMU crashes the process at exit */
     for (i = 0; i < n; i++) {
         Fmu *f = &fmus[i];
         if (f->terminate(f->c) > fmi2Warning) return fail("fmi2Terminate", f->id);

@@ -1,0 +1,128 @@
+"""The FMUs in a C host (tests/interop/c_host.c): clean exit, fmpy's outputs, loud import failures.
+
+Issue 13: with pythonfmu 0.7.0's binary four of the five FMUs crashed a C host at exit
+(Py_FinalizeEx from an ELF destructor after the C++ exit handlers).  Measured here with that
+binary swapped in (NAVLOOP_C_HOST_BINARY, see conftest.py), 20 processes each, 10 steps:
+Aircraft 2/20 exit 139, IMUErrors 20/20 exit 134, PursuitGuidance 20/20 exit 139, Compensator
+and StrapdownINS 0/20, all five in one process 1/20 exit 139.  NavLoop's runtime
+(runtime/navloop_fmi_runtime.c) never finalises the interpreter: every run must exit 0."""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from navloop.build import FMU_NAMES
+
+from fmu_hosting import fmpy_slave, real_outputs
+
+RUNS = 20          # consecutive processes per case (issue 13: >= 20)
+STEPS, STEP_S = 10, 0.1
+REL_TOL = 1e-15
+
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(sys.platform != "linux", reason="linux64 binaries only")]
+
+
+def _spec(folder: Path, name: str) -> str:
+    return f"{folder}:{name}:{','.join(map(str, real_outputs(folder)))}"
+
+
+def _run_c_host(c_host, env, specs: list[str]) -> subprocess.CompletedProcess:
+    return subprocess.run([str(c_host), str(STEPS), repr(STEP_S), *specs], env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+def _parse(stdout: str) -> dict[str, list[list[float]]]:
+    rows: dict[str, list[list[float]]] = {}
+    for line in stdout.splitlines():
+        name, *values = line.split()
+        rows.setdefault(name, []).append([float(v) for v in values])
+    return rows
+
+
+def _fmpy_rows(folder: Path, name: str) -> list[list[float]]:
+    """The same run as the C host's (same start values, t_k = k h, same outputs) through fmpy."""
+    vrs = real_outputs(folder)
+    fmu = fmpy_slave(folder, name)
+    fmu.instantiate(loggingOn=False)
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        rows = []
+        for k in range(STEPS):
+            fmu.doStep(k * STEP_S, STEP_S)
+            rows.append([(k + 1) * STEP_S, *fmu.getReal(vrs)])
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+    return rows
+
+
+def _assert_close(got: list[list[float]], want: list[list[float]], what: str) -> None:
+    assert len(got) == len(want) == STEPS, what
+    for row_got, row_want in zip(got, want):
+        assert len(row_got) == len(row_want), what
+        for a, b in zip(row_got, row_want):
+            assert abs(a - b) <= REL_TOL * max(abs(a), abs(b)), f"{what}: {a!r} != {b!r}"
+
+
+@pytest.fixture(scope="module")
+def reference(unpacked_fmus) -> dict[str, list[list[float]]]:
+    return {name: _fmpy_rows(folder, name) for name, folder in unpacked_fmus.items()}
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_each_fmu_alone_exits_cleanly_in_20_processes_with_fmpys_outputs(c_host, c_host_env, unpacked_fmus,
+                                                                         reference, name):
+    codes = []
+    for _ in range(RUNS):
+        proc = _run_c_host(c_host, c_host_env, [_spec(unpacked_fmus[name], name)])
+        codes.append(proc.returncode)
+        if proc.stdout:  # a crash at exit leaves the outputs (flushed before fmi2Terminate) to compare
+            _assert_close(_parse(proc.stdout)[name], reference[name], name)
+    assert codes == [0] * RUNS, f"{name}: exit codes {codes}"
+
+
+def test_all_five_in_one_process_exit_cleanly_20_times_with_fmpys_outputs(c_host, c_host_env, unpacked_fmus,
+                                                                          reference):
+    specs = [_spec(unpacked_fmus[n], n) for n in FMU_NAMES]
+    codes = []
+    for _ in range(RUNS):
+        proc = _run_c_host(c_host, c_host_env, specs)
+        codes.append(proc.returncode)
+        if proc.stdout:
+            rows = _parse(proc.stdout)
+            for name in FMU_NAMES:
+                _assert_close(rows[name], reference[name], f"{name} (all five)")
+    assert codes == [0] * RUNS, f"exit codes {codes}"
+
+
+@pytest.fixture()
+def fmu_missing_a_package(unpacked_fmus, tmp_path) -> Path:
+    """PursuitGuidance whose adapter imports a package that is installed nowhere."""
+    folder = tmp_path / "PursuitGuidance"
+    shutil.copytree(unpacked_fmus["PursuitGuidance"], folder)
+    module = (folder / "resources" / "slavemodule.txt").read_text().strip()
+    script = folder / "resources" / f"{module}.py"
+    script.write_text("import navloop_missing_package_xyz\n" + script.read_text())
+    return folder
+
+
+def test_missing_package_fails_instantiate_with_one_line_naming_it_with_logging_off(c_host, c_host_env,
+                                                                                    fmu_missing_a_package):
+    proc = _run_c_host(c_host, c_host_env, [_spec(fmu_missing_a_package, "PursuitGuidance")])
+    assert proc.returncode == 3 and proc.stdout == ""
+    assert "fmi2Instantiate failed" in proc.stderr
+    fmu_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("[PursuitGuidance")]
+    assert len(fmu_lines) == 1, proc.stderr
+    line = fmu_lines[0]
+    assert line.startswith("[PursuitGuidance status 3 ")  # fmi2Error
+    assert "no module named 'navloop_missing_package_xyz'" in line
+    # the interpreter it looked in: the embedded interpreter's prefix and its search path
+    assert f"sys.prefix {sys.base_prefix}," in line
+    assert str(fmu_missing_a_package / "resources") in line and c_host_env["PYTHONPATH"] in line

@@ -1,0 +1,171 @@
+"""NavLoop's FMI runtime (runtime/navloop_fmi_runtime.c) inside a Python host (fmpy, this process):
+loud failures with logging off, the Python slave released by fmi2FreeInstance, concurrent
+instances from several threads, fmi2Reset and the FMU-state functions, and the binary itself."""
+from __future__ import annotations
+
+import ctypes
+import gc
+import shutil
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from fmu_hosting import fmpy_slave, logger_into, real_outputs
+
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(sys.platform != "linux", reason="linux64 binaries only")]
+
+FMI2_ERROR = 3
+#: every function of the FMI 2.0 Co-Simulation API (fmi2Functions.h)
+FMI2_CS_FUNCTIONS = (
+    "fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance fmi2SetupExperiment "
+    "fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate fmi2Reset fmi2GetReal fmi2GetInteger "
+    "fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger fmi2SetBoolean fmi2SetString fmi2GetFMUstate "
+    "fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate "
+    "fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives fmi2DoStep "
+    "fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus "
+    "fmi2GetStringStatus").split()
+
+
+def _run(fmu, vrs, steps=5, h=0.1):
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    rows = []
+    for k in range(steps):
+        fmu.doStep(k * h, h)
+        rows.append(fmu.getReal(vrs))
+    return rows
+
+
+def test_the_binary_is_navlooops_runtime_exports_every_fmi2_function_and_does_not_link_libpython(unpacked_fmus):
+    for name, folder in unpacked_fmus.items():
+        binary = folder / "binaries" / "linux64" / f"{name}.so"
+        data = binary.read_bytes()
+        assert b"navloop_fmi_runtime.c" in data, name  # the source's name in the symbol table
+        assert b"libpython" not in data and b"libstdc++" not in data, name
+        lib = ctypes.CDLL(str(binary))
+        missing = [f for f in FMI2_CS_FUNCTIONS if not hasattr(lib, f)]
+        assert missing == [], (name, missing)
+
+
+def test_missing_package_fails_instantiate_with_one_line_through_the_logger_with_logging_off(unpacked_fmus,
+                                                                                            tmp_path):
+    folder = tmp_path / "PursuitGuidance"
+    shutil.copytree(unpacked_fmus["PursuitGuidance"], folder)
+    module = (folder / "resources" / "slavemodule.txt").read_text().strip()
+    # a module name of its own, so that this process's import cache cannot hide the failure
+    (folder / "resources" / "slavemodule.txt").write_text("navloop_broken_guidance_fmu")
+    script = folder / "resources" / f"{module}.py"
+    (folder / "resources" / "navloop_broken_guidance_fmu.py").write_text(
+        "import navloop_missing_package_abc\n" + script.read_text())
+    log: list = []
+    fmu = fmpy_slave(folder, "PursuitGuidance")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(callbacks=logger_into(log), loggingOn=False)
+    fmu.freeLibrary()
+    assert len(log) == 1, log
+    status, category, message = log[0]
+    assert status == FMI2_ERROR and category == "logStatusError"
+    assert message.startswith("fmi2Instantiate: cannot import the FMU's Python module 'navloop_broken_guidance_fmu'")
+    assert "no module named 'navloop_missing_package_abc'" in message
+    assert f"sys.executable {sys.executable}," in message and f"sys.prefix {sys.prefix}," in message
+    assert "\n" not in message
+
+
+def test_python_exception_gives_fmi2error_and_one_line_with_logging_off(unpacked_fmus):
+    from fmpy.fmi1 import FMICallException
+
+    log: list = []
+    fmu = fmpy_slave(unpacked_fmus["PursuitGuidance"], "PursuitGuidance")
+    fmu.instantiate(callbacks=logger_into(log), loggingOn=False)
+    try:
+        with pytest.raises(FMICallException):
+            fmu.setReal([987654], [1.0])  # no such value reference: the slave raises KeyError
+    finally:
+        fmu.freeInstance()
+    assert len(log) == 1, log
+    status, _, message = log[0]
+    assert status == FMI2_ERROR
+    assert message.startswith("fmi2SetReal: Python raised KeyError: 987654 (at ") and "in set_real)" in message
+
+
+def _slave_objects(class_name: str) -> int:
+    return sum(1 for o in gc.get_objects() if type(o).__name__ == class_name and hasattr(o, "vars"))
+
+
+def test_free_instance_releases_the_python_slave(unpacked_fmus):
+    gc.collect()
+    before = _slave_objects("PursuitGuidance")
+    fmu = fmpy_slave(unpacked_fmus["PursuitGuidance"], "PursuitGuidance")
+    fmu.instantiate()
+    assert _slave_objects("PursuitGuidance") == before + 1
+    fmu.freeInstance()
+    gc.collect()  # pythonfmu's slaves hold reference cycles (their variables' getters)
+    assert _slave_objects("PursuitGuidance") == before
+
+
+def test_instances_stepped_from_two_threads_at_once_match_one_thread(unpacked_fmus):
+    """fmpy's ctypes.cdll releases the GIL around each call: the runtime takes it itself."""
+    folder = unpacked_fmus["Aircraft"]
+    vrs = real_outputs(folder)
+
+    def run(name, out):
+        fmu = fmpy_slave(folder, "Aircraft", instance_name=name)
+        fmu.instantiate()
+        try:
+            out[name] = _run(fmu, vrs, steps=20)
+        finally:
+            fmu.terminate()
+            fmu.freeInstance()
+
+    alone: dict = {}
+    run("alone", alone)
+    together: dict = {}
+    threads = [threading.Thread(target=run, args=(f"t{i}", together)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert together["t0"] == together["t1"] == alone["alone"]
+
+
+def test_reset_and_fmu_state_functions(unpacked_fmus):
+    folder = unpacked_fmus["PursuitGuidance"]
+    vrs = real_outputs(folder)
+    fmu = fmpy_slave(folder, "PursuitGuidance")
+    fmu.instantiate()
+    try:
+        first = _run(fmu, vrs)
+        state = fmu.getFMUstate()
+        blob = fmu.serializeFMUstate(state)
+        assert len(blob) > 0
+        again = fmu.deSerializeFMUstate(blob)
+        assert fmu.serializeFMUstate(again) == blob
+        fmu.setFMUstate(again)
+        fmu.freeFMUstate(state)
+        fmu.freeFMUstate(again)
+        fmu.terminate()
+        fmu.reset()
+        assert _run(fmu, vrs) == first  # a fresh slave after fmi2Reset
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+
+
+def test_runtime_is_compiled_by_navloop_build_and_skips_in_one_line_without_a_compiler(monkeypatch, tmp_path):
+    from navloop import build_runtime
+
+    out = build_runtime.compile_runtime(tmp_path / "rt.so")
+    assert out.read_bytes() == build_runtime.compile_runtime(tmp_path / "again.so").read_bytes()  # reproducible
+    monkeypatch.setattr(build_runtime.shutil, "which", lambda name: None)
+    build_runtime.runtime_binary.cache_clear()
+    try:
+        entries = {"binaries/linux64/X.so": b"pythonfmu", "resources/slavemodule.txt": b"x"}
+        reason = build_runtime.install_runtime(entries)
+        assert reason == "no C compiler (gcc or cc) on PATH"
+        assert entries["binaries/linux64/X.so"] == b"pythonfmu"  # pythonfmu's binary kept
+    finally:
+        build_runtime.runtime_binary.cache_clear()
+    assert Path(build_runtime.RUNTIME_SOURCE).is_file()
