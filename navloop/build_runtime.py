@@ -57,7 +57,7 @@ def compile_runtime(target: Path, source: Path = RUNTIME_SOURCE) -> Path:
         # same bytes whatever the checkout's path (the file name is the only path in the binary)
         shutil.copyfile(source, Path(tmp) / source.name)
         cmd = [compiler, *CFLAGS, f"-I{include}", f"-I{fmi_headers}", source.name, "-o", "runtime.so"]
-        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             lines = [ln for ln in proc.stderr.splitlines() if "error" in ln] or proc.stderr.splitlines()
             raise RuntimeUnavailable(f"{source.name}: {(lines or ['compiler failed'])[0].strip()}")

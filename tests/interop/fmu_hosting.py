@@ -25,8 +25,12 @@ def fmpy_slave(folder: Path, name: str, instance_name: str | None = None):
 def logger_into(sink: list):
     """An fmi2CallbackFunctions whose logger appends (status, category, message) to `sink`."""
     from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
 
     def logger(env, instance, status, category, message):
         sink.append((status, (category or b"").decode(), message.decode()))

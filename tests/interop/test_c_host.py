@@ -8,17 +8,15 @@ and StrapdownINS 0/20, all five in one process 1/20 exit 139.  NavLoop's runtime
 (runtime/navloop_fmi_runtime.c) never finalises the interpreter: every run must exit 0."""
 from __future__ import annotations
 
-import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from fmu_hosting import fmpy_slave, real_outputs
 
 from navloop.build import FMU_NAMES
-
-from fmu_hosting import fmpy_slave, real_outputs
 
 RUNS = 20          # consecutive processes per case (issue 13: >= 20)
 STEPS, STEP_S = 10, 0.1
@@ -32,7 +30,7 @@ def _spec(folder: Path, name: str) -> str:
 
 
 def _run_c_host(c_host, env, specs: list[str]) -> subprocess.CompletedProcess:
-    return subprocess.run([str(c_host), str(STEPS), repr(STEP_S), *specs], env=env, capture_output=True,
+    return subprocess.run([str(c_host), str(STEPS), repr(STEP_S), *specs], env=env, capture_output=True, check=False,
                           text=True, timeout=300)
 
 

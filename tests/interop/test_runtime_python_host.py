@@ -5,27 +5,33 @@ from __future__ import annotations
 
 import ctypes
 import gc
+import re
 import shutil
 import sys
 import threading
 from pathlib import Path
 
 import pytest
-
 from fmu_hosting import fmpy_slave, logger_into, real_outputs
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(sys.platform != "linux", reason="linux64 binaries only")]
 
 FMI2_ERROR = 3
-#: every function of the FMI 2.0 Co-Simulation API (fmi2Functions.h)
-FMI2_CS_FUNCTIONS = (
-    "fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance fmi2SetupExperiment "
-    "fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate fmi2Reset fmi2GetReal fmi2GetInteger "
-    "fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger fmi2SetBoolean fmi2SetString fmi2GetFMUstate "
-    "fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate "
-    "fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives fmi2DoStep "
-    "fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus "
-    "fmi2GetStringStatus").split()
+
+
+def _fmi2_functions() -> list[str]:
+    """Every function fmpy's fmi2Functions.h declares (FMI2_Export fmi2XTYPE fmi2X;), minus the
+    Model Exchange ones."""
+    import fmpy
+
+    header = (Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h").read_text()
+    names = re.findall(r"FMI2_Export\s+\w+TYPE\s+(fmi2\w+);", header)
+    model_exchange = {"fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
+                      "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates",
+                      "fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates",
+                      "fmi2GetNominalsOfContinuousStates"}
+    assert model_exchange <= set(names) and "fmi2DoStep" in names
+    return [n for n in names if n not in model_exchange]
 
 
 def _run(fmu, vrs, steps=5, h=0.1):
@@ -46,7 +52,7 @@ def test_the_binary_is_navlooops_runtime_exports_every_fmi2_function_and_does_no
         assert b"navloop_fmi_runtime.c" in data, name  # the source's name in the symbol table
         assert b"libpython" not in data and b"libstdc++" not in data, name
         lib = ctypes.CDLL(str(binary))
-        missing = [f for f in FMI2_CS_FUNCTIONS if not hasattr(lib, f)]
+        missing = [f for f in _fmi2_functions() if not hasattr(lib, f)]
         assert missing == [], (name, missing)
 
 
