@@ -28,6 +28,8 @@
  *     finalisation anyway (extension modules), so finalising on dlclose would also break a host
  *     that loads the FMU a second time.  An interpreter the host started is the host's business.
  *   - No destructors, no atexit handlers, no C++ objects: nothing runs at exit or dlclose.
+ *     Python's sys.stdout/sys.stderr are flushed in fmi2Terminate and fmi2FreeInstance instead,
+ *     so that what a slave printed reaches a C host's output.
  *     Python never holds a pointer into this library (no types or callables are exported to it),
  *     so unloading it while the interpreter lives is safe.
  *   - Thread safety through the GIL: every entry point takes it with PyGILState_Ensure (which
@@ -445,6 +447,21 @@ static fmi2Status construct_slave(Component *c, const char *function) {
     return fmi2OK;
 }
 
+/* Flush Python's sys.stdout and sys.stderr.  The interpreter is never finalised, so text a
+ * slave printed would otherwise stay in Python's buffers when a C host exits.  GIL held. */
+static void flush_python_stdio(void) {
+    static const char *names[] = {"stdout", "stderr"};
+    size_t i;
+    for (i = 0; i < sizeof names / sizeof names[0]; i++) {
+        PyObject *stream = PySys_GetObject(names[i]); /* borrowed */
+        if (stream && stream != Py_None) {
+            PyObject *r = PyObject_CallMethod(stream, "flush", NULL);
+            Py_XDECREF(r);
+        }
+        PyErr_Clear();
+    }
+}
+
 static void free_component(Component *c) {
     size_t i;
     if (c == NULL) return;
@@ -532,6 +549,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return c;
 
 fail:
+    flush_python_stdio();
     Py_XDECREF(module);
     Py_XDECREF(c->cls);
     Py_XDECREF(c->slave);
@@ -554,6 +572,7 @@ void fmi2FreeInstance(fmi2Component component) {
     Py_XDECREF(c->slave); /* releases the Python slave object */
     Py_XDECREF(c->cls);
     PyErr_Clear();
+    flush_python_stdio();
     PyGILState_Release(gil);
     free_component(c);
 }
@@ -706,7 +725,16 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
 
 fmi2Status fmi2Terminate(fmi2Component component) {
     Component *c = (Component *)component;
-    SIMPLE_CALL("fmi2Terminate", "terminate", NULL);
+    PyGILState_STATE gil;
+    PyObject *res;
+    fmi2Status st;
+    if (c == NULL) return fmi2Error;
+    gil = PyGILState_Ensure();
+    st = call(c, "fmi2Terminate", &res, "terminate", NULL);
+    Py_XDECREF(res);
+    flush_python_stdio();
+    PyGILState_Release(gil);
+    return st;
 }
 
 fmi2Status fmi2Reset(fmi2Component component) {

@@ -124,3 +124,16 @@ def test_missing_package_fails_instantiate_with_one_line_naming_it_with_logging_
     # the interpreter it looked in: the embedded interpreter's prefix and its search path
     assert f"sys.prefix {sys.base_prefix}," in line
     assert str(fmu_missing_a_package / "resources") in line and c_host_env["PYTHONPATH"] in line
+
+
+def test_what_the_slave_prints_reaches_the_c_hosts_output(c_host, c_host_env, unpacked_fmus, tmp_path):
+    """The interpreter is never finalised: the runtime flushes Python's stdout at fmi2Terminate."""
+    folder = tmp_path / "PursuitGuidance"
+    shutil.copytree(unpacked_fmus["PursuitGuidance"], folder)
+    module = (folder / "resources" / "slavemodule.txt").read_text().strip()
+    script = folder / "resources" / f"{module}.py"
+    script.write_text("print('printed by the slave module')\n" + script.read_text())
+    env = {k: v for k, v in c_host_env.items() if k != "PYTHONUNBUFFERED"}  # Python's stdout block-buffered
+    proc = _run_c_host(c_host, env, [_spec(folder, "PursuitGuidance")])
+    assert proc.returncode == 0, proc.stderr
+    assert "printed by the slave module" in proc.stdout
