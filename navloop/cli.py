@@ -23,6 +23,10 @@ COMMANDS = [
     "calibrate",
     "export",
     "swap",
+    "record",
+    "replay",
+    "simulate",
+    "describe",
 ]
 
 
@@ -61,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"navloop: error: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines():  # one line per problem (a flight record may have several)
+            print(f"navloop: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("navloop: interrupted", file=sys.stderr)
