@@ -25,7 +25,9 @@ FMU's resources/ on one sys.path, so same-named modules would collide otherwise)
   `documentation/index.html` (Python version, packages, the incantation for C hosts);
 * a deterministic GUID (a hash of the FMU's content) and no generation time stamp, and
   zip entries in a fixed order with fixed dates: the same sources give the same bytes;
-* `documentation/index.html` from the README.
+* `documentation/index.html` from the README;
+* NavLoop's FMI runtime (navloop.authoring.build_runtime) as the Linux binary, in place of
+  pythonfmu's, which crashes C hosts at exit.
 """
 from __future__ import annotations
 
@@ -249,7 +251,7 @@ def runtime_requirements(src: FmuSource, resources: Path) -> dict[str, str]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _runtime_html(name: str, requirements: dict[str, str]) -> str:
+def _runtime_html(name: str, requirements: dict[str, str], navloop_runtime: bool = True) -> str:
     pins = "".join(f"<li><code>{html.escape(k)}=={html.escape(v)}</code></li>" for k, v in requirements.items())
     py = "%d.%d" % sys.version_info[:2]
     libpython = ("import sysconfig, os; print(os.path.join(sysconfig.get_config_var('LIBDIR'), "
@@ -259,9 +261,14 @@ def _runtime_html(name: str, requirements: dict[str, str]) -> str:
                           f'export LD_PRELOAD=$(fmu-env/bin/python -c "{libpython}")',
                           f'export PYTHONPATH=$(fmu-env/bin/python -c "{purelib}")',
                           f"your-host {name}.fmu"])
-    return (f"<h2>Runtime</h2><p>{html.escape(name)} is a pythonfmu FMU: its binary embeds CPython {py} "
-            f"(it links <code>libpython{py}.so</code>) and runs the Python sources under "
-            f"<code>resources/</code>. The interpreter needs these packages (also in "
+    binary = ("Its Linux binary is NavLoop's FMI runtime (<code>runtime/navloop_fmi_runtime.c</code> in the "
+              "NavLoop repository), which never finalises the interpreter, so C hosts exit cleanly, and "
+              "which names a missing package in one log line from <code>fmi2Instantiate</code>, whatever the "
+              "logging flag. " if navloop_runtime else "Its Linux binary is pythonfmu's. ")
+    return (f"<h2>Runtime</h2><p>{html.escape(name)} is a pythonfmu FMU: its binary runs the Python sources "
+            f"under <code>resources/</code> in CPython {py}: the host's interpreter, or one it starts from "
+            f"<code>libpython{py}.so</code>, which it does not link itself. {binary}The interpreter needs these "
+            f"packages (also in "
             f"<code>resources/requirements.txt</code>):</p><ul>{pins}</ul>"
             f"<p>Python hosts (fmpy, libcosimpy, ecospy) running in a Python {py} environment with these "
             f"packages need nothing else. A C or C++ host (fmusim, the ecos CLI, your own) must make the "
@@ -275,6 +282,7 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     """Build `out_dir/<Name>.fmu` from `src` and return its path."""
     from pythonfmu.builder import FmuBuilder
 
+    from navloop.authoring.build_runtime import install_runtime
     from navloop_models.interface import DEFAULTS_FILE, start_values
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -306,8 +314,10 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
         requirements = runtime_requirements(src, probe_dir)
     entries["resources/requirements.txt"] = "".join(f"{k}=={v}\n" for k, v in requirements.items()).encode()
     md = entries.pop("modelDescription.xml")
+    # NavLoop's runtime in place of pythonfmu's binary, or pythonfmu's kept (build_all says why)
+    ours = install_runtime(entries) is None
     entries["documentation/index.html"] = readme_html(src.name, src.folder / "README.md",
-                                                      _runtime_html(src.name, requirements))
+                                                      _runtime_html(src.name, requirements, ours))
     digest = hashlib.sha256()
     for name in sorted(entries):
         digest.update(name.encode() + b"\0" + entries[name])
@@ -354,6 +364,10 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
             progress(src.name)
     ssp = pack_ssp(fmus, out_dir / "NavLoop.ssp")
     out = {"fmus": [str(p) for p in fmus], "ssp": str(ssp)}
+    from navloop.authoring.build_runtime import runtime_skipped
+
+    if (skipped := runtime_skipped()) is not None:
+        out["runtime_skipped"] = skipped
     if "Compensator" in names:  # the C stand-in for a vendor FMU (vendor/CCompensator)
         from navloop.authoring.build_c import build_c_compensator
 

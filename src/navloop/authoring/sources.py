@@ -1,5 +1,6 @@
 """Where the sources that `navloop build` compiles live: the FMU adapters (`fmus/<Name>/`),
-the system structure (`ssp/`) and the C Compensator (`vendor/CCompensator/`).
+the system structure (`ssp/`), the C Compensator (`vendor/CCompensator/`) and NavLoop's FMI
+runtime for the Python FMUs (`runtime/`).
 
 In a checkout (editable install) they are the repository's folders; an installed wheel
 carries them as package data under `navloop/authoring/sources/` (pyproject.toml,
@@ -14,7 +15,7 @@ __all__ = ["models_dir", "source_root"]
 
 
 def source_root() -> Path:
-    """The folder holding `fmus/`, `ssp/` and `vendor/`."""
+    """The folder holding `fmus/`, `ssp/`, `vendor/` and `runtime/`."""
     packaged = Path(__file__).resolve().with_name("sources")
     if (packaged / "fmus").is_dir():
         return packaged
