@@ -45,7 +45,7 @@ def build_faulty_compensator(python_fmu: Path, out_dir: Path, fault: str = "segv
     """`out_dir/Faulty<fault>.fmu`: fault is "segv", "abort" or "hang"."""
     import fmpy
 
-    from navloop.build_c import model_header
+    from navloop.authoring.build_c import model_header
 
     ident = f"Faulty{fault.capitalize()}"
     with zipfile.ZipFile(python_fmu) as z:

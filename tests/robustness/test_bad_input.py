@@ -90,7 +90,7 @@ def test_outlier_row_named(capsys, tmp_path, kind, header, row, column):
 
 def test_calibrate_out_keeps_boolean_integer_string_parameters(capsys, tmp_path):
     from navloop.calibration import compensator_set
-    from orchestration.ssp import read_ssv, write_ssv
+    from navloop.cosim.ssp import read_ssv, write_ssv
 
     ssv = write_ssv(tmp_path / "set.ssv", {"Compensator.gyro_compensation": True, "Compensator.n": 3,
                                            "Compensator.tag": "lab", "Compensator.accel_x_zero_offset_m_s2": 0.5},
@@ -234,9 +234,9 @@ def test_read_only_out(capsys, tmp_path):
 
 
 def test_wrong_shape_record_is_recomputed(built_ssp, tmp_path):
-    from orchestration.campaign import run_campaign
-    from orchestration.identity import run_identity
-    from orchestration.runs import RunSpec
+    from navloop.study.campaign import run_campaign
+    from navloop.study.identity import run_identity
+    from navloop.study.runs import RunSpec
 
     spec = RunSpec(4, mode="both", overrides=(("PursuitGuidance.duration_s", 5.0),))
     (tmp_path / "runs").mkdir()
@@ -249,7 +249,7 @@ def test_wrong_shape_record_is_recomputed(built_ssp, tmp_path):
 
 def test_seven_overrides(capsys, built_ssp, tmp_path):
     """Seven --set values made a record file name longer than the file system allows."""
-    import navloop.maneuvers as nm
+    import navloop.study.maneuvers as nm
 
     bc = nm.maneuver(4).boundary_conditions()
     sets = [SHORT, "PursuitGuidance.min_horizon_s=3.0000000001"] + [
@@ -263,7 +263,7 @@ def test_seven_overrides(capsys, built_ssp, tmp_path):
 
 # -- item 7: internal errors --------------------------------------------------------------
 def test_internal_error_is_one_line_and_debug_shows_the_traceback(capsys, monkeypatch):
-    import navloop.commands.identify_aero as ia
+    import navloop.cli.identify_aero as ia
 
     def broken(args):
         raise ZeroDivisionError("boom")

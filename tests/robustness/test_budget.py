@@ -7,9 +7,9 @@ import zipfile
 import pytest
 
 from navloop.errors import InputError
-from orchestration.budget import ResourceBudget
-from orchestration.master import unpack_fmu
-from orchestration.ssp import SspPackage, safe_extract
+from navloop.cosim.budget import ResourceBudget
+from navloop.cosim.fmu import unpack_fmu
+from navloop.cosim.ssp import SspPackage, safe_extract
 
 
 def navloop(*args, env=None):

@@ -6,7 +6,7 @@ import pytest
 
 from navloop.cli import main
 from navloop.outputs import dumps, printable
-from orchestration.campaign import CampaignLock, _write_atomic
+from navloop.study.campaign import CampaignLock, _write_atomic
 
 
 def _strict(text):

@@ -10,9 +10,9 @@ import psutil
 import pytest
 
 from faulty_fmu import build_faulty_compensator
-from orchestration.campaign import run_campaign
-from orchestration.export import swap_component
-from orchestration.runs import RunSpec
+from navloop.study.campaign import run_campaign
+from navloop.study.export import swap_component
+from navloop.study.runs import RunSpec
 
 SHORT = (("PursuitGuidance.duration_s", 12.0),)
 
@@ -100,7 +100,7 @@ def test_ctrl_c_stops_everything_and_keeps_finished_runs(faulty_ssps, tmp_path):
 def test_replay_on_a_crashing_fmu_is_child_failed(faulty_ssps, built_ssp, tmp_path):
     from navloop.flight.record import read_record
     from navloop.flight.replay import replay_many
-    from orchestration.isolation import ChildFailed
+    from navloop.cosim.isolation import ChildFailed
 
     path = tmp_path / "m4.csv"
     proc = _navloop("record", "--maneuver", 4, "--mode", "both", "--set", "PursuitGuidance.duration_s=6",

@@ -193,7 +193,7 @@ SSV_TEXT = SSV_TEXT.replace("</ssv:Parameters>", '<ssv:Parameter name="a.r"><ssv
 @MANY
 @given(st.data())
 def test_ssv_reader(data):
-    from orchestration.ssp import read_ssv
+    from navloop.cosim.ssp import read_ssv
 
     text = _mutate_xml(data.draw, SSV_TEXT)
     path = SCRATCH / "set.ssv"
@@ -233,7 +233,7 @@ SSD_TEXT = (_PKG / "truth-navigation.ssd").read_text()
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_ssd_reader(data):
-    from orchestration.ssp import SspPackage, read_ssd
+    from navloop.cosim.ssp import SspPackage, read_ssd
 
     text = _mutate_xml(data.draw, SSD_TEXT)
     (_PKG / "mutated.ssd").write_bytes(text.encode("utf-8", "surrogatepass"))
@@ -263,7 +263,7 @@ with zipfile.ZipFile(REPO_ROOT / "build" / "fmus" / "PursuitGuidance.fmu") if \
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_model_description_check(data):
-    from orchestration.master import read_checked_model_description
+    from navloop.cosim.fmu import read_checked_model_description
 
     if MD_TEXT is None:
         pytest.skip("build the FMUs first (make build)")
@@ -289,7 +289,7 @@ NAME_PARTS = st.sampled_from(["a", "b.txt", "..", ".", "", "C:", "\\", "x\\y", "
 @MANY
 @given(st.lists(st.lists(NAME_PARTS, min_size=1, max_size=4).map("/".join).filter(bool), min_size=1, max_size=5))
 def test_archive_member_names(names):
-    from orchestration.ssp import safe_extract
+    from navloop.cosim.ssp import safe_extract
 
     archive = SCRATCH / "a.zip"
     target = SCRATCH / "out"
@@ -319,7 +319,7 @@ def test_archive_member_names(names):
 @MANY
 @given(st.text(alphabet="0123456789-, x+", max_size=14))
 def test_maneuver_selection(text):
-    from navloop.maneuvers import parse_selection
+    from navloop.study.maneuvers import parse_selection
 
     try:
         numbers = parse_selection(text)
@@ -345,8 +345,8 @@ ANY_FLOAT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled
        seed=st.one_of(st.none(), st.integers(-2 ** 40, 2 ** 40)),
        duration=st.one_of(st.none(), ANY_FLOAT), mode=st.sampled_from(["both", "gyro", "x", None]))
 def test_run_spec_validation(maneuver, step, tau, seed, duration, mode):
-    from orchestration.budget import ResourceBudget
-    from orchestration.runs import MODES, RunSpec, program_duration_s, validate_spec
+    from navloop.cosim.budget import ResourceBudget
+    from navloop.study.runs import MODES, RunSpec, program_duration_s, validate_spec
 
     overrides = () if duration is None else (("PursuitGuidance.duration_s", duration),)
     spec = RunSpec(maneuver, mode=mode, step_s=step, lead_time_s=tau, seed=seed, overrides=overrides)
@@ -367,7 +367,7 @@ def test_run_spec_validation(maneuver, step, tau, seed, duration, mode):
                           st.sampled_from(["=", ":", "=="]),
                           st.one_of(st.sampled_from(HOSTILE_CELLS), ANY_FLOAT.map(repr))), max_size=4))
 def test_set_overrides(items):
-    from navloop.commands.run import parse_overrides
+    from navloop.cli.run import parse_overrides
 
     raw = [f"{n}{sep}{v}" for n, sep, v in items]
     try:
@@ -407,7 +407,7 @@ def test_lab_overrides(kind, key, value):
 @given(lat=st.one_of(st.none(), ANY_FLOAT), lon=st.one_of(st.none(), ANY_FLOAT), height=ANY_FLOAT,
        k=st.one_of(st.none(), ANY_FLOAT), b=st.one_of(st.none(), ANY_FLOAT))
 def test_calibrate_options(lat, lon, height, k, b):
-    from navloop.commands.calibrate import _check_ranges
+    from navloop.cli.calibrate import _check_ranges
 
     args = Namespace(latitude=lat, longitude=lon, height=height, bn=b, be=b, bh=b, k_nominal=k)
     try:

@@ -1,0 +1,396 @@
+"""Build the FMUs (pythonfmu) and pack the SSP archive.
+
+Every folder `fmus/<Name>/` holds one FMU's sources in the same shape: a thin adapter
+`navloop_*_fmu.py` (the pythonfmu script, with a `VARIABLES` interface table) and
+`README.md`; the physics cores live in the package `navloop_models`.  `build_fmu` bundles the
+adapter and the whole of `navloop_models` (byte-identical in every FMU: pythonfmu puts every
+FMU's resources/ on one sys.path, so same-named modules would collide otherwise) and then post-processes what pythonfmu wrote, fixing what it cannot do itself
+(fmi-ssp-pitfalls.md):
+
+* `unit`, `min` and `max` attributes and `UnitDefinitions` from the VARIABLES table;
+* `ModelStructure`: `dependencies=""` on every output (no direct feedthrough: the adapters
+  compute outputs only in doStep) and an `InitialUnknowns` entry per output whose
+  `dependencies` list every parameter (conservatively) and exactly the inputs the adapter's
+  exitInitializationMode reads for it (`INITIAL_DEPENDENCIES` of the adapter), or nothing for
+  outputs that start at a constant (`INITIAL_CONSTANTS`);
+* start values written exactly (repr, 17 digits; pythonfmu writes 16) from the same
+  `start_values` the FMU uses at run time: the core's defaults overlaid with the SSP's
+  component-level set `ssp/components/<Name>.ssv`, bundled as `resources/navloop_defaults.ssv`
+  (one source of truth for "the documented defaults");
+* `DefaultExperiment` from `ssp/SystemStructure.ssd` (start, stop, OSP step size);
+* `needsExecutionTool="false"` (docs/fmi-runtime.md says why; parameters stay `fixed`: the
+  adapters read them once, in exit_initialization_mode);
+* `resources/requirements.txt`: exact pins of the packages the FMU imports at run time
+  (found by running the adapter in a fresh interpreter), and a runtime section in
+  `documentation/index.html` (Python version, packages, the incantation for C hosts);
+* a deterministic GUID (a hash of the FMU's content) and no generation time stamp, and
+  zip entries in a fixed order with fixed dates: the same sources give the same bytes;
+* `documentation/index.html` from the README;
+* NavLoop's FMI runtime (navloop.authoring.build_runtime) as the Linux binary, in place of
+  pythonfmu's, which crashes C hosts at exit.
+"""
+from __future__ import annotations
+
+import hashlib
+import html
+import importlib.util
+import shutil
+import sys
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from navloop.authoring.sources import models_dir, source_root
+from navloop.cosim.archive import readme_html, write_deterministic_zip
+from navloop.errors import InputError
+
+__all__ = ["build_all", "build_fmu", "FMU_NAMES", "fmu_sources", "FmuSource", "interface_markdown", "load_adapter",
+           "pack_ssp", "patch_model_description", "refresh_readme_tables", "UNITS"]
+
+#: the five subsystems in loop order (seed fig. 6)
+FMU_NAMES = ("Aircraft", "IMUErrors", "Compensator", "StrapdownINS", "PursuitGuidance")
+
+#: SI exponents (kg, m, s, A, K, rad) and factor/offset of every unit the FMUs use
+UNITS: dict[str, dict[str, float]] = {
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/(s.T)": {"rad": 1, "s": 1, "kg": -1, "A": 1},
+    "m": {"m": 1},
+    "m2": {"m": 2},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "s": {"s": 1},
+    "kg": {"kg": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "T": {"kg": 1, "s": -2, "A": -1},
+    "K": {"K": 1},
+    "degC": {"K": 1, "offset": 273.15},
+    "K/s": {"K": 1, "s": -1},
+    "a": {"s": 1, "factor": 31557600.0},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+    "1/s3": {"s": -3},
+}
+
+
+@dataclass(frozen=True)
+class FmuSource:
+    name: str
+    folder: Path
+
+    @property
+    def adapter(self) -> Path:
+        scripts = sorted(self.folder.glob("navloop_*_fmu.py"))
+        if len(scripts) != 1:
+            raise FileNotFoundError(f"{self.folder}: expected one navloop_*_fmu.py adapter, found {len(scripts)}")
+        return scripts[0]
+
+    def variables(self):
+        """The adapter's VARIABLES table (imports the adapter module)."""
+        return load_adapter(self.adapter).VARIABLES
+
+
+def load_adapter(path: Path):
+    """Import an adapter script by path, with its folder importable (as pythonfmu does)."""
+    folder = str(path.parent)
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def fmu_sources(root: Path | None = None, names: tuple[str, ...] = FMU_NAMES) -> list[FmuSource]:
+    """The FMU source folders that exist and hold an adapter, in loop order."""
+    root = source_root() if root is None else root
+    return [FmuSource(n, root / "fmus" / n) for n in names
+            if (root / "fmus" / n).is_dir() and any((root / "fmus" / n).glob("navloop_*_fmu.py"))]
+
+
+def _unit_definitions(used: set[str]) -> ET.Element:
+    defs = ET.Element("UnitDefinitions")
+    for name in sorted(used):
+        unit = ET.SubElement(defs, "Unit", name=name)
+        if name not in UNITS:
+            continue  # e.g. noise densities in s^-1/2: FMI 2.0 base units need integer exponents
+        spec = dict(UNITS[name])
+        attrs = {k: (str(int(v)) if k not in ("factor", "offset") else repr(v)) for k, v in spec.items()}
+        ET.SubElement(unit, "BaseUnit", attrs)
+    return defs
+
+
+def _start_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def patch_model_description(xml_bytes: bytes, variables, content_digest: str, starts: dict | None = None,
+                            initial_dependencies: dict | None = None,
+                            default_experiment: dict | None = None, initial_constants=()) -> bytes:
+    """Units, starts, ModelStructure dependencies, DefaultExperiment, options and a
+    deterministic GUID (see module docstring)."""
+    root = ET.fromstring(xml_bytes)
+    by_name = {v.name: v for v in variables}
+    used: set[str] = set()
+    index_of: dict[str, int] = {}
+    for i, sv in enumerate(root.iter("ScalarVariable"), start=1):
+        index_of[sv.get("name")] = i
+        var = by_name.get(sv.get("name"))
+        if var is not None and starts and var.causality in ("parameter", "input") and var.name in starts:
+            typed = next(iter(sv))
+            if typed.get("start") is not None:
+                typed.set("start", _start_text(starts[var.name]))
+        real = sv.find("Real")
+        if var is None or real is None:
+            continue
+        for bound in ("min", "max"):
+            if getattr(var, bound) is not None:
+                real.set(bound, repr(float(getattr(var, bound))))
+        if var.unit in ("", "1"):
+            continue
+        real.set("unit", var.unit)
+        used.add(var.unit)
+    if used:  # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+        cs_index = [child.tag for child in root].index("CoSimulation")
+        root.insert(cs_index + 1, _unit_definitions(used))
+    for cs in root.iter("CoSimulation"):
+        cs.set("needsExecutionTool", "false")
+        cs.set("canHandleVariableCommunicationStepSize", "true")
+    if default_experiment:
+        for old in root.findall("DefaultExperiment"):
+            root.remove(old)
+        tags = [child.tag for child in root]
+        exp = ET.Element("DefaultExperiment", {k: repr(float(v)) for k, v in default_experiment.items()})
+        root.insert(tags.index("ModelVariables"), exp)  # FMI 2.0 order: ..., DefaultExperiment, ModelVariables
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    outputs = structure.find("Outputs")
+    parameters = sorted(index_of[v.name] for v in variables if v.causality == "parameter" and v.name in index_of)
+    inputs = {v.name for v in variables if v.causality == "input"}
+    if outputs is not None and len(outputs):
+        names = {i: n for n, i in index_of.items()}
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for unknown in outputs:
+            unknown.set("dependencies", "")  # co-simulation outputs change only in doStep
+            read = (initial_dependencies or {}).get(names[int(unknown.get("index"))], ())
+            unknown_inputs = [index_of[n] for n in read]
+            if any(n not in inputs for n in read):
+                raise ValueError(f"INITIAL_DEPENDENCIES: {read} must name inputs of the FMU")
+            constant = names[int(unknown.get("index"))] in initial_constants
+            deps = [] if constant else sorted(set(parameters) | set(unknown_inputs))
+            ET.SubElement(initial, "Unknown", index=unknown.get("index"), dependencies=" ".join(map(str, deps)))
+    root.attrib.pop("generationDateAndTime", None)
+    root.set("guid", "{%s}" % uuid.uuid5(uuid.NAMESPACE_URL, "navloop:" + content_digest))
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def component_defaults_file(name: str, ssp_dir: Path | None = None) -> Path | None:
+    """The SSP's component-level parameter set of FMU `name`: its documented defaults."""
+    path = (source_root() / "ssp" if ssp_dir is None else ssp_dir) / "components" / f"{name}.ssv"
+    return path if path.is_file() else None
+
+
+def default_experiment(ssp_dir: Path | None = None) -> dict[str, float]:
+    """startTime, stopTime and stepSize of the SSD's DefaultExperiment (and OSP step annotation)."""
+    from navloop.cosim.ssp import SspPackage, read_ssd
+
+    with SspPackage(source_root() / "ssp" if ssp_dir is None else ssp_dir) as package:
+        s = read_ssd(package)
+    out = {"startTime": s.start_time_s}
+    if s.stop_time_s is not None:
+        out["stopTime"] = s.stop_time_s
+    if s.step_size_s is not None:
+        out["stepSize"] = s.step_size_s
+    return out
+
+
+_PROBE = r"""
+import sys
+before = set(sys.modules)  # what site imported at start-up (e.g. setuptools' .pth hook) is not the FMU's
+import importlib.util, inspect, json
+from importlib import metadata
+folder, adapter, resources = sys.argv[1:4]
+sys.path[:0] = [folder]
+spec = importlib.util.spec_from_file_location("adapter", adapter)
+module = importlib.util.module_from_spec(spec); spec.loader.exec_module(module)
+from pythonfmu import Fmi2Slave
+cls = [c for _, c in inspect.getmembers(module, inspect.isclass) if issubclass(c, Fmi2Slave) and c is not Fmi2Slave][0]
+slave = cls(instance_name="probe", resources=resources)
+slave.enter_initialization_mode(); slave.exit_initialization_mode()
+for k in range(3):
+    slave.do_step(0.1 * k, 0.1)
+top = {m.split(".")[0] for m in set(sys.modules) - before} - set(sys.stdlib_module_names)
+dists = metadata.packages_distributions()
+names = sorted({d for m in top for d in dists.get(m, ())} - {"navloop"})
+print(json.dumps({n: metadata.version(n) for n in names}))
+"""
+
+
+def runtime_requirements(src: FmuSource, resources: Path) -> dict[str, str]:
+    """{distribution: version} of every installed package the FMU's Python code imports when
+    it is instantiated, initialised and stepped (in a fresh interpreter, so nothing the
+    build itself imported counts).  `make` installs requirements.lock, so these are its pins."""
+    import json
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _PROBE, str(resources), str(resources / src.adapter.name),
+                          str(resources)],
+                         capture_output=True, text=True, check=False, cwd=resources)
+    if out.returncode != 0:
+        raise RuntimeError(f"{src.adapter}: runtime probe failed: {out.stderr.strip().splitlines()[-1:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _runtime_html(name: str, requirements: dict[str, str], navloop_runtime: bool = True) -> str:
+    pins = "".join(f"<li><code>{html.escape(k)}=={html.escape(v)}</code></li>" for k, v in requirements.items())
+    py = "%d.%d" % sys.version_info[:2]
+    libpython = ("import sysconfig, os; print(os.path.join(sysconfig.get_config_var('LIBDIR'), "
+                 "sysconfig.get_config_var('LDLIBRARY')))")
+    purelib = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    commands = "\n".join([f"python{py} -m venv fmu-env && fmu-env/bin/pip install -r requirements.txt",
+                          f'export LD_PRELOAD=$(fmu-env/bin/python -c "{libpython}")',
+                          f'export PYTHONPATH=$(fmu-env/bin/python -c "{purelib}")',
+                          f"your-host {name}.fmu"])
+    binary = ("Its Linux binary is NavLoop's FMI runtime (<code>runtime/navloop_fmi_runtime.c</code> in the "
+              "NavLoop repository), which never finalises the interpreter, so C hosts exit cleanly, and "
+              "which names a missing package in one log line from <code>fmi2Instantiate</code>, whatever the "
+              "logging flag. " if navloop_runtime else "Its Linux binary is pythonfmu's. ")
+    return (f"<h2>Runtime</h2><p>{html.escape(name)} is a pythonfmu FMU: its binary runs the Python sources "
+            f"under <code>resources/</code> in CPython {py}: the host's interpreter, or one it starts from "
+            f"<code>libpython{py}.so</code>, which it does not link itself. {binary}The interpreter needs these "
+            f"packages (also in "
+            f"<code>resources/requirements.txt</code>):</p><ul>{pins}</ul>"
+            f"<p>Python hosts (fmpy, libcosimpy, ecospy) running in a Python {py} environment with these "
+            f"packages need nothing else. A C or C++ host (fmusim, the ecos CLI, your own) must make the "
+            f"interpreter and the packages visible:</p><pre>{html.escape(commands)}</pre>"
+            f"<p><code>needsExecutionTool</code> is <code>false</code>: the model is inside the FMU and the "
+            f"interpreter is a shared-library dependency, not a tool the FMU couples to (FMI 2.0 means "
+            f"<code>true</code> for FMUs that only hold the communication to an external tool).</p>")
+
+
+def build_fmu(src: FmuSource, out_dir: Path) -> Path:
+    """Build `out_dir/<Name>.fmu` from `src` and return its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    from navloop.authoring.build_runtime import install_runtime
+    from navloop_models.interface import DEFAULTS_FILE, start_values
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    adapter = load_adapter(src.adapter)
+    with tempfile.TemporaryDirectory(prefix="navloop_build_") as tmp:
+        tmp = Path(tmp)
+        # copies without __pycache__, so the bundle holds sources only
+        shared_copy = tmp / "navloop_models"
+        shutil.copytree(models_dir(), shared_copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        extra = []
+        defaults = component_defaults_file(src.name)
+        bundled = tmp / "defaults"
+        bundled.mkdir()
+        if defaults is not None:
+            shutil.copyfile(defaults, bundled / DEFAULTS_FILE)
+            extra.append(bundled / DEFAULTS_FILE)
+        raw = FmuBuilder.build_FMU(src.adapter, dest=tmp / "raw", project_files=[shared_copy, *extra],
+                                   needsExecutionTool=False)
+        with zipfile.ZipFile(raw) as zin:
+            entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
+        starts = start_values(adapter.core.flat_defaults(), str(bundled), getattr(adapter, "INPUT_STARTS", None))
+        probe_dir = tmp / "probe"
+        probe_dir.mkdir()
+        for name, data in entries.items():
+            if name.startswith("resources/"):
+                target = probe_dir / name[len("resources/"):]
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(data)
+        requirements = runtime_requirements(src, probe_dir)
+    entries["resources/requirements.txt"] = "".join(f"{k}=={v}\n" for k, v in requirements.items()).encode()
+    md = entries.pop("modelDescription.xml")
+    # NavLoop's runtime in place of pythonfmu's binary, or pythonfmu's kept (build_all says why)
+    ours = install_runtime(entries) is None
+    entries["documentation/index.html"] = readme_html(src.name, src.folder / "README.md",
+                                                      _runtime_html(src.name, requirements, ours))
+    digest = hashlib.sha256()
+    for name in sorted(entries):
+        digest.update(name.encode() + b"\0" + entries[name])
+    # the raw description carries pythonfmu's uuid1 and a time stamp: hash it without them
+    md_root = ET.fromstring(md)
+    md_root.attrib.pop("guid", None)
+    md_root.attrib.pop("generationDateAndTime", None)
+    digest.update(ET.tostring(md_root))
+    experiment = default_experiment()
+    digest.update(repr((sorted(starts.items()), sorted(experiment.items()))).encode())
+    entries["modelDescription.xml"] = patch_model_description(
+        md, src.variables(), digest.hexdigest(), starts=starts,
+        initial_dependencies=getattr(adapter, "INITIAL_DEPENDENCIES", {}), default_experiment=experiment,
+        initial_constants=getattr(adapter, "INITIAL_CONSTANTS", ()))
+    target = out_dir / f"{src.name}.fmu"
+    write_deterministic_zip(target, entries)
+    return target
+
+
+def pack_ssp(fmu_paths: list[Path], target: Path, ssp_dir: Path | None = None) -> Path:
+    """Pack `ssp/` (SSDs at the root, parameter sets) and the FMUs under resources/."""
+    ssp_dir = source_root() / "ssp" if ssp_dir is None else ssp_dir
+    entries: dict[str, bytes] = {}
+    for ssd in sorted(ssp_dir.glob("*.ssd")):
+        entries[ssd.name] = ssd.read_bytes()
+    for ssv in sorted(ssp_dir.rglob("*.ssv")):
+        entries["resources/" + ssv.relative_to(ssp_dir).as_posix()] = ssv.read_bytes()
+    for fmu in fmu_paths:
+        entries[f"resources/{fmu.name}"] = fmu.read_bytes()
+    readme = ssp_dir / "README.md"
+    if readme.exists():
+        entries["documentation/index.html"] = readme_html("NavLoop SSP", readme)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    write_deterministic_zip(target, entries)
+    return target
+
+
+def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES, progress=None) -> dict:
+    """Build every FMU into `out_dir/fmus/` and pack `out_dir/NavLoop.ssp`."""
+    fmus = []
+    for src in fmu_sources(names=names):
+        fmus.append(build_fmu(src, out_dir / "fmus"))
+        if progress:
+            progress(src.name)
+    ssp = pack_ssp(fmus, out_dir / "NavLoop.ssp")
+    out = {"fmus": [str(p) for p in fmus], "ssp": str(ssp)}
+    from navloop.authoring.build_runtime import runtime_skipped
+
+    if (skipped := runtime_skipped()) is not None:
+        out["runtime_skipped"] = skipped
+    if "Compensator" in names:  # the C stand-in for a vendor FMU (vendor/CCompensator)
+        from navloop.authoring.build_c import build_c_compensator
+
+        try:
+            out["vendor"] = [str(build_c_compensator(out_dir / "fmus" / "Compensator.fmu", out_dir / "vendor"))]
+        except InputError as exc:
+            out["vendor_skipped"] = str(exc)
+    return out
+
+
+def interface_markdown(variables) -> str:
+    """The README interface table of an FMU from its VARIABLES rows."""
+    rows = ["| name | causality | unit | meaning | seed eq. |", "|---|---|---|---|---|"]
+    for v in variables:
+        rows.append(f"| `{v.name}` | {v.causality} | {v.unit} | {v.description} | "
+                    f"{('(' + v.seed_eq + ')') if v.seed_eq else ''} |")
+    return "\n".join(rows) + "\n"
+
+
+def refresh_readme_tables(names: tuple[str, ...] = FMU_NAMES) -> None:
+    """Rewrite the '## Interface' section of each FMU README from its VARIABLES."""
+    for src in fmu_sources(names=names):
+        readme = src.folder / "README.md"
+        text = readme.read_text(encoding="utf-8")
+        head = text.split("## Interface")[0].rstrip() + "\n\n## Interface\n\n"
+        readme.write_text(head + interface_markdown(src.variables()), encoding="utf-8")

@@ -1,0 +1,120 @@
+"""`navloop campaign`: maneuvers x modes (x noise seeds) in parallel -> the analogue of seed Table 4."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from navloop.errors import InputError
+from navloop.outputs import check_output_dir, dumps
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    from navloop.cli.run import add_run_options
+
+    p = sub.add_parser(
+        "campaign", help="run maneuvers x modes in parallel and write the analogue of seed Table 4",
+        description="Run every selected maneuver of seed Table 3 in every selected mode, in parallel "
+                    "processes (or on Dask), and write Markdown and CSV tables beside the seed's Table 4 and a "
+                    "grouped bar chart, and OUT/report.html: one self-contained page with the settings, the table, "
+                    "the plot, a thumbnail per maneuver (ground track, INS error against time) and links to "
+                    "every run's JSON record. Finished runs are kept in OUT/runs/; rerunning skips them.",
+        epilog="Examples: navloop campaign --out results/campaign ; "
+               "navloop campaign --variant truth-navigation --maneuvers 1-4 ; "
+               "navloop campaign --modes uncompensated,both --seeds 5 --executor dask")
+    p.add_argument("--maneuvers", default="1-12", metavar="LIST", help="maneuvers, e.g. 1-12 or 1,4,7-9 (default 1-12)")
+    p.add_argument("--modes", default="ideal,uncompensated,gyro,accel,both", metavar="LIST",
+                   help="comma-separated modes of the full loop (default all five)")
+    p.add_argument("--seeds", type=int, default=1, metavar="K",
+                   help="repeat every cell over K noise seeds (1..K) and report mean and SD (default 1)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="parallel processes (default: all cores)")
+    p.add_argument("--executor", default="processes", choices=("processes", "dask"),
+                   help="local process pool (default) or a dask.distributed cluster")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler address (default: a local cluster of --workers processes)")
+    p.add_argument("--wait-for-lock", action="store_true",
+                   help="if another campaign is writing into --out, wait for it (default: refuse)")
+    p.add_argument("--out", type=Path, default=Path("results") / "campaign", metavar="DIR",
+                   help="output folder (default results/campaign)")
+    add_run_options(p, single=False)
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from navloop.cli.run import check_run_timeout, failure_line, parse_overrides
+    from navloop.study.campaign import run_campaign
+    from navloop.study.campaign_report import (
+        campaign_settings,
+        plot_title,
+        settings_caption,
+        table_caption,
+        write_campaign_report,
+    )
+    from navloop.study.maneuvers import parse_selection
+    from navloop.study.plots import campaign_plot, plots_available
+    from navloop.study.report import table4, to_markdown
+    from navloop.study.runs import MODES, RunSpec, preflight, validate_spec
+
+    maneuvers = parse_selection(args.maneuvers)
+    if args.variant == "truth-navigation":
+        modes = [None]
+    else:
+        modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+        for m in modes:
+            if m not in MODES:
+                raise InputError("--modes", f"unknown mode {m!r} (choose from {', '.join(MODES)})")
+    if args.seeds < 1:
+        raise InputError("--seeds", f"{args.seeds}: need at least one seed")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"{args.workers}: need at least one worker")
+    if not Path(args.ssp).exists():
+        raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
+    overrides = parse_overrides(args.overrides)
+    seeds = [None] if (args.seeds == 1 or modes == [None]) else list(range(1, args.seeds + 1))
+    specs = [RunSpec(n, mode=m, variant=args.variant, step_s=args.step, lead_time_s=args.tau, seed=s,
+                     calibration=str(args.calibration) if args.calibration else None, overrides=overrides,
+                     algorithm=args.algorithm)
+             for n in maneuvers for m in modes for s in seeds]
+    for spec in specs:
+        validate_spec(spec)
+    check_output_dir(args.out)
+    preflight(specs[0], args.ssp)  # names, types and ranges of every binding, before any run
+    outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
+                            scheduler=args.scheduler, progress=not args.json,
+                            run_timeout_s=check_run_timeout(args.run_timeout), wait_for_lock=args.wait_for_lock)
+    print(f"reused {outcomes.reused} of {len(outcomes)} finished runs" if outcomes.reused else
+          f"reused 0 of {len(specs)} runs (none finished before)", file=sys.stderr)
+    table = table4(outcomes)
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = "table4" if args.variant == "full" else "truth_navigation"
+    # the Markdown, CSV and PNG carry no date, so that the same campaign gives the same bytes
+    settings = campaign_settings(specs, outcomes, args.ssp, with_date=False)
+    n_seeds = len(seeds)
+    table.to_csv(args.out / f"{stem}.csv")
+    (args.out / f"{stem}.md").write_text(to_markdown(table, caption=table_caption(args.variant, n_seeds),
+                                                     settings=settings))
+    (args.out / "runs.json").write_text(dumps(list(outcomes), indent=1))
+    files = [args.out / f"{stem}.{ext}" for ext in ("md", "csv")] + [args.out / "runs.json"]
+    report = None
+    if plots_available():
+        campaign_plot(table, args.out / f"{stem}.png", plot_title(args.variant), caption=settings_caption(settings))
+        files.insert(2, args.out / f"{stem}.png")
+        report = write_campaign_report(args.out / "report.html", table, specs, outcomes,
+                                       campaign_settings(specs, outcomes, args.ssp), args.out / f"{stem}.png", files,
+                                       progress=not args.json)
+    else:
+        print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): "
+              "no PNG and no report.html", file=sys.stderr)
+    failed = [o for o in outcomes if o.get("status") != "ok"]
+    if args.json:
+        print(dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
+                                                   "step_s", "seed", "status", "error") if k in o}
+                          for o in outcomes]))
+    else:
+        print(to_markdown(table))
+        print("wrote " + ", ".join(str(f) for f in ([report] if report else []) + files))
+        for o in failed:
+            print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: "
+                  f"{failure_line(o.get('error'), o.get('status'))}")
+    return 1 if failed else 0

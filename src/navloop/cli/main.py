@@ -1,0 +1,104 @@
+"""`navloop` command line: a thin layer over the library.
+
+Each sub-command lives in its module `navloop.cli.<name>` and provides `register(subparsers)`;
+the function it registers returns an exit status.  Bad input surfaces as
+`navloop.errors.InputError`, printed as one line with exit status 2; any other exception
+is a bug: one line `navloop: internal error: ...`, exit status 1, and the traceback with
+`navloop --debug COMMAND ...`.  Control characters in messages are escaped.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from navloop.errors import InputError
+from navloop.cosim.isolation import ChildFailed
+from navloop.outputs import printable
+
+__all__ = ["COMMANDS", "build_parser", "entry", "main"]
+
+#: sub-command modules, in the order `navloop --help` lists them
+COMMANDS = [
+    "build",
+    "run",
+    "campaign",
+    "identify_aero",
+    "terminal_error",
+    "lab",
+    "calibrate",
+    "export",
+    "swap",
+    "record",
+    "replay",
+    "simulate",
+    "describe",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="navloop",
+        description="Co-simulate a strapdown-INS-fed flight-control loop built from FMUs "
+                    "(Aircraft, IMUErrors, Compensator, StrapdownINS, PursuitGuidance) and study "
+                    "how compensating inertial-sensor errors improves terminal accuracy.",
+        epilog="Start with `navloop build`, then `navloop run --maneuver 1` or `navloop campaign`. "
+               "Every command takes --help.",
+    )
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (a bug, not bad input) print the full traceback")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"navloop.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"navloop.cli.{name}":
+                continue  # command not built yet in this checkout
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        for line in str(exc).splitlines():  # one line per problem (a flight record may have several)
+            print(f"navloop: error: {printable(line)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("navloop: interrupted", file=sys.stderr)
+        return 130
+    except ChildFailed as exc:  # an FMU crashed or hung in a child process: not a NavLoop bug
+        print(f"navloop: {printable(exc)}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug, not bad input: one line, the traceback on request
+        if args.debug:
+            import traceback
+
+            traceback.print_exc()
+        first = (str(exc).strip().splitlines() or [""])[0]
+        print(f"navloop: internal error: {type(exc).__name__}: {printable(first)} "
+              f"(a bug in NavLoop; rerun with --debug for the traceback)", file=sys.stderr)
+        return 1
+
+
+def entry() -> None:
+    """Console-script entry point: `main`, then a clean exit even with FMU binaries loaded."""
+    from navloop.cosim.process import exit_process
+
+    exit_process(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,189 @@
+"""Loading an (untrusted) FMU: safe unpacking, the validated model description, the check
+of an SSD component's connectors and parameters against the FMU's variables, and fmpy's
+FMU object constructed so that calls into a pythonfmu binary hold the GIL.
+
+`interface_problems` is the one interface check: the master runs it before instantiating a
+component, `navloop swap` before putting a vendor FMU into an SSP.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from navloop.cosim.budget import ResourceBudget
+from navloop.cosim.ssp import Parameter, parse_xml, safe_extract
+from navloop.errors import InputError
+from navloop.outputs import printable
+
+__all__ = ["REQUIRED_FMI_FUNCTIONS", "binary_path", "binary_problems", "check_binary_loads", "check_binary_present",
+           "checked_binding", "first_line", "fmi_logger_factory", "interface_problems", "load_holding_gil",
+           "read_checked_model_description", "unpack_fmu"]
+
+
+def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget | None = None):
+    """Extract an (untrusted) FMU safely into `unzip` and return its validated fmpy model
+    description; refuses zip-slip, DTDs/XXE, invalid descriptions, descriptions beyond the
+    `budget` (size, variable count) and anything that is not FMI 2.0 Co-Simulation, with
+    one line naming `where`."""
+    budget = budget if budget is not None else ResourceBudget()
+    safe_extract(fmu_path, unzip, budget)
+    md_file = unzip / "modelDescription.xml"
+    if not md_file.is_file():
+        raise InputError(where, "is not an FMU: no modelDescription.xml")
+    return read_checked_model_description(md_file, where, budget)
+
+
+def read_checked_model_description(md_file: Path, where: str, budget: ResourceBudget | None = None):
+    """fmpy's model description of `md_file`, after the budget (size, variable count) and
+    the DTD/XXE refusal, validated by fmpy; InputError naming `where` otherwise."""
+    from fmpy import read_model_description
+
+    budget = budget if budget is not None else ResourceBudget()
+    budget.check_model_description(f"{where}: modelDescription.xml", md_file)
+    parse_xml(Path(md_file).read_bytes(), f"{where}: modelDescription.xml")  # refuses DTD/XXE first
+    try:
+        md = read_model_description(str(md_file), validate=True)
+    except Exception as exc:  # fmpy raises several types for bad descriptions
+        first = str(exc).strip().splitlines()
+        raise InputError(f"{where}: modelDescription.xml",
+                         printable(first[-1]) if first else type(exc).__name__) from None
+    if md.fmiVersion != "2.0" or md.coSimulation is None:
+        raise InputError(where, "is not an FMI 2.0 Co-Simulation FMU")
+    names = [v.name for v in md.modelVariables]
+    if len(set(names)) != len(names):  # the master looks variables up by name
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError(f"{where}: modelDescription.xml", f"variable {printable(dup)!r} is declared twice")
+    return md
+
+
+#: the FMI 2.0 functions a Co-Simulation FMU's binary must export for this master
+REQUIRED_FMI_FUNCTIONS = (
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
+    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2DoStep",
+)
+
+
+def first_line(exc) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+def binary_path(unzip: Path, md) -> Path:
+    """The shared library of this platform in an unpacked FMU."""
+    from fmpy import platform, sharedLibraryExtension
+
+    return Path(unzip) / "binaries" / platform / (md.coSimulation.modelIdentifier + sharedLibraryExtension)
+
+
+def check_binary_present(unzip: Path, md, where: str) -> Path:
+    lib = binary_path(unzip, md)
+    if not lib.is_file():
+        raise InputError(where, f"has no binary for this platform ({lib.relative_to(unzip)})")
+    return lib
+
+
+def binary_problems(library: str, beacon=None) -> str | None:
+    """Load `library` and look up every REQUIRED_FMI_FUNCTIONS; the problem, or None.  Meant
+    for a child process (navloop.cosim.isolation): a library's initialisers run on loading."""
+    import ctypes
+
+    try:
+        lib = ctypes.CDLL(library)
+    except OSError as exc:
+        return f"not a loadable shared library ({first_line(exc)})"
+    missing = [name for name in REQUIRED_FMI_FUNCTIONS if not hasattr(lib, name)]
+    return f"does not export {', '.join(missing)}" if missing else None
+
+
+def check_binary_loads(unzip: Path, md, where: str, ctx) -> None:
+    """The FMU's binary exists, loads, and exports the FMI 2.0 functions - checked in a child
+    process of `ctx` (a library that crashes or hangs on loading costs only the child)."""
+    from navloop.cosim.isolation import Job, run_jobs
+
+    lib = check_binary_present(unzip, md, where)
+    results = []
+    run_jobs([Job("binary", binary_problems, (str(lib),), 60.0)], 1, ctx, results.append)
+    r = results[0]
+    if r.status == "ok" and r.value is None:
+        return
+    problem = r.value if r.status == "ok" else (first_line(r.value) if r.status == "raised" else r.message)
+    raise InputError(f"{where}: {lib.relative_to(unzip)}", str(problem))
+
+
+def load_holding_gil(cls, **kwargs):
+    """Construct an fmpy FMU object whose FMI functions keep the GIL during the call.
+
+    fmpy loads the binary with ctypes.cdll, whose calls release the GIL.  A pythonfmu binary
+    runs Python inside every call; holding the GIL across it (ctypes.pydll) keeps any other
+    Python thread of the host (progress bars, Dask's client, a GUI) out of the interpreter
+    while the FMU's Python code and its C++ wrapper run - one thread at a time, as pythonfmu
+    expects.  Calls into compiled (non-Python) FMUs are not affected beyond that."""
+    import ctypes
+
+    import fmpy.fmi1 as fmi1
+
+    saved = fmi1.cdll
+    fmi1.cdll = ctypes.pydll
+    try:
+        return cls(**kwargs)
+    finally:
+        fmi1.cdll = saved
+
+
+def fmi_logger_factory(sink: list[str]):
+    from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
+    def logger(component, instance_name, status, category, message):
+        try:
+            sink.append(message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message))
+        except Exception:  # a logger must never raise into C
+            pass
+    return fmi2CallbackLoggerTYPE(logger)
+
+
+def interface_problems(component, variables: dict, fmu_name: str, parameters: bool = False) -> list[str]:
+    """Every mismatch between an SSD `component` and an FMU's `variables` ({name: fmpy
+    ScalarVariable}), one message each, empty if none: a connector the FMU lacks, a connector
+    whose causality differs from the FMU's, and (with `parameters`) a parameter that the
+    component-level sets bind but the FMU lacks."""
+    problems = []
+    for k in component.connectors:
+        v = variables.get(k.name)
+        if v is None:
+            problems.append(f"Connector {k.name!r}: the FMU {fmu_name} has no such variable")
+        elif k.kind in ("input", "output") and v.causality != k.kind:
+            problems.append(f"Connector {k.name!r}: declared {k.kind} but the FMU says {v.causality}")
+    if parameters:
+        for origin, p in component.parameters:
+            if p.name not in variables:
+                problems.append(f"parameter {p.name!r} (bound in {origin}): the FMU {fmu_name} has no such variable")
+    return problems
+
+
+def checked_binding(variables: dict, comp: str, p: Parameter, origin: str) -> Parameter:
+    """`p` bound to component `comp` whose fmpy variables are `variables`: the variable exists,
+    is a parameter (or input), the type fits (Integer and Real to a Real), an Integer fits
+    fmi2Integer, a Real is finite, and the value respects the declared min/max.  Returns the
+    parameter with the FMU's type; InputError naming `origin` otherwise."""
+    v = variables.get(p.name)
+    if v is None:
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"component {comp!r} has no such variable")
+    if v.causality not in ("parameter", "input") or v.variability == "constant":
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is a {v.causality}, not a parameter")
+    value = p.value
+    if v.type == "Real" and p.type in ("Real", "Integer"):
+        value = float(value)
+    elif v.type != p.type:
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"is {p.type}; the FMU expects {v.type}")
+    if v.type == "Integer" and not -2 ** 31 <= value < 2 ** 31:  # fmi2Integer is 32-bit: no silent wrap
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} does not fit an FMI Integer")
+    if v.type == "Real" and not math.isfinite(value):
+        raise InputError(f"{origin}: parameter {comp}.{p.name}", f"value {value!r} is not a finite number")
+    for bound, ok in (("min", lambda lo: value >= lo), ("max", lambda hi: value <= hi)):
+        limit = getattr(v, bound, None)
+        if limit is not None and v.type in ("Real", "Integer") and not ok(float(limit)):
+            raise InputError(f"{origin}: parameter {comp}.{p.name}",
+                             f"value {value!r} is out of range ({bound} {limit})")
+    return Parameter(p.name, v.type, value, p.unit)

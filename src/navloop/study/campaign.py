@@ -1,0 +1,221 @@
+"""Campaigns: many runs in parallel processes (or on a Dask cluster), kept run by run.
+
+Every finished run is written to `<out>/runs/<key>.json` the moment it arrives, so a
+campaign that is interrupted, or in which one run fails, loses nothing: rerunning the
+same campaign skips the runs already finished and retries the failed ones.
+
+Executors: `processes` (default: `workers` processes at a time, a fresh one per run forked
+from a preloaded server; Python FMUs hold the GIL, so threads would not help) or `dask` (a
+`dask.distributed` cluster: pass its scheduler address, or nothing for a local cluster of
+`workers` single-threaded processes).  The local cluster's workers are started non-daemonic
+(`distributed.worker.daemon: False`), so there too every run forks its own fresh process;
+workers of a remote cluster should be started the same way (`DASK_DISTRIBUTED__WORKER__DAEMON=False`
+in their environment), or else their runs share the worker process.  Runs are
+independent, so both give bit-identical results.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+from navloop.errors import InputError
+from navloop.outputs import dumps, printable
+from navloop.study.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
+
+
+def _run_job(spec: RunSpec, ssp: str, beacon=None) -> dict:
+    """One run in its own process (navloop.cosim.isolation)."""
+    from navloop.study.runs import run_in_child
+
+    outcome, _ = run_in_child(spec, ssp, 1.0, False, False, beacon=beacon)
+    outcome.isolated = True
+    return outcome.as_json()
+
+
+def _run_one_isolated(spec: RunSpec, ssp: str) -> dict:
+    """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
+    outcome, _ = run(spec, ssp, keep_frame=False, isolate=True)
+    return outcome.as_json()
+
+
+def _write_atomic(path: Path, payload: dict) -> None:
+    """Write JSON (never bare NaN: navloop.outputs.dumps) through a temporary file of a unique
+    name in the same folder, then rename: readers see the old record or the new, and two
+    writers never share a temporary file."""
+    import tempfile
+
+    text = dumps(payload, indent=1, sort_keys=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name + ".", suffix=".tmp",
+                                     delete=False) as f:
+        tmp = Path(f.name)
+        try:
+            f.write(text)
+        except BaseException:
+            f.close()
+            tmp.unlink(missing_ok=True)
+            raise
+    try:
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+class CampaignLock:
+    """An exclusive lock on a campaign's output folder (`<out>/runs/.lock`, fcntl.flock): a
+    second campaign into the same folder waits for the first (`wait=True`) or is refused with
+    one line.  The lock goes with the process, however it ends (the kernel drops it)."""
+
+    def __init__(self, run_dir: Path, wait: bool = False):
+        self.path, self.wait, self._file = Path(run_dir) / ".lock", wait, None
+
+    def __enter__(self):
+        import fcntl
+
+        self._file = open(self.path, "a+")
+        try:
+            fcntl.flock(self._file, fcntl.LOCK_EX | (0 if self.wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            self._file.close()
+            raise InputError(str(self.path.parent.parent), "another campaign is writing into this folder "
+                                                          "(wait for it, or choose another --out)") from None
+        return self
+
+    def __exit__(self, *exc):
+        self._file.close()  # closing releases the lock
+
+
+def _is_finished_record(payload, key: str) -> bool:
+    """A record of a finished run, of the shape `run_campaign` writes, for this identity."""
+    if not isinstance(payload, dict) or payload.get("key") != key or payload.get("status") != "ok":
+        return False
+    value = payload.get("terminal_error_m")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return False
+    return isinstance(payload.get("maneuver"), int) and isinstance(payload.get("spec"), dict)
+
+
+def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
+    """The finished runs among `keys` ({identity: spec}) recorded in `run_dir`.  A damaged
+    record, or one of another shape (valid JSON, wrong content), is not finished: run again."""
+    done = {}
+    for key in keys:
+        path = run_dir / f"{key}.json"
+        if path.is_file():
+            try:
+                payload = json.loads(path.read_text())
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+                continue
+            if _is_finished_record(payload, key):
+                done[key] = payload
+    return done
+
+
+class CampaignOutcomes(list):
+    """The outcomes in spec order (a list), with `reused`: how many were finished before."""
+
+    reused: int = 0
+
+
+def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: int | None = None,
+                 executor: str = "processes", scheduler: str | None = None, progress: bool = True,
+                 run_timeout_s: float | None = None, wait_for_lock: bool = False) -> list[dict]:
+    """Run every spec not already finished in `out_dir`; return all outcomes in spec order
+    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
+    wall-clock limit of `run_timeout_s` (default: `navloop.study.runs.default_timeout_s`).
+    One campaign at a time writes into `out_dir` (`CampaignLock`): another waits
+    (`wait_for_lock`) or is refused."""
+    run_dir = Path(out_dir) / "runs"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with CampaignLock(run_dir, wait=wait_for_lock):
+        return _run_locked(specs, ssp, run_dir, workers, executor, scheduler, progress, run_timeout_s)
+
+
+def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progress, run_timeout_s):
+    from tqdm import tqdm
+
+    from navloop.study.identity import identity_fields, identity_key
+
+    fields = [identity_fields(s, ssp) for s in specs]
+    keys = [identity_key(f) for f in fields]
+    by_key = dict(zip(keys, specs))
+    fields_of = dict(zip(keys, fields))
+    results = load_finished(run_dir, by_key)
+    reused = len(results)
+    # longest first (LPT scheduling): a long run started last would leave the other workers idle
+    todo = sorted((k for k in by_key if k not in results), key=lambda k: expected_steps(by_key[k]), reverse=True)
+    workers = max(1, workers or os.cpu_count() or 1)
+    bar = tqdm(total=len(by_key), initial=len(by_key) - len(todo), desc="campaign", unit="run",
+               disable=not progress, dynamic_ncols=True)
+
+    def keep(key: str, payload: dict) -> None:
+        spec = by_key[key]
+        payload = dict(payload, key=key, spec=spec.as_json(), identity=fields_of[key])
+        results[key] = payload
+        if payload.get("status") == "ok":
+            _write_atomic(run_dir / f"{key}.json", payload)
+            (run_dir / f"{key}.failed.json").unlink(missing_ok=True)
+        else:
+            _write_atomic(run_dir / f"{key}.failed.json", payload)
+        bar.update(1)
+
+    def failure(spec: RunSpec, exc: BaseException) -> dict:
+        message = str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+        return RunOutcome(spec.maneuver, spec.mode, spec.variant, None, program_duration_s(spec), spec.step_s,
+                          status="failed", error={"component": None, "variable": None, "time_s": None,
+                                                  "message": printable(message)}).as_json()
+
+    try:
+        if not todo:
+            pass
+        elif executor == "dask":
+            import dask
+            from dask.distributed import Client, LocalCluster, as_completed
+
+            cluster = None
+            if scheduler:
+                client = Client(scheduler)
+            else:
+                # non-daemonic workers may fork, so each run gets its own fresh process there too
+                with dask.config.set({"distributed.worker.daemon": False}):
+                    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+                client = Client(cluster)
+            try:
+                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), pure=False): k for k in todo}
+                for fut in as_completed(futures):
+                    key = futures[fut]
+                    try:
+                        keep(key, fut.result())
+                    except Exception as exc:  # a worker crash must not lose the other runs
+                        keep(key, failure(by_key[key], exc))
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+        else:
+            from navloop.cosim.isolation import Job, run_jobs
+            from navloop.study.runs import isolated_context, outcome_of_job
+
+            # a process per run, forked from a clean preloaded server: FMU binaries are never
+            # loaded twice in one process (navloop.study.runs.run), and a crash or a hang of
+            # one run is that run's outcome only (navloop.cosim.isolation)
+            def done(result) -> None:
+                spec = by_key[result.key]
+                if result.status == "ok":
+                    keep(result.key, result.value)
+                elif result.status == "raised":
+                    keep(result.key, failure(spec, result.value))
+                else:
+                    keep(result.key, outcome_of_job(spec, result).as_json())
+
+            jobs = [Job(k, _run_job, (by_key[k], str(ssp)), run_timeout_s or default_timeout_s(by_key[k]))
+                    for k in todo]
+            run_jobs(jobs, workers, isolated_context(), done)
+    finally:
+        bar.close()
+    out = CampaignOutcomes(results[k] for k in keys if k in results)
+    out.reused = reused
+    return out

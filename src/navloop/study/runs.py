@@ -1,0 +1,381 @@
+"""One NavLoop run: a maneuver of seed Table 3 in a compensation mode, through the SSP.
+
+Parameter precedence (later wins, as SSP's "higher levels win"): FMU start values <
+the SSD's component-level bindings (`resources/components/*.ssv`) < the maneuver set
+(`resources/parameters/maneuver_NN.ssv`) < the mode set (`resources/modes/<mode>.ssv`) <
+a calibration set (`--calibration FILE`, else `resources/calibration/estimates.ssv`) < explicit overrides (`--tau`, `--seed`, `--set`).
+"""
+from __future__ import annotations
+
+import math
+import time
+from functools import lru_cache
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from navloop.errors import InputError
+from navloop.cosim.budget import ResourceBudget
+from navloop.cosim.master import ComponentError, CoSimulation
+from navloop.cosim.fmu import checked_binding, unpack_fmu
+from navloop.cosim.process import isolated_context as _forkserver_context
+from navloop.cosim.ssp import Parameter, SspPackage, read_ssd, read_ssv
+
+__all__ = ["DEFAULT_CALIBRATION", "DEFAULT_SSP", "DEFAULT_STEP_S", "MODES", "RECORD_AIRCRAFT", "RECORD_GUIDANCE",
+           "RunOutcome", "RunSpec", "TRUE_STATE", "VARIANTS", "isolated_context", "parameter_sets",
+           "parameter_value", "preflight", "run", "run_here", "validate_spec", "check_override_components",
+           "default_timeout_s", "expected_steps", "outcome_of_job", "program_duration_s", "TIMEOUT_BASE_S", "TIMEOUT_PER_STEP_S"]
+
+#: the Compensator estimates used when no --calibration is given (navloop.study.modes)
+DEFAULT_CALIBRATION = "resources/calibration/estimates.ssv"
+
+#: where `navloop build` puts the SSP, relative to the working directory
+DEFAULT_SSP = Path("build") / "NavLoop.ssp"
+#: default communication step, s (fixed by the step-halving convergence test)
+DEFAULT_STEP_S = 0.1
+MODES = ("ideal", "uncompensated", "gyro", "accel", "both")
+VARIANTS = ("full", "truth-navigation")
+
+TRUE_STATE = ("latitude_rad", "longitude_rad", "height_m", "speed_m_s", "flight_path_angle_rad", "heading_rad")
+RECORD_AIRCRAFT = TRUE_STATE + ("thrust_N", "alpha_rad", "bank_rad")
+RECORD_GUIDANCE = ("program_north_m", "program_east_m", "program_down_m", "thrust_cmd_N", "alpha_cmd_rad",
+                   "bank_cmd_rad")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    maneuver: int
+    mode: str | None = "both"
+    variant: str = "full"
+    step_s: float = DEFAULT_STEP_S
+    lead_time_s: float | None = None
+    seed: int | None = None
+    calibration: str | None = None
+    overrides: tuple[tuple[str, float], ...] = ()
+    algorithm: str = "gauss-seidel"
+
+    @property
+    def label(self) -> str:
+        """A human-readable name of the run (reports, exported set names).  Not an identity:
+        the cache key is `navloop.study.identity.run_identity`, a content hash."""
+        parts = [f"m{self.maneuver:02d}", self.variant, self.mode or "truth", f"h{self.step_s!r}"]
+        if self.lead_time_s is not None:
+            parts.append(f"tau{self.lead_time_s!r}")
+        if self.seed is not None:
+            parts.append(f"seed{self.seed}")
+        if self.calibration:
+            parts.append("cal-" + str(self.calibration))
+        if self.algorithm != "gauss-seidel":
+            parts.append(self.algorithm)
+        for name, value in self.overrides:
+            parts.append(f"{name}={value!r}")
+        return "_".join(parts)
+
+    def as_json(self) -> dict:
+        """The spec as plain JSON data (stored beside each finished run)."""
+        d = asdict(self)
+        d["overrides"] = [[name, value] for name, value in self.overrides]
+        d["label"] = self.label
+        return d
+
+
+@dataclass
+class RunOutcome:
+    maneuver: int
+    mode: str | None
+    variant: str
+    terminal_error_m: float | None
+    duration_s: float
+    step_s: float
+    lead_time_s: float | None = None
+    seed: int | None = None
+    wall_time_s: float = 0.0
+    status: str = "ok"
+    error: dict | None = None
+    final_state: dict = field(default_factory=dict)
+    isolated: bool = False    # ran in a process of its own (see `run`)
+
+    def as_json(self) -> dict:
+        d = asdict(self)
+        if d["error"] is None:
+            d.pop("error")
+        return d
+
+
+def validate_spec(spec: RunSpec) -> None:
+    from navloop.study.maneuvers import maneuver
+
+    maneuver(spec.maneuver)
+    if spec.variant not in VARIANTS:
+        raise InputError("--variant", f"unknown variant {spec.variant!r} (choose from {', '.join(VARIANTS)})")
+    if spec.variant == "full" and spec.mode not in MODES:
+        raise InputError("--mode", f"unknown mode {spec.mode!r} (choose from {', '.join(MODES)})")
+    if not (spec.step_s > 0 and math.isfinite(spec.step_s)) or spec.step_s > 10.0:
+        raise InputError("--step", f"{spec.step_s!r} s: the communication step must be in (0, 10] s")
+    if spec.lead_time_s is not None and not (0.0 < spec.lead_time_s < 1e4):
+        raise InputError("--tau", f"{spec.lead_time_s!r} s: the lead time must be in (0, 1e4) s")
+    # the seed is an FMI Integer: fmi2Integer is a 32-bit signed int, larger values would wrap
+    if spec.seed is not None and (isinstance(spec.seed, bool) or not 0 <= spec.seed < 2 ** 31):
+        raise InputError("--seed", f"{spec.seed!r}: the noise seed must be an integer in [0, 2**31) "
+                                   "(an FMI Integer is 32-bit)")
+    duration_s = program_duration_s(spec)
+    if not (math.isfinite(duration_s) and 0.0 < duration_s <= 1e6):
+        raise InputError("--set PursuitGuidance.duration_s", f"{duration_s!r} s: must be in (0, 1e6] s")
+    signals = len(RECORD_AIRCRAFT) + len(RECORD_GUIDANCE) + len(TRUE_STATE)
+    ResourceBudget().check_time_grid(f"--step {spec.step_s!r} s over {duration_s:g} s", duration_s / spec.step_s,
+                                     (duration_s / max(spec.step_s, 1.0) + 2) * signals)
+
+
+def parameter_sets(package: SspPackage, spec: RunSpec) -> list[tuple[str, Parameter]]:
+    """The system-level parameter sets of a run, lowest precedence first."""
+    sets: list[tuple[str, Parameter]] = []
+
+    def add_file(rel: str) -> None:
+        path = package.resource(rel)
+        if not path.is_file():
+            raise InputError(f"{package.path}", f"parameter set {rel!r} is missing")
+        sets.extend((f"{package.path}: {rel}", p) for p in read_ssv(path, f"{package.path}: {rel}"))
+
+    add_file(f"resources/parameters/maneuver_{spec.maneuver:02d}.ssv")
+    if spec.variant == "full" and spec.mode:
+        add_file(f"resources/modes/{spec.mode}.ssv")
+    if spec.calibration:
+        cal = Path(spec.calibration)
+        sets.extend((str(cal), p) for p in read_ssv(cal))
+    elif spec.variant == "full" and package.resource(DEFAULT_CALIBRATION).is_file():
+        add_file(DEFAULT_CALIBRATION)
+    if spec.seed is not None:
+        sets.append(("--seed", Parameter("IMUErrors.seed", "Integer", int(spec.seed))))
+    if spec.lead_time_s is not None:
+        sets.append(("--tau", Parameter("PursuitGuidance.lead_time_s", "Real", float(spec.lead_time_s))))
+    for name, value in spec.overrides:
+        sets.append(("--set", Parameter(name, "Real", float(value))))
+    return sets
+
+
+def check_override_components(package: SspPackage, spec: RunSpec) -> None:
+    """Every `--set Component.variable` names a component of some system variant of the
+    package (a typo such as `Aircraftt.mass_kg` must not be ignored: a component missing
+    from this variant only is skipped, as the master does)."""
+    if not spec.overrides:
+        return
+    known: set[str] = set()
+    for variant in package.variants():
+        known |= {c.name for c in read_ssd(package, None if variant == "full" else variant).components}
+    for name, _ in spec.overrides:
+        comp = name.split(".", 1)[0]
+        if comp not in known:
+            raise InputError(f"--set {name}", f"no component {comp!r} in {package.path} "
+                                              f"(components: {', '.join(sorted(known))})")
+
+
+def preflight(spec: RunSpec, ssp: Path | str) -> None:
+    """Check a run's inputs without running it: the spec, the SSP, every parameter set and
+    every binding (names, types, ranges) against the FMUs' model descriptions - what `run`
+    would refuse, refused before any simulation (campaign, export)."""
+
+    validate_spec(spec)
+    ssp = Path(ssp)
+    if not ssp.exists():
+        raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
+    with SspPackage(ssp, ResourceBudget()) as package:
+        structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
+        check_override_components(package, spec)
+        sets = parameter_sets(package, spec)
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="navloop_check_") as tmp:
+            for comp in structure.components:
+                where = f"{package.path}: {comp.source}"
+                fmu_path = package.resource(comp.source)
+                if not fmu_path.is_file():
+                    raise InputError(where, f"FMU of component {comp.name!r} is missing")
+                md = unpack_fmu(fmu_path, Path(tmp) / comp.name, where, package.budget)
+                variables = {v.name: v for v in md.modelVariables}
+                for origin, p in comp.parameters:
+                    checked_binding(variables, comp.name, p, f"{structure.file.name}: Component {comp.name!r} "
+                                                             f"({origin})")
+                for origin, p in sets:
+                    c, _, var = p.name.partition(".")
+                    if c == comp.name:
+                        checked_binding(variables, c, Parameter(var, p.type, p.value, p.unit), origin)
+
+
+def parameter_value(sets: list[tuple[str, Parameter]], name: str, default=None):
+    """The value the last of `sets` that names `name` gives it, else `default`."""
+    value = default
+    for _, p in sets:
+        if p.name == name:
+            value = p.value
+    return value
+
+
+def isolated_context():
+    """A multiprocessing context whose children start from a clean, single-threaded server
+    process with NavLoop's modules preloaded ("forkserver"): fast to start, safe to fork."""
+    return _forkserver_context(["navloop.study.runs", "navloop.cosim.warm", "navloop.study.maneuvers",
+                                "navloop_models", "fmpy", "pandas"])
+
+
+#: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)
+#: plus a time per communication step, 12x the 1.6 ms a step of the five Python FMUs took in
+#: the 60-run campaign on 2 cores at load average 11 (less on an idle machine);
+#: `--run-timeout` overrides it
+TIMEOUT_BASE_S = 120.0
+TIMEOUT_PER_STEP_S = 0.02
+
+
+def default_timeout_s(spec: RunSpec) -> float:
+    """The default wall-clock limit of `spec`, s (see TIMEOUT_BASE_S)."""
+    return TIMEOUT_BASE_S + TIMEOUT_PER_STEP_S * expected_steps(spec)
+
+
+def program_duration_s(spec: RunSpec) -> float:
+    """The run's simulated duration, s: a `--set PursuitGuidance.duration_s` override, else the maneuver's."""
+    duration_s = dict(spec.overrides).get("PursuitGuidance.duration_s")
+    return float(duration_s) if duration_s is not None else _maneuver_duration_s(spec.maneuver)
+
+
+def expected_steps(spec: RunSpec) -> float:
+    """Communication steps the run will take (duration / step)."""
+    return program_duration_s(spec) / spec.step_s
+
+
+@lru_cache(maxsize=None)
+def _maneuver_duration_s(number: int) -> float:
+    from navloop.study.maneuvers import maneuver, parameter_set
+
+    return parameter_set(maneuver(number))["PursuitGuidance.duration_s"]
+
+
+def outcome_of_job(spec: RunSpec, result) -> RunOutcome:
+    """A RunOutcome for a job that did not return one (navloop.cosim.isolation.JobResult):
+    status "crashed" or "timeout", with the component and simulation time where known."""
+    outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
+                         program_duration_s(spec), spec.step_s, lead_time_s=spec.lead_time_s, seed=spec.seed,
+                         wall_time_s=result.wall_time_s, status=result.status, isolated=True)
+    outcome.error = {"component": result.component, "variable": None, "time_s": result.time_s,
+                     "message": result.message}
+    if result.signal is not None:
+        outcome.error["signal"] = result.signal
+    return outcome
+
+
+def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
+        keep_frame: bool = True, isolate: bool = True, extra_record: tuple[str, ...] = (),
+        timeout_s: float | None = None):
+    """Run one maneuver; returns (RunOutcome, recorded DataFrame or None).
+
+    The frame holds the Aircraft's true state, the guidance program and commands, the INS
+    estimate, and any "Component.variable" of `extra_record`, every `record_interval_s`.
+
+    A failing component does not raise: the outcome has status "failed" and an `error`
+    naming the component, the variable or FMI function, and the time.
+
+    With `isolate` (the default) the co-simulation runs in a fresh child process
+    (navloop.cosim.isolation): pythonfmu binaries run Python inside the host interpreter,
+    and a long-lived process that loads and frees them run after run has been seen to crash
+    later in garbage collection (a reference-counting fault in the binaries, not in
+    NavLoop); a binary that segfaults or hangs then costs only the child: the outcome has
+    status "crashed" (with the signal) or "timeout" (after `timeout_s`, default
+    `default_timeout_s`), with the component and simulation time where known.  The
+    caller's process never loads an FMU.  `progress` is then a bool (a progress bar on
+    stderr) rather than a callback.  A daemonic process (a Dask worker) cannot have
+    children and runs in place.
+    """
+    import multiprocessing
+
+    if isolate and not multiprocessing.current_process().daemon:  # a daemon (a Dask worker) cannot fork
+        from navloop.cosim.isolation import Job, run_jobs
+
+        validate_spec(spec)
+        results = []
+        job = Job("run", run_in_child, (spec, str(ssp), record_interval_s, bool(progress), keep_frame,
+                                         tuple(extra_record)),
+                  timeout_s or default_timeout_s(spec))
+        run_jobs([job], 1, isolated_context(), results.append)
+        result = results[0]
+        if result.status == "raised":
+            raise result.value
+        if result.status == "ok":
+            outcome, frame = result.value
+        else:
+            outcome, frame = outcome_of_job(spec, result), None
+        outcome.isolated = True
+        return outcome, frame
+    return run_here(spec, ssp, record_interval_s, progress, keep_frame, tuple(extra_record))
+
+
+def run_in_child(spec: RunSpec, ssp: str, record_interval_s: float, progress: bool, keep_frame: bool,
+                  extra_record: tuple[str, ...] = (), beacon=None):
+    """`run` in a job's process (navloop.cosim.isolation calls it with a beacon)."""
+    return run_here(spec, ssp, record_interval_s, progress, keep_frame, extra_record, beacon=beacon)
+
+
+def _progress_bar(spec: RunSpec, duration_s: float):
+    """A tqdm bar over simulated time and the callback that feeds it (every 5 s simulated)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=duration_s, desc=f"maneuver {spec.maneuver}", unit="s", dynamic_ncols=True,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s simulated [{elapsed}<{remaining}]")
+    last = [0.0]
+
+    def update(t: float) -> None:
+        if t - last[0] >= 5.0 or t >= duration_s:
+            bar.update(t - last[0])
+            last[0] = t
+    return bar, update
+
+
+def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
+              keep_frame: bool = True, extra_record: tuple[str, ...] = (), beacon=None):
+    """`run` in this process (see there)."""
+    from navloop.study.maneuvers import maneuver
+    from navloop_models import earth
+
+    validate_spec(spec)
+    man = maneuver(spec.maneuver)
+    ssp = Path(ssp)
+    if not ssp.exists():
+        raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
+    wall0 = time.perf_counter()
+    with SspPackage(ssp, ResourceBudget()) as package:  # one budget for every archive of the run
+        structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
+        check_override_components(package, spec)
+        sets = parameter_sets(package, spec)
+        duration_s = float(parameter_value(sets, "PursuitGuidance.duration_s"))
+        names = {c.name for c in structure.components}
+        record = [f"Aircraft.{v}" for v in RECORD_AIRCRAFT] + [f"PursuitGuidance.{v}" for v in RECORD_GUIDANCE]
+        if "StrapdownINS" in names:
+            record += [f"StrapdownINS.{v}" for v in TRUE_STATE]
+        record += [v for v in extra_record if v not in record]
+        outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
+                             duration_s, spec.step_s, seed=spec.seed)
+        frame = None
+        bar = None
+        if progress is True:
+            bar, progress = _progress_bar(spec, duration_s)
+        elif not progress:
+            progress = None
+        try:
+            with CoSimulation(package, structure, sets, algorithm=spec.algorithm, beacon=beacon) as sim:
+                outcome.lead_time_s = float(sim.parameter_value("PursuitGuidance", "lead_time_s"))
+                if "IMUErrors" in names:
+                    outcome.seed = int(sim.parameter_value("IMUErrors", "seed"))
+                result = sim.run(duration_s, spec.step_s, record, record_interval_s=record_interval_s,
+                                 progress=progress)
+        except ComponentError as exc:
+            outcome.status, outcome.error = "failed", exc.as_dict()
+            frame = getattr(exc, "partial", None) if keep_frame else None
+        else:
+            f = result.final
+            bc = man.boundary_conditions()
+            outcome.terminal_error_m = earth.distance_m(
+                f["Aircraft.latitude_rad"], f["Aircraft.longitude_rad"], f["Aircraft.height_m"],
+                bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+            outcome.final_state = f
+            frame = result.frame if keep_frame else None
+        finally:
+            if bar is not None:
+                bar.close()
+    outcome.wall_time_s = time.perf_counter() - wall0
+    return outcome, frame
