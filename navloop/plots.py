@@ -1,9 +1,65 @@
-"""Plots of runs and campaigns (matplotlib, Agg backend: files only, no screen needed)."""
+"""Plots of runs and campaigns (matplotlib, Agg backend: files only, no screen needed).
+
+`MODE_COLOURS` and `MODE_LABELS` are the one table of how a compensation mode looks: every
+plot that draws modes (campaign bars, trajectory thumbnails, the lead-time sweep) takes its
+colour from here, so "uncompensated" is the same colour in every figure of every report.
+`value_axis(ax, values)` picks a linear or log axis from the data's range, with the bar base
+on the plot.
+"""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+
+#: one colour per mode, the same in every plot (colour-blind-safe Okabe-Ito palette)
+MODE_COLOURS = {
+    "truth": "#000000",          # truth navigation (guidance fed the true state)
+    "ideal": "#009E73",          # green
+    "uncompensated": "#D55E00",  # vermilion
+    "gyro": "#56B4E9",           # sky blue
+    "accel": "#E69F00",          # orange
+    "both": "#0072B2",           # blue
+}
+#: how modes are named on axes, legends and tables (seed Table 4's column heads)
+MODE_LABELS = {"truth": "truth navigation", "ideal": "ideal", "uncompensated": "uncompensated",
+               "gyro": "gyros comp.", "accel": "accels comp.", "both": "both"}
+#: flown / estimated / program lines of a single run
+TRUE_COLOUR, INS_COLOUR, PROGRAM_COLOUR, TARGET_COLOUR = "#0072B2", "#D55E00", "#777777", "#CC0000"
+#: a data range wider than this (max/min) gets a log axis
+LOG_RANGE = 30.0
+
+
+def mode_colour(mode: str | None) -> str:
+    """The colour of `mode` (None = truth navigation) in every NavLoop plot."""
+    return MODE_COLOURS.get(mode or "truth", "#999999")
+
+
+def value_axis(ax, values, unit_label: str, axis: str = "y") -> str:
+    """Linear axis from 0 when the positive `values` span less than LOG_RANGE, else a log
+    axis from the decade below the smallest value (so bars keep a visible base).
+    Returns "linear" or "log"."""
+    v = np.asarray([x for x in np.ravel(values) if x is not None and np.isfinite(x) and x > 0], dtype=float)
+    set_scale, set_lim, set_label = ((ax.set_yscale, ax.set_ylim, ax.set_ylabel) if axis == "y"
+                                     else (ax.set_xscale, ax.set_xlim, ax.set_xlabel))
+    set_label(unit_label)
+    if v.size == 0 or v.max() / v.min() < LOG_RANGE:
+        set_scale("linear")
+        set_lim(0.0, 1.12 * (v.max() if v.size else 1.0))
+        return "linear"
+    set_scale("log")
+    set_lim(10.0 ** math.floor(math.log10(v.min())), 10.0 ** (math.log10(v.max()) + 0.15))
+    return "log"
+
+
+def add_caption(fig, text: str, fontsize: float = 7.5) -> None:
+    """Settings (or any note) as a caption under the axes; call before `save_figure`."""
+    import textwrap
+
+    width_chars = int(fig.get_figwidth() * 16)
+    wrapped = "\n".join(textwrap.fill(line, width_chars) for line in text.splitlines())
+    fig.text(0.01, 0.01, wrapped, ha="left", va="bottom", fontsize=fontsize, color="#333333")
 
 
 def _plt():
@@ -15,79 +71,177 @@ def _plt():
     return plt
 
 
-def save_figure(fig, path) -> Path:
-    """Write `fig` as a PNG (110 dpi; parent folders made) and close it."""
+def save_figure(fig, path, dpi: int = 110) -> Path:
+    """Write `fig` as a PNG (110 dpi unless told; parent folders made) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     _plt().close(fig)
     return path
 
 
-def run_plot(frame, maneuver, path: Path, title: str) -> Path:
-    """Ground track and height profile, flown (true), estimated (INS) and program."""
-    import pymap3d
+
+
+def _ins_error_axis(ax, tracks: list[tuple[str, str, object]], title: str = "INS position error") -> None:
+    """INS error against time, one line per (label, colour, track); log axis if the errors span decades."""
+    values = []
+    for label, colour, tr in tracks:
+        err = tr["ins_error_m"].to_numpy(dtype=float)
+        if np.isfinite(err).any():
+            ax.plot(tr.index.to_numpy(), err, color=colour, lw=1.2, label=label)
+            values.append(err[np.isfinite(err) & (err > 0)])
+    if values:
+        value_axis(ax, np.concatenate(values), "INS position error |r_INS - r|, m")
+        if ax.get_yscale() == "log":  # the first instants of an aligned INS are ~0: start at the decade of 1 % of the max
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(max(lo, 10.0 ** math.floor(math.log10(max(np.concatenate(values).max(), 1e-9) * 1e-3))), hi)
+    else:
+        ax.text(0.5, 0.5, "no INS in this variant\n(truth navigation)", ha="center", va="center",
+                transform=ax.transAxes, color="#555555")
+        ax.set_ylabel("INS position error, m")
+    ax.set_xlabel("time, s")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def run_plot(frame, maneuver, path: Path, title: str, caption: str | None = None) -> Path:
+    """One run: ground track (km), a metre-scale zoom on the target point, the height profile and
+    the INS position error against time - flown (true), INS estimate and program r*(t)."""
+    from navloop.tracks import target_ned_m, track_frame
 
     plt = _plt()
-    bc = maneuver.boundary_conditions()
-    lat0, lon0, h0 = bc.latitude0_rad, bc.longitude0_rad, bc.height0_m
-    n, e, _ = pymap3d.geodetic2ned(frame["Aircraft.latitude_rad"].to_numpy(), frame["Aircraft.longitude_rad"].to_numpy(),
-                                   frame["Aircraft.height_m"].to_numpy(), lat0, lon0, h0, deg=False)
-    pn, pe, pd_ = (frame[f"PursuitGuidance.program_{k}_m"].to_numpy() for k in ("north", "east", "down"))
-    _, _, ph = pymap3d.ned2geodetic(pn, pe, pd_, lat0, lon0, h0, deg=False)
-    tn, te, _ = pymap3d.geodetic2ned(bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m, lat0, lon0, h0, deg=False)
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
-    ax1.plot(pe / 1e3, pn / 1e3, "--", color="grey", label="program r*(t)")
-    ax1.plot(e / 1e3, n / 1e3, color="C0", label="flown (true)")
-    t = frame.index.to_numpy()
-    ax2.plot(t, ph, "--", color="grey", label="program")
-    ax2.plot(t, frame["Aircraft.height_m"], color="C0", label="flown (true)")
-    if "StrapdownINS.latitude_rad" in frame:
-        en, ee, _ = pymap3d.geodetic2ned(frame["StrapdownINS.latitude_rad"].to_numpy(),
-                                         frame["StrapdownINS.longitude_rad"].to_numpy(),
-                                         frame["StrapdownINS.height_m"].to_numpy(), lat0, lon0, h0, deg=False)
-        ax1.plot(ee / 1e3, en / 1e3, ":", color="C1", label="INS estimate")
-        ax2.plot(t, frame["StrapdownINS.height_m"], ":", color="C1", label="INS estimate")
-    ax1.plot([0], [0], "o", color="k")
-    ax1.plot([te / 1e3], [tn / 1e3], "x", color="r", markersize=10, label="target point")
+    tr = track_frame(frame, maneuver)
+    tn, te, _ = target_ned_m(maneuver)
+    has_ins = bool(np.isfinite(tr["ins_error_m"]).any())
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9.2))
+    (ax1, ax_zoom), (ax2, ax3) = axes
+    km = 1e-3
+    ax1.plot(tr["program_east_m"] * km, tr["program_north_m"] * km, "--", color=PROGRAM_COLOUR, label="program r*(t)")
+    ax1.plot(tr["east_m"] * km, tr["north_m"] * km, color=TRUE_COLOUR, label="flown (true)")
+    if has_ins:
+        ax1.plot((tr["east_m"] + tr["ins_east_error_m"]) * km, (tr["north_m"] + tr["ins_north_error_m"]) * km, ":",
+                 color=INS_COLOUR, label="INS estimate")
+    ax1.plot([0], [0], "o", color="k", label="start")
+    ax1.plot([te * km], [tn * km], "x", color=TARGET_COLOUR, markersize=10, mew=2, label="target point")
     ax1.set_xlabel("east of start, km")
     ax1.set_ylabel("north of start, km")
     ax1.set_aspect("equal", adjustable="datalim")
     ax1.legend(loc="best", fontsize=8)
-    ax1.set_title("ground track")
+    ax1.set_title("ground track", fontsize=10)
+    ax1.grid(True, alpha=0.3)
+
+    # target zoom, metres from the target: the terminal miss is visible at any size
+    de, dn = tr["east_m"].to_numpy() - te, tr["north_m"].to_numpy() - tn
+    miss_h = math.hypot(de[-1], dn[-1])
+    half = max(5.0, 1.6 * miss_h)
+    ax_zoom.plot(de, dn, color=TRUE_COLOUR, lw=1.2, marker=".", ms=3, label="flown (true), recorded points")
+    if has_ins:
+        ax_zoom.plot(de + tr["ins_east_error_m"].to_numpy(), dn + tr["ins_north_error_m"].to_numpy(), ":",
+                     color=INS_COLOUR, lw=1.2, label="INS estimate")
+    ax_zoom.plot([de[-1]], [dn[-1]], "o", color=TRUE_COLOUR, ms=7, label=f"final position (t = {tr.index[-1]:g} s)")
+    ax_zoom.plot([0], [0], "x", color=TARGET_COLOUR, markersize=12, mew=2, label="target point")
+    ax_zoom.add_patch(plt.Circle((0, 0), miss_h, fill=False, ls="--", color=TARGET_COLOUR, lw=0.8))
+    ax_zoom.set_xlim(-half, half)
+    ax_zoom.set_ylim(-half, half)
+    ax_zoom.set_aspect("equal")
+    ax_zoom.set_xlabel("east of target, m")
+    ax_zoom.set_ylabel("north of target, m")
+    ax_zoom.set_title(f"target zoom: horizontal miss {miss_h:.3g} m", fontsize=10)
+    ax_zoom.legend(loc="best", fontsize=7, framealpha=0.85)
+    ax_zoom.grid(True, alpha=0.3)
+
+    t = tr.index.to_numpy()
+    ax2.plot(t, tr["program_height_m"], "--", color=PROGRAM_COLOUR, label="program")
+    ax2.plot(t, tr["height_m"], color=TRUE_COLOUR, label="flown (true)")
+    if has_ins:
+        ax2.plot(t, tr["height_m"] + tr["ins_height_error_m"], ":", color=INS_COLOUR, label="INS estimate")
     ax2.set_xlabel("time, s")
     ax2.set_ylabel("height above ellipsoid, m")
-    ax2.set_title("height profile")
+    ax2.set_title("height profile", fontsize=10)
     ax2.legend(loc="best", fontsize=8)
+    ax2.grid(True, alpha=0.3)
+    _ins_error_axis(ax3, [("INS position error", INS_COLOUR, tr)])
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05 if caption else 0, 1, 1))
+    if caption:
+        add_caption(fig, caption)
     return save_figure(fig, path)
 
 
-def campaign_plot(table, path: Path, title: str) -> Path:
-    """Grouped bars of terminal error per maneuver and mode, ours beside the seed's (log scale)."""
+def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path, dpi: int = 80) -> Path:
+    """A report thumbnail of one maneuver: ground track of every mode's flight (km) and each
+    mode's INS position error against time, in the modes' colours."""
+    from navloop.tracks import target_ned_m
+
     plt = _plt()
-    modes = [c[:-2] for c in table.columns if c.endswith("_m") and not c.startswith("seed_") and "_sd" not in c]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.4, 3.3), gridspec_kw={"width_ratios": [1, 1.3]})
+    tn, te, _ = target_ned_m(maneuver)
+    km = 1e-3
+    first = tracks[0][1]
+    a1.plot(first["program_east_m"] * km, first["program_north_m"] * km, "--", color=PROGRAM_COLOUR, lw=1,
+            label="program")
+    for mode, tr in tracks:
+        a1.plot(tr["east_m"] * km, tr["north_m"] * km, color=mode_colour(mode), lw=1, label=MODE_LABELS[mode or "truth"])
+    a1.plot([0], [0], "o", color="k", ms=4, label="start")
+    a1.plot([te * km], [tn * km], "x", color=TARGET_COLOUR, ms=7, mew=2, label="target")
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.set_xlabel("east, km", fontsize=8)
+    a1.set_ylabel("north, km", fontsize=8)
+    a1.tick_params(labelsize=7)
+    a1.set_title(f"{maneuver.number}: {maneuver.name}", fontsize=9)
+    a1.grid(True, alpha=0.3)
+    _ins_error_axis(a2, [(MODE_LABELS[m or "truth"], mode_colour(m), tr) for m, tr in tracks],
+                    title="INS position error")
+    a2.yaxis.label.set_size(8)
+    a2.xaxis.label.set_size(8)
+    a2.tick_params(labelsize=7)
+    handles, labels = a1.get_legend_handles_labels()
+    a2.legend(handles, labels, fontsize=6, loc="upper left", ncol=2, framealpha=0.8)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=dpi)
+
+
+def campaign_plot(table, path: Path, title: str, caption: str | None = None) -> Path:
+    """Grouped bars of terminal error per maneuver and mode, the seed's value as a black bar
+    over each (seed Table 4); linear or log axis from the data's range (`value_axis`)."""
+    from navloop.report import table_modes
+
+    plt = _plt()
+    modes = table_modes(table)
     x = np.arange(len(table.index))
     width = 0.8 / max(1, len(modes))
-    fig, ax = plt.subplots(figsize=(max(8, 1.1 * len(x) + 3), 5))
+    fig, ax = plt.subplots(figsize=(max(8.0, 1.05 * len(x) + 3), 6.2 if caption else 5.4))
+    values, seed_shown = [], False
     for i, mode in enumerate(modes):
         ours = table[f"{mode}_m"].to_numpy(dtype=float)
         sd = table[f"{mode}_sd_m"].to_numpy(dtype=float) if f"{mode}_sd_m" in table else None
-        seed_col = [c for c in table.columns if c.startswith("seed_") and c.endswith("_m")]
         seed_key = f"seed_{'ideal' if mode == 'truth' else mode}_m"
         pos = x - 0.4 + width * (i + 0.5)
-        ax.bar(pos, ours, width * 0.9, yerr=sd, label=f"{mode} (NavLoop)", color=f"C{i}", capsize=2)
-        if seed_key in seed_col:
-            ax.plot(pos, table[seed_key].to_numpy(dtype=float), "_", color="k", markersize=12,
-                    markeredgewidth=2, label="seed Table 4" if i == 0 else None)
-    ax.set_yscale("log")
+        label = MODE_LABELS.get(mode, mode) + (" (mean ± SD over seeds)" if sd is not None else "")
+        ax.bar(pos, ours, width * 0.9, yerr=sd, label=label, color=mode_colour(mode), capsize=2,
+               error_kw={"elinewidth": 0.8})
+        values.extend(ours)
+        if seed_key in table:
+            seed = table[seed_key].to_numpy(dtype=float)
+            ax.plot(pos, seed, "_", color="k", markersize=max(6.0, min(60 * width, 40.0)), markeredgewidth=2)
+            seed_shown = True
+            values.extend(seed)
+    value_axis(ax, values, "terminal error, m")
     ax.set_xticks(x)
-    ax.set_xticklabels([str(n) for n in table.index])
+    names = table["name"] if "name" in table else [""] * len(x)
+    ax.set_xticklabels([f"{n}  {name}" for n, name in zip(table.index, names)], rotation=30, ha="right", fontsize=8)
     ax.set_xlabel("maneuver (seed Table 3)")
-    ax.set_ylabel("terminal error, m")
-    ax.set_title(title)
-    ax.legend(fontsize=8, ncol=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+    fig.suptitle(title)
+    from matplotlib.lines import Line2D
+
+    handles, labels = ax.get_legend_handles_labels()
+    if seed_shown:  # a legend-sized proxy: the marks on the axes are as wide as the bars
+        handles.append(Line2D([], [], color="k", marker="_", ls="none", markersize=14, markeredgewidth=2))
+        labels.append("seed Table 4 (same mode)")
+    ax.legend(handles, labels, fontsize=8, ncol=min(7, len(handles)), loc="lower center", bbox_to_anchor=(0.5, 1.0),
+              frameon=False)
     ax.grid(True, which="both", axis="y", alpha=0.3)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07 if caption else 0, 1, 1))
+    if caption:
+        add_caption(fig, caption)
     return save_figure(fig, path)

@@ -49,19 +49,77 @@ def table4(outcomes: list[dict]) -> pd.DataFrame:
     return out
 
 
-def _fmt(x) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
+def table_modes(table: pd.DataFrame) -> list[str]:
+    """The modes `table4(...)` has columns for, in its column order ("truth" = truth navigation)."""
+    return [c[:-2] for c in table.columns if c.endswith("_m") and not c.startswith("seed_") and "_sd" not in c]
+
+
+def format_metres(x) -> str:
+    """A terminal error as the README prints it: 3 decimals below 1 m, 3 significant digits
+    below 100 m, whole metres above."""
+    if x is None or not math.isfinite(float(x)):
         return "–"
-    if isinstance(x, (int,)) and not isinstance(x, bool):
-        return str(x)
-    if isinstance(x, float):
-        return f"{x:.3g}" if abs(x) < 1000 else f"{x:.0f}"
-    return str(x)
+    x = float(x)
+    if abs(x) < 1.0:
+        return f"{x:.3f}"
+    if abs(x) < 100.0:
+        return f"{x:.3g}"
+    return f"{x:.0f}"
 
 
-def to_markdown(table: pd.DataFrame) -> str:
-    cols = ["maneuver", *table.columns]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for idx, row in table.iterrows():
-        lines.append("| " + " | ".join([str(idx)] + [_fmt(row[c]) for c in table.columns]) + " |")
+def _seed_text(x) -> str:
+    return "–" if x is None or not math.isfinite(float(x)) else f"{float(x):g}"
+
+
+def readable_table(table: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    """`table4(...)` in the README's layout: one column per mode, "ours (seed)" in each cell
+    ("mean ± SD (seed)" over several noise seeds, "k failed" where runs failed), and the
+    uncompensated/both ratio beside the seed's.  Returns (header, rows) of plain strings,
+    for Markdown and HTML alike."""
+    from navloop.plots import MODE_LABELS
+
+    modes = table_modes(table)
+    header = ["#", "maneuver", *[MODE_LABELS.get(m, m) for m in modes]]
+    ratio = "ratio_uncomp_both" in table
+    if ratio:
+        header.append("ratio unc./both (seed)")
+    rows = []
+    for n, row in table.iterrows():
+        cells = [str(n), str(row.get("name", ""))]
+        for mode in modes:
+            text = format_metres(row[f"{mode}_m"])
+            sd = row.get(f"{mode}_sd_m")
+            if sd is not None and math.isfinite(float(sd)):
+                text += f" ± {format_metres(sd)}"
+            seed_key = f"seed_{SEED_COLUMNS.get(mode, 'ideal')}_m"
+            if seed_key in table:
+                text += f" ({_seed_text(row[seed_key])})"
+            failed = int(row.get(f"{mode}_failed", 0) or 0)
+            if failed:
+                text += f", {failed} failed"
+            cells.append(text)
+        if ratio:
+            ours = row["ratio_uncomp_both"]
+            cells.append(f"{ours:.1f} ({row['seed_ratio_uncomp_both']:.1f})" if math.isfinite(float(ours))
+                         else f"– ({row['seed_ratio_uncomp_both']:.1f})")
+        rows.append(cells)
+    return header, rows
+
+
+def settings_lines(settings: dict) -> list[str]:
+    """"name: value" lines of a settings mapping, in its order."""
+    return [f"{k}: {v}" for k, v in settings.items()]
+
+
+def to_markdown(table: pd.DataFrame, caption: str | None = None, settings: dict | None = None) -> str:
+    """The readable table (`readable_table`) as Markdown, with an optional caption above and
+    the settings as a list below."""
+    header, rows = readable_table(table)
+    lines = []
+    if caption:
+        lines += [caption, ""]
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+    if settings:
+        lines += ["", "Settings:", ""] + [f"- {line}" for line in settings_lines(settings)]
     return "\n".join(lines) + "\n"

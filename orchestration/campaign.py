@@ -23,17 +23,39 @@ from pathlib import Path
 from orchestration.runs import RunOutcome, RunSpec, run
 
 
-def _run_one(spec: RunSpec, ssp: str) -> dict:
-    """One run in this (worker) process; workers are fresh per run (see `run_campaign`)."""
-    outcome, _ = run(spec, ssp, keep_frame=False, isolate=False)
+def _track(spec: RunSpec, outcome: RunOutcome, frame):
+    """The run's flight in local metres for the report's thumbnails (navloop.tracks), or None."""
+    if frame is None or outcome.status != "ok":
+        return None
+    from navloop.maneuvers import maneuver
+    from navloop.tracks import track_frame
+
+    return track_frame(frame, maneuver(spec.maneuver))
+
+
+def _run_one(spec: RunSpec, ssp: str):
+    """One run in this (worker) process; workers are fresh per run (see `run_campaign`).
+    Returns (JSON record, track frame or None)."""
+    outcome, frame = run(spec, ssp, keep_frame=True, isolate=False)
     outcome.isolated = True  # the pool's worker is this run's own process
-    return outcome.as_json()
+    return outcome.as_json(), _track(spec, outcome, frame)
 
 
-def _run_one_isolated(spec: RunSpec, ssp: str) -> dict:
+def _run_one_isolated(spec: RunSpec, ssp: str):
     """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
-    outcome, _ = run(spec, ssp, keep_frame=False, isolate=True)
-    return outcome.as_json()
+    outcome, frame = run(spec, ssp, keep_frame=True, isolate=True)
+    return outcome.as_json(), _track(spec, outcome, frame)
+
+
+def track_path(run_dir: Path, spec: RunSpec) -> Path:
+    """Where a finished run's track (time, local metres, INS error; navloop.tracks) is kept."""
+    return Path(run_dir) / f"{spec.key}.track.csv"
+
+
+def record_path(run_dir: Path, spec: RunSpec) -> Path:
+    """The JSON record of a run: `<key>.json` when it finished, `<key>.failed.json` when it failed."""
+    ok = Path(run_dir) / f"{spec.key}.json"
+    return ok if ok.is_file() else Path(run_dir) / f"{spec.key}.failed.json"
 
 
 @lru_cache(maxsize=None)
@@ -81,9 +103,13 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc="campaign", unit="run", disable=not progress,
                dynamic_ncols=True)
 
-    def keep(spec: RunSpec, payload: dict) -> None:
+    def keep(spec: RunSpec, payload: dict, track=None) -> None:
         results[spec.key] = payload
         if payload.get("status") == "ok":
+            if track is not None:
+                from navloop.tracks import write_track
+
+                write_track(track, track_path(run_dir, spec))
             _write_atomic(run_dir / f"{spec.key}.json", payload)
             (run_dir / f"{spec.key}.failed.json").unlink(missing_ok=True)
         else:
@@ -116,7 +142,7 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                 for fut in as_completed(futures):
                     spec = futures[fut]
                     try:
-                        keep(spec, fut.result())
+                        keep(spec, *fut.result())
                     except Exception as exc:  # a worker crash must not lose the other runs
                         keep(spec, failure(spec, exc))
             finally:
@@ -138,7 +164,7 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                 for fut in done_first(futures):
                     spec = futures[fut]
                     try:
-                        keep(spec, fut.result())
+                        keep(spec, *fut.result())
                     except Exception as exc:
                         keep(spec, failure(spec, exc))
     finally:

@@ -15,7 +15,9 @@ def register(sub) -> None:
         "campaign", help="run maneuvers x modes in parallel and write the analogue of seed Table 4",
         description="Run every selected maneuver of seed Table 3 in every selected mode, in parallel "
                     "processes (or on Dask), and write Markdown and CSV tables beside the seed's Table 4 and a "
-                    "grouped bar chart. Finished runs are kept in OUT/runs/; rerunning skips them.",
+                    "grouped bar chart, and OUT/report.html: one self-contained page with the settings, the table, "
+                    "the plot, a thumbnail per maneuver (ground track, INS error against time) and links to "
+                    "every run's JSON record. Finished runs are kept in OUT/runs/; rerunning skips them.",
         epilog="Examples: navloop campaign --out results/campaign ; "
                "navloop campaign --variant truth-navigation --maneuvers 1-4 ; "
                "navloop campaign --modes uncompensated,both --seeds 5 --executor dask")
@@ -36,6 +38,13 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    from navloop.campaign_report import (
+        campaign_settings,
+        plot_title,
+        settings_caption,
+        table_caption,
+        write_campaign_report,
+    )
     from navloop.commands.run import parse_overrides
     from navloop.maneuvers import parse_selection
     from navloop.plots import campaign_plot
@@ -70,11 +79,18 @@ def _run(args) -> int:
     table = table4(outcomes)
     args.out.mkdir(parents=True, exist_ok=True)
     stem = "table4" if args.variant == "full" else "truth_navigation"
+    # the Markdown, CSV and PNG carry no date, so that the same campaign gives the same bytes
+    settings = campaign_settings(specs, outcomes, args.ssp, with_date=False)
+    n_seeds = len(seeds)
     table.to_csv(args.out / f"{stem}.csv")
-    (args.out / f"{stem}.md").write_text(to_markdown(table))
-    campaign_plot(table, args.out / f"{stem}.png",
-                  f"terminal error, {args.variant} ({len(outcomes)} runs)")
+    (args.out / f"{stem}.md").write_text(to_markdown(table, caption=table_caption(args.variant, n_seeds),
+                                                     settings=settings))
+    campaign_plot(table, args.out / f"{stem}.png", plot_title(args.variant), caption=settings_caption(settings))
     (args.out / "runs.json").write_text(json.dumps(outcomes, indent=1))
+    files = [args.out / f"{stem}.{ext}" for ext in ("md", "csv", "png")] + [args.out / "runs.json"]
+    report = write_campaign_report(args.out / "report.html", table, specs, outcomes,
+                                   campaign_settings(specs, outcomes, args.ssp), args.out / f"{stem}.png", files,
+                                   progress=not args.json)
     failed = [o for o in outcomes if o.get("status") != "ok"]
     if args.json:
         print(json.dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
@@ -82,7 +98,7 @@ def _run(args) -> int:
                           for o in outcomes]))
     else:
         print(to_markdown(table))
-        print(f"wrote {args.out / (stem + '.md')}, {args.out / (stem + '.csv')}, {args.out / (stem + '.png')}")
+        print(f"wrote {report}, {', '.join(str(f) for f in files)}")
         for o in failed:
             e = o.get("error") or {}
             print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: {e.get('component')}: "

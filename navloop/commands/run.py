@@ -1,7 +1,9 @@
 """`navloop run`: one maneuver through the SSP; terminal error, CSV time series, PNG."""
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -48,20 +50,39 @@ def register(sub) -> None:
     from orchestration.runs import MODES
 
     p = sub.add_parser(
-        "run", help="run one maneuver of seed Table 3 and report its terminal error",
+        "run", formatter_class=argparse.RawDescriptionHelpFormatter, help="run one maneuver of seed Table 3 and report its terminal error",
         description="Co-simulate one maneuver of seed Table 3 through the SSP with fmpy: the aircraft flies "
                     "the program trajectory under leading-point pursuit, fed by the strapdown INS (or the "
                     "truth). Prints the terminal error - metres between the true final position and the "
                     "target point - and writes a CSV time series and a PNG (ground track, height profile).",
-        epilog="Example: navloop run --maneuver 4 --mode uncompensated --out results/m4")
+        epilog="Examples:\n  navloop run --maneuver 4 --mode uncompensated --out results/m4\n"
+               "  navloop run --maneuver 10 --record-step 1 --json     # one CSV row per second")
     p.add_argument("--maneuver", type=int, required=True, metavar="N", help="maneuver number 1-12 (seed Table 3)")
     p.add_argument("--mode", default="both", choices=MODES,
                    help="sensor/compensation mode of the full loop (seed Table 4 columns; default both)")
     p.add_argument("--seed", type=int, default=None, help="noise seed of the IMUErrors FMU")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="folder for the CSV and PNG (default results/run_mNN_<variant>_<mode>)")
+    p.add_argument("--record-step", type=float, default=None, metavar="S",
+                   help="interval of the rows of timeseries.csv, s: a whole multiple of --step (default: the "
+                        "communication step, one row per step; 7,500 rows x 22 columns, ~3 MB, for maneuver 10). "
+                        "CSV only: Parquet would need pyarrow, which NavLoop does not install")
     add_run_options(p, single=True)
     p.set_defaults(func=_run)
+
+
+def record_interval(record_step_s: float | None, step_s: float) -> float:
+    """The recording interval of `--record-step`: the communication step by default, else a
+    whole multiple of it (the master records at communication points only)."""
+    if record_step_s is None:
+        return step_s
+    if not (math.isfinite(record_step_s) and record_step_s > 0):
+        raise InputError("--record-step", f"{record_step_s!r} s: must be a positive number of seconds")
+    ratio = record_step_s / step_s
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise InputError("--record-step", f"{record_step_s:g} s is not a whole multiple of the communication "
+                                          f"step {step_s:g} s")
+    return record_step_s
 
 
 def _run(args) -> int:
@@ -73,7 +94,8 @@ def _run(args) -> int:
                    seed=args.seed, calibration=str(args.calibration) if args.calibration else None,
                    overrides=parse_overrides(args.overrides), algorithm=args.algorithm)
     man = maneuver(args.maneuver)
-    outcome, frame = run(spec, args.ssp, progress=(not args.json and sys.stderr.isatty()))
+    interval_s = record_interval(args.record_step, args.step)
+    outcome, frame = run(spec, args.ssp, record_interval_s=interval_s, progress=(not args.json and sys.stderr.isatty()))
     out = args.out or REPO_ROOT / "results" / f"run_m{man.number:02d}_{spec.variant}_{outcome.mode or 'truth'}"
     payload = outcome.as_json()
     payload.pop("final_state", None)
@@ -82,8 +104,13 @@ def _run(args) -> int:
         frame.to_csv(out / "timeseries.csv")
         verdict = (f"terminal error {outcome.terminal_error_m:.3g} m" if outcome.status == "ok"
                    else f"FAILED at t = {outcome.error['time_s']:.1f} s ({outcome.error['component']})")
-        run_plot(frame, man, out / "trajectory.png",
-                 f"maneuver {man.number} ({man.name}), {spec.variant}, mode {outcome.mode or '-'}: {verdict}")
+        what = "truth navigation" if spec.variant == "truth-navigation" else f"mode {outcome.mode}"
+        tau = "–" if outcome.lead_time_s is None else f"{outcome.lead_time_s:g} s"
+        caption = (f"step {spec.step_s:g} s, lead time {tau}, noise seed {outcome.seed if outcome.seed is not None else '–'}, "
+                   f"calibration {args.calibration or 'SSP default'}, master {spec.algorithm}, rows every {interval_s:g} s"
+                   + (f", --set {', '.join(f'{n}={v:g}' for n, v in spec.overrides)}" if spec.overrides else ""))
+        run_plot(frame, man, out / "trajectory.png", f"maneuver {man.number} ({man.name}), {what}: {verdict}",
+                 caption=caption)
         payload["csv"] = str(out / "timeseries.csv")
         payload["png"] = str(out / "trajectory.png")
     if args.json:

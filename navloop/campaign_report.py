@@ -1,0 +1,212 @@
+"""The report of a campaign: settings, the Table 4 analogue, the campaign plot, one thumbnail
+per maneuver (ground track and INS error against time, every mode) and links to every run's
+JSON record - as `report.html` (navloop.html_report: one self-contained file) beside the
+Markdown, CSV and PNG files `navloop campaign` writes.
+"""
+from __future__ import annotations
+
+import hashlib
+import platform
+from datetime import UTC, datetime
+from pathlib import Path
+
+from navloop import REPO_ROOT, __version__
+
+__all__ = [
+    "campaign_settings",
+    "plot_title",
+    "settings_caption",
+    "table_caption",
+    "write_campaign_report",
+    "write_thumbnails",
+]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _shown_path(path) -> str:
+    """A path as a reader of the report wants it: relative to the checkout when inside it."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(REPO_ROOT))
+    except ValueError:
+        return str(p)
+
+
+def _calibration_file(ssp: Path, calibration: str | None, variant: str) -> tuple[str, str | None]:
+    """(what the report names, sha256 of its bytes) for the Compensator set the runs used."""
+    if calibration:
+        return _shown_path(calibration), _sha256(Path(calibration))
+    if variant != "full":
+        return "none (truth navigation has no Compensator)", None
+    from orchestration.runs import DEFAULT_CALIBRATION
+    from orchestration.ssp import SspPackage
+
+    with SspPackage(ssp) as package:
+        path = package.resource(DEFAULT_CALIBRATION)
+        digest = _sha256(path) if path.is_file() else None
+    return f"{_shown_path(ssp)}: {DEFAULT_CALIBRATION} (the SSP's default)", digest
+
+
+def _ranges(numbers: list[int]) -> str:
+    """[1, 2, 3, 5] -> '1-3, 5'."""
+    out, start, prev = [], None, None
+    for n in sorted(set(numbers)):
+        if start is None:
+            start = prev = n
+        elif n == prev + 1:
+            prev = n
+        else:
+            out.append(f"{start}-{prev}" if prev > start else f"{start}")
+            start = prev = n
+    if start is not None:
+        out.append(f"{start}-{prev}" if prev > start else f"{start}")
+    return ", ".join(out)
+
+
+def campaign_settings(specs, outcomes: list[dict], ssp: Path, with_date: bool = True) -> dict:
+    """What a reader needs to reproduce the campaign, as ordered "name: value" pairs.
+    The noise seeds and lead times are the values the runs used (read back from the FMUs)."""
+    spec0 = specs[0]
+    variant = spec0.variant
+    seeds = sorted({o.get("seed") for o in outcomes if o.get("seed") is not None})
+    taus = sorted({o.get("lead_time_s") for o in outcomes if o.get("lead_time_s") is not None})
+    cal_name, cal_hash = _calibration_file(Path(ssp), spec0.calibration, variant)
+    modes = list(dict.fromkeys(s.mode for s in specs)) if variant == "full" else ["truth navigation"]
+    settings = {
+        "variant": variant,
+        "maneuvers": _ranges([s.maneuver for s in specs]),
+        "modes": ", ".join(modes),
+        "runs": f"{len(outcomes)} ({sum(o.get('status') == 'ok' for o in outcomes)} finished)",
+        "noise seeds (IMUErrors.seed)": ", ".join(str(s) for s in seeds) if seeds else "none (no IMUErrors)",
+        "calibration": cal_name,
+        "calibration sha256": cal_hash or "–",
+        "communication step": f"{spec0.step_s:g} s",
+        "lead time tau": ", ".join(f"{t:g} s" for t in taus) or "–",
+        "master algorithm": spec0.algorithm,
+        "overrides (--set)": ", ".join(f"{n}={v:g}" for n, v in spec0.overrides) or "none",
+        "SSP": _shown_path(ssp),
+        "SSP sha256": _sha256(Path(ssp)) if Path(ssp).is_file() else "– (a directory)",
+        "NavLoop version": __version__,
+    }
+    if with_date:
+        settings["date"] = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+        settings["host"] = f"Python {platform.python_version()}, {platform.machine()}"
+    return settings
+
+
+def settings_caption(settings: dict) -> str:
+    """The settings a plot's caption carries (one or two lines)."""
+    keys = ("variant", "maneuvers", "modes", "noise seeds (IMUErrors.seed)", "calibration", "communication step",
+            "lead time tau", "master algorithm", "overrides (--set)", "NavLoop version")
+    return "; ".join(f"{k}: {settings[k]}" for k in keys if k in settings)
+
+
+def plot_title(variant: str) -> str:
+    if variant == "truth-navigation":
+        return "Terminal error per maneuver, guidance fed the true state (truth navigation)"
+    return "Terminal error per maneuver and mode: NavLoop beside seed Table 4"
+
+
+def table_caption(variant: str, seeds: int) -> str:
+    what = ("mean ± SD over noise seeds 1.." + str(seeds)) if seeds > 1 else "one noise seed"
+    if variant == "truth-navigation":
+        return (f"Terminal error, m, guidance fed the Aircraft's true state, {what}; seed Table 4's "
+                "\"ideal\" column in brackets.")
+    return (f"Seed Table 4 analogue: terminal error, m, by maneuver (seed Table 3) and sensor/compensation "
+            f"mode, {what}; seed values in brackets; last column: uncompensated / both, ours (seed's).")
+
+
+def write_thumbnails(specs, run_dir: Path, out_dir: Path, progress: bool = False) -> list[tuple[int, Path]]:
+    """One PNG per maneuver from the runs' tracks (the first noise seed of each mode); maneuvers
+    without any track (runs finished by an older NavLoop, or failed) are left out."""
+    from tqdm import tqdm
+
+    from navloop.maneuvers import maneuver
+    from navloop.plots import thumbnail_plot
+    from navloop.tracks import read_track
+    from orchestration.campaign import track_path
+
+    by_maneuver: dict[int, list] = {}
+    seen = set()
+    for spec in specs:
+        if (spec.maneuver, spec.mode) in seen:
+            continue
+        path = track_path(run_dir, spec)
+        if path.is_file():
+            seen.add((spec.maneuver, spec.mode))
+            by_maneuver.setdefault(spec.maneuver, []).append((spec.mode if spec.variant == "full" else None, path))
+    written = []
+    for number in tqdm(sorted(by_maneuver), desc="report thumbnails", unit="plot", disable=not progress,
+                       dynamic_ncols=True):
+        tracks = [(mode, read_track(p)) for mode, p in by_maneuver[number]]
+        written.append((number, thumbnail_plot(maneuver(number), tracks, out_dir / f"m{number:02d}.png")))
+    return written
+
+
+def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settings: dict, plot_png: Path,
+                          files: list[Path], progress: bool = False) -> Path:
+    """report.html in the campaign's folder (see the module docstring)."""
+    from navloop import html_report as h
+    from navloop.plots import MODE_LABELS
+    from navloop.report import format_metres, readable_table, table_modes
+    from orchestration.campaign import record_path, track_path
+
+    out_dir = Path(path).parent
+    run_dir = out_dir / "runs"
+    variant = specs[0].variant
+    n_seeds = len({s.seed for s in specs})
+    header, rows = readable_table(table)
+    # a cell of the table links to its run's record when one run makes it (a single noise seed)
+    links = {}
+    if n_seeds == 1:
+        col_of = {m: 2 + i for i, m in enumerate(table_modes(table))}
+        row_of = {n: i for i, n in enumerate(table.index)}
+        for spec in specs:
+            mode = spec.mode if spec.variant == "full" else "truth"
+            if spec.maneuver in row_of and mode in col_of:
+                links[(row_of[spec.maneuver], col_of[mode])] = f"runs/{record_path(run_dir, spec).name}"
+    sections = [
+        h.section("Settings", h.settings_list(settings), anchor="settings"),
+        h.section("Terminal error", h.table(header, rows, caption=table_caption(variant, n_seeds), links=links),
+                  h.image(plot_png, "terminal error per maneuver and mode, bars; seed Table 4 as black marks",
+                          caption="Bars: NavLoop; black marks: seed Table 4, same mode. "
+                                  "Axis linear when the values span less than 30x, else logarithmic."),
+                  anchor="table"),
+    ]
+    thumbs = write_thumbnails(specs, run_dir, out_dir / "thumbnails", progress=progress)
+    if thumbs:
+        from navloop.maneuvers import maneuver
+
+        sections.append(h.section(
+            "Flights: ground track and INS error against time",
+            h.paragraph("Left: ground track of every mode's flight (program dashed grey, target ×). Right: the INS "
+                        "position error |r_INS − r| against time, one line per mode. From the first noise seed."),
+            h.gallery([h.image(p, f"maneuver {n}: ground track and INS error", caption=f"{n}: {maneuver(n).name}")
+                       for n, p in thumbs]), anchor="flights"))
+    else:
+        sections.append(h.section("Flights", h.paragraph(
+            "No run tracks in runs/ (records from an older NavLoop): delete runs/ and rerun to get thumbnails.",
+            "note")))
+    run_rows, run_links = [], {}
+    for i, (spec, o) in enumerate(zip(specs, outcomes)):
+        rec = record_path(run_dir, spec)
+        tr = track_path(run_dir, spec)
+        err = o.get("error") or {}
+        run_rows.append([str(spec.maneuver), MODE_LABELS.get(spec.mode or "truth", str(spec.mode)),
+                         str(o.get("seed", "–")), format_metres(o.get("terminal_error_m")),
+                         o.get("status", "ok") if not err else f"failed: {err.get('component')}: {err.get('message')}",
+                         f"{o.get('wall_time_s', float('nan')):.1f}", rec.name, tr.name if tr.is_file() else "–"])
+        run_links[(i, 6)] = f"runs/{rec.name}"
+        if tr.is_file():
+            run_links[(i, 7)] = f"runs/{tr.name}"
+    sections.append(h.section(
+        "Runs", h.table(["#", "mode", "noise seed", "terminal error, m", "status", "wall time, s", "record (JSON)",
+                         "track (CSV)"], run_rows, links=run_links, numeric_from=3),
+        h.paragraph("Files: " + ", ".join(f.name for f in files)), anchor="runs"))
+    title = "NavLoop campaign report" + (" (truth navigation)" if variant == "truth-navigation" else "")
+    subtitle = (f"{len(outcomes)} runs, {settings.get('date', '')}; NavLoop {__version__}. Terminal error = metres "
+                "between the true final position and the target point of seed Table 3.")
+    return h.write_page(path, h.page(title, sections, subtitle=subtitle))

@@ -1,0 +1,140 @@
+"""Self-contained HTML report pages: one file, no network, no external CSS or JavaScript.
+
+The page skeleton every NavLoop report shares (`navloop campaign`'s report.html; the
+`navloop discover` report reuses it).  Written with the standard library only
+(`html.escape`, f-strings): every text that comes from data is escaped here, so callers
+pass plain strings.  Images are embedded as base64 PNG data URIs, so the file can be
+mailed or archived alone; links (to run records, CSV files) are relative to the page.
+
+API (each function returns an HTML fragment as a str, except `page` and `write_page`):
+
+- `page(title, sections, subtitle=None) -> str` - the whole document: <head> with the
+  inline stylesheet `CSS`, an <h1>, the subtitle, then the sections in order.
+- `section(heading, *parts, anchor=None)` - an <h2> section holding fragments.
+- `paragraph(text)` - escaped text in a <p>.
+- `settings_list(settings: dict)` - a two-column definition table of run settings.
+- `table(header, rows, caption=None, links=None, numeric_from=2)` - a data table from
+  plain strings; `links` maps (row, column) to a relative href for that cell; columns
+  from `numeric_from` on are right-aligned.
+- `image(png, alt, caption=None, width_px=None)` - an embedded PNG (bytes or a path) in a
+  <figure>; `png_data_uri(png)` gives the bare data URI.
+- `gallery(figures)` - a responsive grid of `image(...)` fragments (thumbnails).
+- `link(href, text)` - a relative link.
+- `write_page(path, html)` - write UTF-8, parent folders made; returns the path.
+"""
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+__all__ = [
+    "CSS",
+    "gallery",
+    "image",
+    "link",
+    "page",
+    "paragraph",
+    "png_data_uri",
+    "section",
+    "settings_list",
+    "table",
+    "write_page",
+]
+
+CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, "DejaVu Sans", sans-serif; margin: 1.5em auto;
+       max-width: 1200px; padding: 0 1em; color: #1a1a1a; line-height: 1.4; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; }
+h2 { font-size: 1.25em; border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 1.6em; }
+p.subtitle { color: #555; margin-top: 0; }
+table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.9em; }
+caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.4em; }
+th, td { border: 1px solid #d0d0d0; padding: 0.25em 0.6em; vertical-align: top; }
+th { background: #f0f3f7; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+table.settings th { width: 14em; background: #f7f7f7; font-weight: 500; }
+table.settings td { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: 0.92em;
+                    word-break: break-all; }
+figure { margin: 0.8em 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #e4e4e4; }
+figcaption { font-size: 0.85em; color: #444; margin-top: 0.3em; }
+div.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap: 0.6em 1em; }
+div.gallery figure { margin: 0; }
+a { color: #0b5cad; }
+.note { color: #555; font-size: 0.9em; }
+"""
+
+
+def _e(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def page(title: str, sections: list[str], subtitle: str | None = None) -> str:
+    """The complete HTML document (UTF-8, inline CSS, no scripts, no external resources)."""
+    sub = f'<p class="subtitle">{_e(subtitle)}</p>\n' if subtitle else ""
+    body = "\n".join(sections)
+    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+            f"<title>{_e(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
+            f"<h1>{_e(title)}</h1>\n{sub}{body}\n</body>\n</html>\n")
+
+
+def section(heading: str, *parts: str, anchor: str | None = None) -> str:
+    ident = f' id="{_e(anchor)}"' if anchor else ""
+    return f"<section{ident}>\n<h2>{_e(heading)}</h2>\n" + "\n".join(parts) + "\n</section>"
+
+
+def paragraph(text: str, css_class: str | None = None) -> str:
+    cls = f' class="{_e(css_class)}"' if css_class else ""
+    return f"<p{cls}>{_e(text)}</p>"
+
+
+def link(href: str, text: str) -> str:
+    return f'<a href="{_e(href)}">{_e(text)}</a>'
+
+
+def settings_list(settings: dict) -> str:
+    rows = "\n".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in settings.items())
+    return f'<table class="settings">\n{rows}\n</table>'
+
+
+def table(header: list[str], rows: list[list[str]], caption: str | None = None,
+          links: dict[tuple[int, int], str] | None = None, numeric_from: int = 2) -> str:
+    """A data table of plain strings; cell (i, j) of `rows` becomes a link if `links` has it."""
+    links = links or {}
+    cap = f"<caption>{_e(caption)}</caption>\n" if caption else ""
+    head = "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"
+    body = []
+    for i, row in enumerate(rows):
+        cells = []
+        for j, cell in enumerate(row):
+            content = link(links[(i, j)], cell) if (i, j) in links else _e(cell)
+            cls = ' class="num"' if j >= numeric_from else ""
+            cells.append(f"<td{cls}>{content}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table>\n{cap}<thead>{head}</thead>\n<tbody>\n" + "\n".join(body) + "\n</tbody>\n</table>"
+
+
+def png_data_uri(png: bytes | str | Path) -> str:
+    data = png if isinstance(png, (bytes, bytearray)) else Path(png).read_bytes()
+    if not bytes(data[:8]) == b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG image")
+    return "data:image/png;base64," + base64.b64encode(bytes(data)).decode("ascii")
+
+
+def image(png: bytes | str | Path, alt: str, caption: str | None = None, width_px: int | None = None) -> str:
+    width = f' width="{int(width_px)}"' if width_px else ""
+    cap = f"<figcaption>{_e(caption)}</figcaption>" if caption else ""
+    return f'<figure><img src="{png_data_uri(png)}" alt="{_e(alt)}"{width}>{cap}</figure>'
+
+
+def gallery(figures: list[str]) -> str:
+    return '<div class="gallery">\n' + "\n".join(figures) + "\n</div>"
+
+
+def write_page(path: str | Path, document: str) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(document, encoding="utf-8")
+    return path
