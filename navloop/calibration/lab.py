@@ -25,7 +25,9 @@ mu(body) = D mu(module) D with D = diag(1, -1, -1) (see :mod:`compensator_set`).
 """
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -308,6 +310,31 @@ def true_parameters(kind: str, params: dict) -> dict:
         return {n: params[n] for n in ("mu_XX", "mu_XY", "mu_XZ", "mu_YX", "mu_YY", "mu_YZ",
                                        "dOmega_X", "dOmega_Y")}
     raise ValueError(kind)
+
+
+def truth_sidecar_path(csv_path) -> Path:
+    """Where `navloop lab` keeps the true values of a CSV it wrote: chamber.csv -> chamber.truth.json."""
+    p = Path(csv_path)
+    return p.with_name(p.stem + ".truth.json")
+
+
+def write_truth_sidecar(csv_path, kind: str, truth: dict, seed: int) -> Path:
+    """The true values of a virtual-lab run (`true_parameters` naming) as JSON beside its CSV."""
+    path = truth_sidecar_path(csv_path)
+    path.write_text(json.dumps({"kind": kind, "data": Path(csv_path).name, "seed": seed,
+                                "true": {k: float(v) for k, v in truth.items()}}, indent=1, sort_keys=True))
+    return path
+
+
+def read_truth_sidecar(path, kind: str) -> dict:
+    """{name: true value} from a sidecar; a sidecar of another kind, or not JSON, is bad input."""
+    try:
+        doc = json.loads(Path(path).read_text())
+        if doc.get("kind") != kind:
+            raise InputError(str(path), f"true values of a {doc.get('kind')!r} run, not {kind!r}")
+        return {str(k): float(v) for k, v in doc["true"].items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InputError(str(path), f"not a navloop lab truth file ({type(exc).__name__}: {exc})") from None
 
 
 DEFAULTS = {"accel": default_accel, "thermal": default_thermal, "magnetic": default_magnetic}

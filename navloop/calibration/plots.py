@@ -1,15 +1,31 @@
-"""PNG reports of the calibrations: data with the model overlaid, residuals, estimates with intervals."""
+"""PNG reports of the calibrations: data with the model overlaid, residuals, estimates with intervals.
+
+Every report function takes `truth`, an optional {parameter: true value} mapping in the
+calibrate `--json` naming (the virtual lab writes it beside its CSV, `navloop lab`): when
+given, the true values are marked (red: a dashed line or a cross) on the estimate and
+stabilisation plots.  Orientations of the magnetic turntable have one colour each in every
+panel (`ORIENTATION_COLOURS`).
+"""
 from __future__ import annotations
 
 import os
 
 import numpy as np
 
-
 from navloop.plots import _plt, save_figure
 
+#: true values on every calibration plot
+TRUTH_COLOUR = "#CC0000"
+#: upright / turned-over module, the same in every panel of the magnetic report
+ORIENTATION_COLOURS = {"up": "#0072B2", "down": "#E69F00"}
 
-def accel_report(result, out_dir) -> list[str]:
+
+def _mark_truth_line(ax, truth: dict | None, name: str, label: bool = True) -> None:
+    if truth and name in truth:
+        ax.axhline(truth[name], color=TRUTH_COLOUR, ls="--", lw=1.2, label="true value (virtual lab)" if label else None)
+
+
+def accel_report(result, out_dir, truth: dict | None = None) -> list[str]:
     from navloop.calibration.tilt_table import PARAMETERS, UNITS
     plt = _plt()
     os.makedirs(out_dir, exist_ok=True)
@@ -40,8 +56,10 @@ def accel_report(result, out_dir) -> list[str]:
         ax.axhspan(s["ci_lo"], s["ci_hi"], color="C1", alpha=0.3, label="CI over series")
         if s["int_lo"] <= s["int_hi"]:
             ax.axhspan(s["int_lo"], s["int_hi"], color="C2", alpha=0.3, label="intersection")
+        _mark_truth_line(ax, truth, p)
         ax.set_xticks(x, [f.series for f in result.fits])
-        ax.set_title(f"{p} [{UNITS[p]}]", fontsize=9)
+        ax.set_title(p, fontsize=9)
+        ax.set_ylabel(f"{p}, {UNITS[p]}")
         ax.set_xlabel("series")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
@@ -51,7 +69,9 @@ def accel_report(result, out_dir) -> list[str]:
     for ax, p in zip(axes, PARAMETERS):
         for f in result.fits:
             ax.plot(f.stabilisation["tilt_points"], f.stabilisation[p], lw=1, label=f"series {f.series}")
+        _mark_truth_line(ax, truth, p)
         ax.set_title(f"stabilisation: {p}", fontsize=9)
+        ax.set_ylabel(f"estimate of {p}, {UNITS[p]}")
         ax.set_xlabel("tilt points used")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
@@ -59,7 +79,7 @@ def accel_report(result, out_dir) -> list[str]:
     return files
 
 
-def thermal_report(result, out_dir) -> list[str]:
+def thermal_report(result, out_dir, truth: dict | None = None) -> list[str]:
     plt = _plt()
     os.makedirs(out_dir, exist_ok=True)
     w = result.windows
@@ -91,18 +111,27 @@ def thermal_report(result, out_dir) -> list[str]:
     lo = np.array([result.fit.ci[t][0] for t in terms])
     hi = np.array([result.fit.ci[t][1] for t in terms])
     show = [i for i, t in enumerate(terms) if t != "K00"]
-    ax.errorbar(np.arange(len(show)), est[show], yerr=[est[show] - lo[show], hi[show] - est[show]], fmt="o", capsize=3)
+    ax.errorbar(np.arange(len(show)), est[show], yerr=[est[show] - lo[show], hi[show] - est[show]], fmt="o", capsize=3,
+                label=f"estimate, {result.fit.confidence * 100:g} % interval")
+    if truth:
+        shown_truth = [(j, truth[terms[i]]) for j, i in enumerate(show) if terms[i] in truth]
+        if shown_truth:
+            ax.plot([j for j, _ in shown_truth], [v for _, v in shown_truth], "x", color=TRUTH_COLOUR, ms=9, mew=2,
+                    label="true value (virtual lab)")
     ax.set_xticks(np.arange(len(show)), [terms[i] for i in show])
     ax.axhline(0, color="k", lw=0.5)
-    ax.set_ylabel("deg/h")
+    ax.set_ylabel("coefficient, deg/h")
+    ax.set_xlabel("term of seed eq. (4)")
+    ax.legend(fontsize=7)
+    k00_true = f", true {truth['K00']:.4f}" if truth and "K00" in truth else ""
     ax.set_title(f"model {result.fit.name}: estimates and {result.fit.confidence * 100:g} % intervals "
-                 f"(K00 = {result.fit.estimate.get('K00', float('nan')):.4f})", fontsize=9)
+                 f"(K00 = {result.fit.estimate.get('K00', float('nan')):.4f} deg/h{k00_true})", fontsize=9)
     fig.tight_layout()
     files.append(str(save_figure(fig, os.path.join(out_dir, "thermal_estimates.png"))))
     return files
 
 
-def magnetic_report(result, out_dir) -> list[str]:
+def magnetic_report(result, out_dir, truth: dict | None = None) -> list[str]:
     from navloop.calibration.magnetic import PARAMETERS
     plt = _plt()
     os.makedirs(out_dir, exist_ok=True)
@@ -113,14 +142,16 @@ def magnetic_report(result, out_dir) -> list[str]:
             if f is None:
                 continue
             pts = f.points.sort_values("heading_deg")
-            axes[0, col].plot(pts["heading_deg"], pts["dOmega_deg_h"], mk, ms=3, alpha=0.6, label=o)
-            axes[0, col].plot(pts["heading_deg"], pts["model_deg_h"], "-", lw=1)
-            axes[1, col].plot(pts["heading_deg"], pts["residual_deg_h"], mk, ms=3, alpha=0.7)
+            c = ORIENTATION_COLOURS[o]
+            axes[0, col].plot(pts["heading_deg"], pts["dOmega_deg_h"], mk, ms=3, alpha=0.6, color=c, label=f"{o}: data")
+            axes[0, col].plot(pts["heading_deg"], pts["model_deg_h"], "-", lw=1, color=c, label=f"{o}: fit, eq. (11)")
+            axes[1, col].plot(pts["heading_deg"], pts["residual_deg_h"], mk, ms=3, alpha=0.7, color=c, label=o)
         axes[0, col].set_title(f"axis {axis}: rate less Earth rate, eq. (11)", fontsize=9)
         axes[1, col].axhline(0, color="k", lw=0.5)
         axes[1, col].set_xlabel("heading of the axis, deg")
         axes[0, col].legend(fontsize=7)
-    axes[0, 0].set_ylabel("deg/h")
+        axes[1, col].legend(fontsize=7)
+    axes[0, 0].set_ylabel("rate less Earth rate, deg/h")
     axes[1, 0].set_ylabel("residual, deg/h")
     fig.tight_layout()
     files = [str(save_figure(fig, os.path.join(out_dir, "magnetic_fit.png")))]
@@ -130,10 +161,18 @@ def magnetic_report(result, out_dir) -> list[str]:
     est = np.array([result.estimate[p] for p in names])
     lo = np.array([result.ci[p][0] for p in names])
     hi = np.array([result.ci[p][1] for p in names])
-    ax.errorbar(np.arange(len(names)), est, yerr=[est - lo, hi - est], fmt="o", capsize=3)
+    ax.errorbar(np.arange(len(names)), est, yerr=[est - lo, hi - est], fmt="o", capsize=3,
+                label=f"estimate, {getattr(result, 'confidence', 0.95) * 100:g} % interval")
+    if truth:
+        marked = [(i, truth[p]) for i, p in enumerate(names) if p in truth]
+        if marked:
+            ax.plot([i for i, _ in marked], [v for _, v in marked], "x", color=TRUTH_COLOUR, ms=9, mew=2,
+                    label="true value (virtual lab)")
     ax.set_xticks(np.arange(len(names)), names)
     ax.axhline(0, color="k", lw=0.5)
-    ax.set_ylabel("deg/h per uT")
+    ax.set_ylabel("magnetic sensitivity mu, deg/h per uT")
+    ax.set_xlabel("element of mu (seed §4)")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     files.append(str(save_figure(fig, os.path.join(out_dir, "magnetic_estimates.png"))))
     return files

@@ -44,6 +44,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="FILE.ssv", help="write (merge into) a Compensator parameter set")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--report", metavar="DIR", help="write PNG plots into DIR")
+    p.add_argument("--truth", metavar="FILE.json", default=None,
+                   help="true values to mark on the --report plots (default: DATA's sidecar DATA.truth.json, "
+                        "which `navloop lab` writes, if it exists)")
     p.add_argument("--axis", default="x", choices=("x", "y", "z"),
                    help="IMU axis the accel/thermal estimates belong to in the .ssv (default x)")
     p.add_argument("--confidence", type=float, default=0.95, help="confidence level (default 0.95)")
@@ -123,9 +126,10 @@ def run(args) -> int:
         from navloop.calibration.thermal import calibrate_thermal
         result = calibrate_thermal(data.frame, args.model, args.ci or "arma", args.confidence,
                                    not args.no_select, data.name)
-        text = result.table2() + _selection_text(result.selection)
+        text = result.table2() + _selection_text(result.selection, fitted=result.fit.name)
         out.update(model=result.fit.name, ci_method=result.fit.ci_method, windows=result.fit.n,
-                   error_model=result.fit.error_model, selection=_selection_json(result.selection))
+                   error_model=result.fit.error_model,
+                   selection=_selection_json(result.selection, fitted=result.fit.name))
         if args.diagnose:
             from navloop.calibration.thermal import missing_effects
             effects = missing_effects(result, args.ci or "arma")
@@ -166,7 +170,9 @@ def run(args) -> int:
         out["ssv"] = {"file": args.out, "parameters": values}
     if args.report:
         from navloop.calibration import plots as plot_module
-        out["report"] = getattr(plot_module, plots)(result, args.report)
+        truth = _truth(args, args.data)
+        out["report"] = getattr(plot_module, plots)(result, args.report, truth=truth)
+        out["truth_marked"] = bool(truth)
     if args.json:
         print(json.dumps(out, indent=2, default=float))
     else:
@@ -174,18 +180,59 @@ def run(args) -> int:
         for n in notes:
             print(f"note: {n}")
         if args.out:
-            print(f"wrote {len(out['ssv']['parameters'])} Compensator parameters to {args.out}")
+            print(_wrote_text(args.kind, result, out["ssv"]["parameters"], args.out))
         if args.report:
-            print(f"plots: {', '.join(out['report'])}")
+            print(f"plots: {', '.join(out['report'])}"
+                  + (" (true values marked)" if out["truth_marked"] else ""))
     return 0
 
 
-def _selection_text(selection, pooled: bool = False) -> str:
+def _truth(args, data_path) -> dict | None:
+    """True values for the plots: --truth, else the lab's sidecar beside the data, else None."""
+    from navloop.calibration.lab import read_truth_sidecar, truth_sidecar_path
+
+    if args.truth:
+        if not os.path.isfile(args.truth):
+            raise InputError("--truth", f"{args.truth}: no such file")
+        return read_truth_sidecar(args.truth, args.kind)
+    side = truth_sidecar_path(data_path)
+    return read_truth_sidecar(side, args.kind) if side.is_file() else None
+
+
+def _wrote_text(kind: str, result, written: dict, path) -> str:
+    """What --out wrote, counted as written: for thermal, every eq. (4) coefficient goes into the
+    set (the Compensator evaluates the full eq. (4)), those outside the fitted model as 0."""
+    line = f"wrote {len(written)} Compensator parameters to {path}"
+    if kind == "thermal":
+        fitted = len(result.fit.terms)
+        rest = len(written) - fitted
+        line += (f": the {fitted} coefficients of model {result.fit.name}"
+                 + (f" and the other {rest} of eq. (4) as 0" if rest else "")
+                 + " (K00 less the Earth-rate reference, eq. (10))")
+    return line
+
+
+def _selection_display(selection, fitted: str):
+    """The selection table as printed: 'lowest BIC' marks the model BIC prefers, 'fitted' the
+    model that was fitted (--model) and whose coefficients are printed and written."""
+    shown = selection.rename(columns={"selected": "lowest BIC"}).copy()
+    shown["lowest BIC"] = ["yes" if v else "" for v in shown["lowest BIC"]]
+    shown["fitted"] = ["yes" if m == fitted else "" for m in shown.index]
+    return shown
+
+
+def _selection_text(selection, pooled: bool = False, fitted: str | None = None) -> str:
     if selection is None:
         return ""
-    what = "pooled over the units, " if pooled else ""
-    return (f"\n\nModel selection over (4)-(9) ({what}pick: smallest BIC):\n"
-            + selection.to_string(float_format=lambda v: f"{v:.4g}"))
+    what = "pooled over the units; " if pooled else ""
+    shown = _selection_display(selection, fitted)
+    best = selection.index[selection["selected"]][0]
+    text = (f"\n\nModel selection over (4)-(9) ({what}'lowest BIC' = the model BIC prefers; "
+            f"'fitted' = the --model fitted above{'' if pooled else ' and written by --out'}: {fitted}):\n"
+            + shown.to_string(float_format=lambda v: f"{v:.4g}"))
+    if best != fitted:
+        text += f"\nnote: BIC prefers {best}; rerun with --model {best.strip('()')} to fit that one"
+    return text
 
 
 def _effects_text(effects, model: str) -> str:
@@ -199,8 +246,14 @@ def _effects_text(effects, model: str) -> str:
             + f"\n{verdict}")
 
 
-def _selection_json(selection):
-    return None if selection is None else json.loads(selection.reset_index().to_json(orient="records"))
+def _selection_json(selection, fitted: str | None = None):
+    """Selection rows; "selected" is the lowest-BIC pick, "fitted" the model that was fitted."""
+    if selection is None:
+        return None
+    rows = json.loads(selection.reset_index().to_json(orient="records"))
+    for r in rows:
+        r["fitted"] = r["model"] == fitted
+    return rows
 
 
 def _run_units(args) -> int:
@@ -220,15 +273,16 @@ def _run_units(args) -> int:
     out = {"kind": "thermal", "data": list(args.data), "model": result.units[0][1].fit.name,
            "units": [{"data": name, "windows": r.fit.n, "error_model": r.fit.error_model,
                       "parameters": r.parameters(), "notes": r.notes} for name, r in result.units],
-           "selection": _selection_json(result.selection)}
+           "selection": _selection_json(result.selection, fitted=result.units[0][1].fit.name)}
     if args.report:
         from navloop.calibration import plots as plot_module
-        out["report"] = [f for i, (_, r) in enumerate(result.units, 1)
-                         for f in plot_module.thermal_report(r, os.path.join(args.report, f"unit{i}"))]
+        out["report"] = [f for i, (path, (_, r)) in enumerate(zip(args.data, result.units), 1)
+                         for f in plot_module.thermal_report(r, os.path.join(args.report, f"unit{i}"),
+                                                             truth=_truth(args, path))]
     if args.json:
         print(json.dumps(out, indent=2, default=float))
     else:
-        print(result.table2() + _selection_text(result.selection, pooled=True))
+        print(result.table2() + _selection_text(result.selection, pooled=True, fitted=result.units[0][1].fit.name))
         for name, r in result.units:
             for n in r.notes:
                 print(f"note: {name}: {n}")

@@ -24,6 +24,8 @@ of the virtual lab calibrates the IMU the campaign flies); change any with --set
   navloop lab thermal --out chamber.csv --rate 2 --set K11=0 --set K21=0.05
   navloop lab magnetic --out turntable.csv --set mu_XZ=0.004 --json
 
+The true values are also written beside the CSV, as FILE.truth.json (chamber.csv ->
+chamber.truth.json); `navloop calibrate ... --report DIR` finds it there and marks them.
 `--json` prints the true parameters (also the ones calibrate reports, under "true") and
 nothing else on stdout; then run `navloop calibrate KIND FILE` on the CSV.  Names of all
 parameters: `navloop lab KIND --out x.csv --json --set nonsense=1` lists them.
@@ -82,13 +84,16 @@ def run(args) -> int:
             raise InputError("--out", f"directory {out_dir} does not exist")
         fmt = {"accel": None, "thermal": "%.10g", "magnetic": "%.10g"}[args.kind]
         frame.to_csv(args.out, index=False, float_format=fmt)
+        truth_file = lab.write_truth_sidecar(args.out, args.kind, lab.true_parameters(args.kind, params), args.seed)
         bar.update(steps - bar.n)
     if args.json:
         clean = {k: (list(v) if isinstance(v, tuple) else float(v) if hasattr(v, "__float__") else v)
                  for k, v in params.items()}
         print(json.dumps({"kind": args.kind, "seed": args.seed, "rows": len(frame), "out": args.out,
+                          "truth_file": str(truth_file),
                           "true": {k: float(v) for k, v in lab.true_parameters(args.kind, params).items()},
                           "parameters": clean}, indent=2))
     else:
-        print(f"wrote {len(frame)} rows to {args.out}")
+        print(f"wrote {len(frame)} rows to {args.out} and the true values to {truth_file} "
+              "(`navloop calibrate --report` marks them)")
     return 0
