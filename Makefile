@@ -13,6 +13,7 @@ PIP_VERSION := 26.3.1
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet pip==$(PIP_VERSION)
+	@echo "installing exact versions from requirements.lock into $(VENV) (~1 min, quiet)..."
 	$(BIN)/python -m pip install --quiet --require-virtualenv -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)

@@ -184,7 +184,7 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
             "Flights: ground track and INS error against time",
             h.paragraph("Left: ground track of every mode's flight (program dashed grey, target ×). Right: the INS "
                         "position error |r_INS − r| against time, one line per mode. From the first noise seed."),
-            h.gallery([h.image(p, f"maneuver {n}: ground track and INS error", caption=f"{n}: {maneuver(n).name}")
+            h.gallery([h.image(p, f"maneuver {n} ({maneuver(n).name}): ground track and INS error")
                        for n, p in thumbs]), anchor="flights"))
     else:
         sections.append(h.section("Flights", h.paragraph(

@@ -49,7 +49,8 @@ def value_axis(ax, values, unit_label: str, axis: str = "y") -> str:
         set_lim(0.0, 1.12 * (v.max() if v.size else 1.0))
         return "linear"
     set_scale("log")
-    set_lim(10.0 ** math.floor(math.log10(v.min())), 10.0 ** (math.log10(v.max()) + 0.15))
+    # a decade of room under the smallest bar, so that even it stands out from the base
+    set_lim(10.0 ** (math.floor(math.log10(v.min())) - 1), 10.0 ** (math.log10(v.max()) + 0.15))
     return "log"
 
 
@@ -83,25 +84,27 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
 
 
 def _ins_error_axis(ax, tracks: list[tuple[str, str, object]], title: str = "INS position error") -> None:
-    """INS error against time, one line per (label, colour, track); log axis if the errors span decades."""
-    values = []
+    """INS error against time, one line per (label, colour, track); a log axis when the errors
+    span decades, its floor two decades under the smallest line's peak so that every line shows."""
+    peaks, values = [], []
     for label, colour, tr in tracks:
         err = tr["ins_error_m"].to_numpy(dtype=float)
         if np.isfinite(err).any():
             ax.plot(tr.index.to_numpy(), err, color=colour, lw=1.2, label=label)
             values.append(err[np.isfinite(err) & (err > 0)])
+            peaks.append(np.nanmax(err))
     if values:
-        value_axis(ax, np.concatenate(values), "INS position error |r_INS - r|, m")
-        if ax.get_yscale() == "log":  # the first instants of an aligned INS are ~0: start at the decade of 1 % of the max
+        if value_axis(ax, np.concatenate(values), "INS position error |r_INS - r|, m") == "log":
+            # the first instants of an aligned INS are ~0 m: no need to show nanometres
             lo, hi = ax.get_ylim()
-            ax.set_ylim(max(lo, 10.0 ** math.floor(math.log10(max(np.concatenate(values).max(), 1e-9) * 1e-3))), hi)
+            ax.set_ylim(max(lo, 10.0 ** math.floor(math.log10(max(min(peaks), 1e-12) * 1e-2))), hi)
     else:
         ax.text(0.5, 0.5, "no INS in this variant\n(truth navigation)", ha="center", va="center",
                 transform=ax.transAxes, color="#555555")
         ax.set_ylabel("INS position error, m")
     ax.set_xlabel("time, s")
     ax.set_title(title, fontsize=10)
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(True, which="major", alpha=0.3)
 
 
 def run_plot(frame, maneuver, path: Path, title: str, caption: str | None = None) -> Path:
@@ -174,7 +177,7 @@ def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path
     from navloop.tracks import target_ned_m
 
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.4, 3.3), gridspec_kw={"width_ratios": [1, 1.3]})
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.4, 3.6), gridspec_kw={"width_ratios": [1, 1.3]})
     tn, te, _ = target_ned_m(maneuver)
     km = 1e-3
     first = tracks[0][1]
@@ -196,8 +199,8 @@ def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path
     a2.xaxis.label.set_size(8)
     a2.tick_params(labelsize=7)
     handles, labels = a1.get_legend_handles_labels()
-    a2.legend(handles, labels, fontsize=6, loc="upper left", ncol=2, framealpha=0.8)
-    fig.tight_layout()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=len(handles), frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     return save_figure(fig, path, dpi=dpi)
 
 
@@ -240,7 +243,7 @@ def campaign_plot(table, path: Path, title: str, caption: str | None = None) -> 
         labels.append("seed Table 4 (same mode)")
     ax.legend(handles, labels, fontsize=8, ncol=min(7, len(handles)), loc="lower center", bbox_to_anchor=(0.5, 1.0),
               frameon=False)
-    ax.grid(True, which="both", axis="y", alpha=0.3)
+    ax.grid(True, which="major", axis="y", alpha=0.3)
     fig.tight_layout(rect=(0, 0.07 if caption else 0, 1, 1))
     if caption:
         add_caption(fig, caption)

@@ -340,16 +340,23 @@ def _run_jobs(jobs: list[tuple], workers: int, progress: bool) -> list[dict]:
         return {"maneuver": m, "mode": mode, "lead_time_s": tau, "status": "failed", "duration_s": math.nan,
                 "terminal_error_m": math.nan, "error": f"{type(exc).__name__}: {exc}"}
 
+    from tqdm import tqdm
+
     results: dict[int, dict] = {}
     workers = max(1, min(int(workers or os.cpu_count() or 1), len(jobs)))
+    bar = tqdm(total=len(jobs), desc="lead-time sweep", unit="run", disable=not progress, dynamic_ncols=True)
+
+    def done(job) -> None:
+        bar.set_postfix_str(f"last: maneuver {job[0]}, {job[1]}, tau {job[2]:g} s", refresh=False)
+        bar.update(1)
+
     if workers == 1:
         for i, job in enumerate(jobs):
             try:
                 results[i] = _sweep_one(*job)
             except Exception as exc:  # noqa: BLE001 -- one bad run must not lose the sweep
                 results[i] = failed(job, exc)
-            if progress:
-                print(f"  run {len(results)}/{len(jobs)}: maneuver {job[0]}, {job[1]}, tau {job[2]:g} s", flush=True)
+            done(job)
     else:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -363,10 +370,8 @@ def _run_jobs(jobs: list[tuple], workers: int, progress: bool) -> list[dict]:
                     results[i] = fut.result()
                 except Exception as exc:  # noqa: BLE001
                     results[i] = failed(jobs[i], exc)
-                if progress:
-                    job = jobs[i]
-                    print(f"  run {len(results)}/{len(jobs)}: maneuver {job[0]}, {job[1]}, tau {job[2]:g} s",
-                          flush=True)
+                done(jobs[i])
+    bar.close()
     return [results[i] for i in range(len(jobs))]
 
 

@@ -346,7 +346,7 @@ def _model_statistics(windows: pd.DataFrame, number: int, ci: str) -> dict:
             "held_out_rms_deg_h": held_out_rms(windows, terms)}
 
 
-def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS)) -> pd.DataFrame:
+def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progress=None) -> pd.DataFrame:
     """One row per seed model (4)-(9): fit statistics, stability, AIC/BIC, held-out error.
 
     ``windows`` is one unit's window table, or a list of them: several units of one gyro type
@@ -356,12 +356,16 @@ def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS)) -> pd.
     and held-out RMS are pooled over all windows; ``min_abs_t`` is, for the weakest term, the
     root-mean-square of its |t| over the units (sqrt of the joint Wald statistic / units);
     ``shift_se`` and ``adj_r2`` are the worst and the mean over the units.  The pick is the
-    smallest (summed) BIC.
+    smallest (summed) BIC.  ``progress(k)``, if given, is called after each unit's fit of a model.
     """
     units = [windows] if isinstance(windows, pd.DataFrame) else list(windows)
     rows = []
     for number in models:
-        per = [_model_statistics(w, number, ci) for w in units]
+        per = []
+        for w in units:
+            per.append(_model_statistics(w, number, ci))
+            if progress is not None:
+                progress(1)
         k, n = per[0]["terms"], sum(u["n"] for u in per)
         joint_t = {name: math.sqrt(np.mean([u["t"][name] ** 2 for u in per])) for name in SEED_MODELS[number]}
         rows.append({"model": f"({number})", "terms": k,
@@ -403,8 +407,11 @@ class ThermalResult:
 
 
 def calibrate_thermal(frame: pd.DataFrame, model="8", ci: str = "arma", confidence: float = 0.95,
-                      select: bool = True, name: str = "thermal data", window_s: float = WINDOW_S) -> ThermalResult:
-    """DIGEST §3 processing on a validated thermal frame; ``model`` a seed number or term list."""
+                      select: bool = True, name: str = "thermal data", window_s: float = WINDOW_S,
+                      progress=None) -> ThermalResult:
+    """DIGEST §3 processing on a validated thermal frame; ``model`` a seed number or term list.
+    ``progress(k)``, if given, is called as work is done: 1 for the fit of ``model``, 1 per
+    model of the selection (`thermal_work_units` counts them)."""
     terms = parse_model(model)
     windows = reject_window_outliers(average_windows(frame, window_s=window_s, name=name))
     used = int(windows["ok"].sum())
@@ -423,7 +430,9 @@ def calibrate_thermal(frame: pd.DataFrame, model="8", ci: str = "arma", confiden
                          f"{10 * span_tau.max() + 20:.1f} degC, of dT/dt {span_dtau.min() / 100:.2g}.."
                          f"{span_dtau.max() / 100:.2g} degC/s)")
     fit = fit_model(windows, terms, ci=ci, confidence=confidence)
-    table = selection_table(windows, ci=ci) if select else None
+    if progress is not None:
+        progress(1)
+    table = selection_table(windows, ci=ci, progress=progress) if select else None
     notes = []
     n_rej = int((~windows["ok"]).sum())
     if n_rej:
@@ -453,20 +462,27 @@ class ThermalUnitsResult:
         return "\n".join(text)
 
 
+def thermal_work_units(units: int, select: bool) -> int:
+    """How many `progress` calls `calibrate_thermal(_units)` makes: a fit per unit, plus one per
+    seed model and unit for the selection."""
+    return units * (1 + (len(SEED_MODELS) if select else 0))
+
+
 def calibrate_thermal_units(frames, model="8", ci: str = "arma", confidence: float = 0.95,
-                            select: bool = True, window_s: float = WINDOW_S) -> ThermalUnitsResult:
+                            select: bool = True, window_s: float = WINDOW_S, progress=None) -> ThermalUnitsResult:
     """DIGEST §3 on several units' runs (``frames``: list of (validated frame, name)).
 
     Each unit gets its own coefficients; the selection over (4)-(9) is pooled (see
     :func:`selection_table`), the type-level choice the seed made for Table 2."""
-    units = [(name, calibrate_thermal(frame, model, ci, confidence, select=False, name=name, window_s=window_s))
+    units = [(name, calibrate_thermal(frame, model, ci, confidence, select=False, name=name, window_s=window_s,
+                                      progress=progress))
              for frame, name in frames]
     if select:
         for name, r in units:
             if int(r.windows["ok"].sum()) < len(TERM_NAMES) + 5:
                 raise InputError(name, f"only {int(r.windows['ok'].sum())} usable windows; the selection over "
                                        f"(4)-(9) needs at least {len(TERM_NAMES) + 5}")
-    table = selection_table([r.windows for _, r in units], ci=ci) if select else None
+    table = (selection_table([r.windows for _, r in units], ci=ci, progress=progress) if select else None)
     return ThermalUnitsResult(units, table)
 
 

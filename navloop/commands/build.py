@@ -11,16 +11,28 @@ def register(sub) -> None:
     p = sub.add_parser("build", help="build the FMUs (build/fmus/<Name>.fmu) and pack build/NavLoop.ssp",
                        description="Build every FMU under fmus/ with pythonfmu (FMI 2.0 Co-Simulation), patch "
                                    "its modelDescription.xml (units, InitialUnknowns, deterministic GUID) and pack "
-                                   "the SSP archive from ssp/ with the FMUs under resources/.")
+                                   "the SSP archive from ssp/ with the FMUs under resources/; also compiles the C "
+                                   "Compensator (vendor/CCompensator) when gcc is installed, else says it skipped it.",
+                       epilog="Examples: navloop build ; navloop build --out /tmp/nl-build --json "
+                              "(prints {\"fmus\": [...], \"ssp\": \"...\", \"vendor\": [...]})")
     p.add_argument("--out", type=Path, default=REPO_ROOT / "build", help="output folder (default: build/)")
     p.add_argument("--json", action="store_true", help="print the built paths as JSON")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
-    from navloop.build import build_all
+    from tqdm import tqdm
 
-    out = build_all(args.out, progress=None if args.json else (lambda name: print(f"built {name}.fmu")))
+    from navloop.build import FMU_NAMES, build_all
+
+    # about 10 s per FMU (pythonfmu), so a bar; the lines say what was built
+    with tqdm(total=len(FMU_NAMES), desc="build FMUs", unit="fmu", disable=True if args.json else None,
+              leave=False, dynamic_ncols=True) as bar:
+        def built(name: str) -> None:
+            bar.write(f"built {name}.fmu")
+            bar.update(1)
+
+        out = build_all(args.out, progress=None if args.json else built)
     if args.json:
         print(json.dumps(out))
     else:

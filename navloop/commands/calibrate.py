@@ -85,6 +85,14 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _bar(args, total: int, desc: str):
+    """A tqdm bar on stderr; none with --json, nor when stderr is not a terminal (tqdm's disable=None)."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="fit", disable=True if args.json else None, leave=False,
+                dynamic_ncols=True)
+
+
 def _gravity(args) -> float:
     if args.g is not None:
         if not 9.0 < args.g < 10.5:
@@ -123,9 +131,10 @@ def run(args) -> int:
         ssv = (lambda: compensator_set.from_accel(result, args.axis))
         plots = "accel_report"
     elif args.kind == "thermal":
-        from navloop.calibration.thermal import calibrate_thermal
-        result = calibrate_thermal(data.frame, args.model, args.ci or "arma", args.confidence,
-                                   not args.no_select, data.name)
+        from navloop.calibration.thermal import calibrate_thermal, thermal_work_units
+        with _bar(args, thermal_work_units(1, not args.no_select), "thermal fits") as bar:
+            result = calibrate_thermal(data.frame, args.model, args.ci or "arma", args.confidence,
+                                       not args.no_select, data.name, progress=bar.update)
         text = result.table2() + _selection_text(result.selection, fitted=result.fit.name)
         out.update(model=result.fit.name, ci_method=result.fit.ci_method, windows=result.fit.n,
                    error_model=result.fit.error_model,
@@ -259,7 +268,7 @@ def _selection_json(selection, fitted: str | None = None):
 def _run_units(args) -> int:
     """Several thermal-chamber files, one per unit: per-unit coefficients, pooled selection."""
     from navloop.calibration import formats
-    from navloop.calibration.thermal import calibrate_thermal_units
+    from navloop.calibration.thermal import calibrate_thermal_units, thermal_work_units
 
     if args.kind != "thermal":
         raise InputError("DATA", f"{args.kind} takes one data file ({len(args.data)} given); "
@@ -268,8 +277,9 @@ def _run_units(args) -> int:
         raise InputError("--out", "a Compensator set holds one unit: calibrate that unit's file alone, "
                                   "with the --model the pooled selection chose")
     loaded = [formats.load_thermal(path) for path in args.data]
-    result = calibrate_thermal_units([(d.frame, d.name) for d in loaded], args.model, args.ci or "arma",
-                                     args.confidence, not args.no_select)
+    with _bar(args, thermal_work_units(len(loaded), not args.no_select), "thermal fits") as bar:
+        result = calibrate_thermal_units([(d.frame, d.name) for d in loaded], args.model, args.ci or "arma",
+                                         args.confidence, not args.no_select, progress=bar.update)
     out = {"kind": "thermal", "data": list(args.data), "model": result.units[0][1].fit.name,
            "units": [{"data": name, "windows": r.fit.n, "error_model": r.fit.error_model,
                       "parameters": r.parameters(), "notes": r.notes} for name, r in result.units],
