@@ -181,13 +181,17 @@ def _print_summary(result: dict) -> None:
             print(f"  correction, {c['term']}: printed {c['printed']} -> {c['corrected']} ({c['why']})")
     else:
         print("  every term of the printed formula checks out (no corrections)")
-    print("lead time (terminal error at T, worst case over the sign of f):")
+    print("lead time (terminal error |e(T)| at T, worst case over the sign of f; tau in [tau_min, tau_max]):")
+    head = (f"  {'case':22s} {'regime':22s} {'rule tau':>9s} {'optimum tau':>12s} {'|e(T)| at optimum':>18s} "
+            f"{'|e(T)| at tau_min':>18s} {'|e(T)| at tau_max':>18s}")
+    print(head)
     for name, rec in [("requested", result["recommendation"])] + list(result["cases"].items()):
         wc = rec["worst_case_optimum"]
         rule = rec["seed_rule"]["lead_time_s"]
-        print(f"  {name:22s} {rec['regime']:22s} rule tau = {rule if rule is None else f'{rule:g} s'}, "
-              f"optimum tau = {wc['lead_time_s']:.3g} s, |e(T)| = {wc['terminal_error_m']:.7g} m "
-              f"(tau_min..tau_max: {rec['terminal_error_range_m'][0]:.7g}..{rec['terminal_error_range_m'][1]:.7g} m)")
+        lo_m, hi_m = rec["terminal_error_range_m"]
+        rule_text = "-" if rule is None else f"{rule:g} s"
+        print(f"  {name:22s} {rec['regime']:22s} {rule_text:>9s} {wc['lead_time_s']:>10.3g} s "
+              f"{wc['terminal_error_m']:>16.7g} m {lo_m:>16.7g} m {hi_m:>16.7g} m")
     if "sweep" in result:
         print("lead-time sweep through the co-simulation (|e(T)|, m; linear: fitted da, horizon clamped / fixed; "
               "linear driven by the recorded INS error, clamped):")
