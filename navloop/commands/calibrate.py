@@ -225,8 +225,8 @@ def _selection_display(selection, fitted: str):
     """The selection table as printed: 'lowest BIC' marks the model BIC prefers, 'fitted' the
     model that was fitted (--model) and whose coefficients are printed and written."""
     shown = selection.rename(columns={"selected": "lowest BIC"}).copy()
-    shown["lowest BIC"] = ["yes" if v else "" for v in shown["lowest BIC"]]
-    shown["fitted"] = ["yes" if m == fitted else "" for m in shown.index]
+    shown["lowest BIC"] = ["yes" if v else "no" for v in shown["lowest BIC"]]
+    shown["fitted"] = ["yes" if m == fitted else "no" for m in shown.index]
     return shown
 
 

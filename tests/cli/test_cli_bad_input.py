@@ -110,3 +110,10 @@ def test_export_bad_input(built_ssp, tmp_path):
     assert_one_line_error(navloop("export", tmp_path / "m4.ssp", "--maneuver", 4, "--algorithm", "jacobi",
                                   "--ssp", built_ssp), "--algorithm", "the host chooses")
     assert_one_line_error(navloop("export", tmp_path / "m.ssp", "--maneuver", 14, "--ssp", built_ssp), "--maneuver")
+
+
+@pytest.mark.parametrize("value", ["0.25", "0", "-1", "nan"])
+def test_record_step_must_be_a_multiple_of_the_step(value, capsys):
+    assert main(["run", "--maneuver", "4", "--record-step", value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("navloop: error: --record-step:") and "\n" not in err

@@ -1,0 +1,101 @@
+"""The campaign's table in the README's "ours (seed)" layout and the plots' shared conventions."""
+import math
+
+import pytest
+
+from navloop.plots import LOG_RANGE, MODE_COLOURS, value_axis
+from navloop.report import readable_table, table4, to_markdown
+
+
+def _outcomes(cells):
+    return [{"maneuver": n, "mode": mode, "variant": "full", "seed": seed, "terminal_error_m": x,
+             "status": "ok" if x is not None else "failed", "duration_s": 100.0, "wall_time_s": 1.0}
+            for n, mode, seed, x in cells]
+
+
+def test_readable_table_is_ours_seed_with_ratio():
+    table = table4(_outcomes([(1, "uncompensated", 1, 2219.4), (1, "both", 1, 386.2),
+                              (4, "uncompensated", 1, 348.4), (4, "both", 1, 127.9)]))
+    header, rows = readable_table(table)
+    assert header == ["#", "maneuver", "uncompensated", "both", "ratio unc./both (seed)"]
+    assert rows[0] == ["1", "cruise", "2219 (326)", "386 (23)", f"{2219.4 / 386.2:.1f} (14.2)"]
+    assert rows[1][2:] == ["348 (3928)", "128 (122)", f"{348.4 / 127.9:.1f} (32.2)"]
+
+
+def test_readable_table_shows_sd_over_seeds_and_failures():
+    table = table4(_outcomes([(4, "both", 1, 120.0), (4, "both", 2, 130.0), (4, "both", 3, None)]))
+    _, rows = readable_table(table)
+    sd = math.sqrt(((120 - 125) ** 2 + (130 - 125) ** 2) / 1)
+    assert rows[0][2] == f"125 ± {sd:.3g} (122), 1 failed"
+
+
+def test_markdown_has_caption_and_settings():
+    table = table4(_outcomes([(4, "both", 1, 127.9)]))
+    md = to_markdown(table, caption="Caption here.", settings={"communication step": "0.1 s"})
+    lines = md.splitlines()
+    assert lines[0] == "Caption here."
+    assert "| # | maneuver | both |" in lines
+    assert "- communication step: 0.1 s" in lines
+
+
+@pytest.fixture
+def ax():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    yield ax
+    plt.close(fig)
+
+
+def test_narrow_range_gets_a_linear_axis_from_zero(ax):
+    assert value_axis(ax, [127.9, 122.0], "terminal error, m") == "linear"
+    lo, hi = ax.get_ylim()
+    assert lo == 0.0 and hi > 127.9
+    assert ax.get_ylabel() == "terminal error, m"
+
+
+def test_wide_range_gets_a_log_axis_with_the_smallest_bar_above_its_base(ax):
+    values = [0.0013, 2219.0, 1.7]
+    assert max(values) / min(values) > LOG_RANGE
+    assert value_axis(ax, values, "m") == "log"
+    lo, hi = ax.get_ylim()
+    assert lo <= 0.0013 / 10 and hi > 2219.0
+
+
+def test_one_colour_per_mode_whatever_the_subset(tmp_path):
+    """The same mode is drawn in the same colour when plotted alone or with the others."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.colors import to_hex
+
+    from navloop import plots
+
+    colours = {}
+    captured = []
+    real_save = plots.save_figure
+
+    def capture(fig, path, dpi=110):
+        captured.append([to_hex(p.get_facecolor()) for p in fig.axes[0].patches])
+        return real_save(fig, path, dpi)
+
+    plots.save_figure = capture
+    try:
+        for modes in (["uncompensated"], ["ideal", "uncompensated", "gyro", "accel", "both"]):
+            table = table4(_outcomes([(4, m, 1, 100.0 + i) for i, m in enumerate(modes)]))
+            plots.campaign_plot(table, tmp_path / "p.png", "t")
+            colours[tuple(modes)] = captured[-1]
+    finally:
+        plots.save_figure = real_save
+    assert colours[("uncompensated",)] == [MODE_COLOURS["uncompensated"].lower()]
+    assert colours[("ideal", "uncompensated", "gyro", "accel", "both")] == [
+        MODE_COLOURS[m].lower() for m in ("ideal", "uncompensated", "gyro", "accel", "both")]
+
+
+def test_titles_say_no_internal_words():
+    from navloop.campaign_report import plot_title
+
+    for variant in ("full", "truth-navigation"):
+        title = plot_title(variant)
+        assert "full" not in title and "runs)" not in title
