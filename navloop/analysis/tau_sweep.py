@@ -455,11 +455,17 @@ def plot_ins_error_fits(histories: dict, out_path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from navloop.plots import mode_colour
+
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
+    maneuvers = sorted({m for m, _ in histories})
+    markers = ("", "o", "s", "^", "v", "D")           # the mode sets the colour, the maneuver the marker
     for (m, mode), r in sorted(histories.items()):
         t, dr = r["_t"], r["_dr"]
         fit = fit_delta_a(t, dr)
-        line, = ax.plot(t, np.linalg.norm(dr, axis=1), label=f"maneuver {m}, {mode}: |dr(t)|")
+        line, = ax.plot(t, np.linalg.norm(dr, axis=1), color=mode_colour(mode),
+                        marker=markers[maneuvers.index(m) % len(markers)], markevery=max(1, len(t) // 12), ms=4,
+                        label=f"maneuver {m}, {mode}: |dr(t)|")
         ax.plot(t, np.linalg.norm(np.outer(0.5 * t**2, fit["delta_a"]), axis=1), "--", color=line.get_color(),
                 label=f"fit |da| t^2/2, |da| = {fit['delta_a_norm']:.3g} m/s^2")
     ax.set(xlabel="t, s", ylabel="INS position error, m", yscale="log",

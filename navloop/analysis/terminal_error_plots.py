@@ -118,11 +118,19 @@ def plot_simulated_vs_linear(comparison: pd.DataFrame, out_path, title: str | No
     """Plot the frame of `compare_simulated_with_linear`: simulated points, linear lines, per group."""
     keys = [k for k in ("maneuver", "mode") if k in comparison.columns]
     groups = comparison.groupby(keys) if keys else [((), comparison)]
+    from navloop.plots import mode_colour
+
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
+    markers = ("o", "s", "^", "v", "D")                # the mode sets the colour (navloop.plots), the maneuver the marker
+    maneuvers = sorted(comparison["maneuver"].unique()) if "maneuver" in comparison else [None]
     for key, frame in groups:
         frame = frame.sort_values("lead_time_s")
-        label = ", ".join(f"{k} {v}" for k, v in zip(keys, np.atleast_1d(key))) or "co-simulation"
-        points, = ax.plot(frame["lead_time_s"], frame["terminal_error_m"], "o", label=f"{label}: simulated")
+        values = dict(zip(keys, key if isinstance(key, tuple) else (key,)))
+        label = ", ".join(f"{k} {v}" for k, v in values.items()) or "co-simulation"
+        style = {"color": mode_colour(values["mode"])} if "mode" in values else {}
+        marker = markers[maneuvers.index(values["maneuver"]) % len(markers)] if "maneuver" in values else "o"
+        points, = ax.plot(frame["lead_time_s"], frame["terminal_error_m"], marker, ls="none", **style,
+                          label=f"{label}: simulated")
         ax.plot(frame["lead_time_s"], frame["linear_terminal_error_m"], "-", color=points.get_color(),
                 label=f"{label}: linear, fixed tau")
         ax.plot(frame["lead_time_s"], frame["linear_clamped_terminal_error_m"], ":", color=points.get_color(),
