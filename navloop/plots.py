@@ -84,24 +84,28 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
 
 
 def _ins_error_axis(ax, tracks: list[tuple[str, str, object]], title: str = "INS position error") -> None:
-    """INS error against time, one line per (label, colour, track); a log axis when the errors
-    span decades, its floor two decades under the smallest line's peak so that every line shows."""
+    """INS error against time, one line per (label, colour, track); without an INS (truth
+    navigation) the distance from the program instead.  A log axis when the values span
+    decades, its floor two decades under the smallest line's peak so that every line shows."""
+    has_ins = any(np.isfinite(tr["ins_error_m"].to_numpy(dtype=float)).any() for _, _, tr in tracks)
     peaks, values = [], []
     for label, colour, tr in tracks:
-        err = tr["ins_error_m"].to_numpy(dtype=float)
-        if np.isfinite(err).any():
-            ax.plot(tr.index.to_numpy(), err, color=colour, lw=1.2, label=label)
-            values.append(err[np.isfinite(err) & (err > 0)])
-            peaks.append(np.nanmax(err))
-    if values:
-        if value_axis(ax, np.concatenate(values), "INS position error |r_INS - r|, m") == "log":
-            # the first instants of an aligned INS are ~0 m: no need to show nanometres
-            lo, hi = ax.get_ylim()
-            ax.set_ylim(max(lo, 10.0 ** math.floor(math.log10(max(min(peaks), 1e-12) * 1e-2))), hi)
-    else:
-        ax.text(0.5, 0.5, "no INS in this variant\n(truth navigation)", ha="center", va="center",
-                transform=ax.transAxes, color="#555555")
-        ax.set_ylabel("INS position error, m")
+        if has_ins:
+            y = tr["ins_error_m"].to_numpy(dtype=float)
+        else:  # what the guidance leaves when it is fed the truth
+            y = np.sqrt((tr["north_m"] - tr["program_north_m"]) ** 2 + (tr["east_m"] - tr["program_east_m"]) ** 2
+                        + (tr["height_m"] - tr["program_height_m"]) ** 2).to_numpy()
+        if np.isfinite(y).any():
+            ax.plot(tr.index.to_numpy(), y, color=colour, lw=1.2, label=label)
+            values.append(y[np.isfinite(y) & (y > 0)])
+            peaks.append(np.nanmax(y))
+    label = "INS position error |r_INS - r|, m" if has_ins else "distance from the program |r - r*|, m"
+    if not has_ins:
+        title = "no INS (truth navigation): distance from the program"
+    if value_axis(ax, np.concatenate(values) if values else [], label) == "log":
+        # the first instants are ~0 m (an aligned INS, a trimmed start): no need to show nanometres
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(max(lo, 10.0 ** math.floor(math.log10(max(min(peaks), 1e-12) * 1e-2))), hi)
     ax.set_xlabel("time, s")
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="major", alpha=0.3)
@@ -163,7 +167,7 @@ def run_plot(frame, maneuver, path: Path, title: str, caption: str | None = None
     ax2.set_title("height profile", fontsize=10)
     ax2.legend(loc="best", fontsize=8)
     ax2.grid(True, alpha=0.3)
-    _ins_error_axis(ax3, [("INS position error", INS_COLOUR, tr)])
+    _ins_error_axis(ax3, [("INS position error", INS_COLOUR, tr) if has_ins else ("flown (true)", TRUE_COLOUR, tr)])
     fig.suptitle(title)
     fig.tight_layout(rect=(0, 0.05 if caption else 0, 1, 1))
     if caption:

@@ -107,9 +107,9 @@ def _run(args) -> int:
         what = "truth navigation" if spec.variant == "truth-navigation" else f"mode {outcome.mode}"
         tau = "–" if outcome.lead_time_s is None else f"{outcome.lead_time_s:g} s"
         caption = (f"step {spec.step_s:g} s, lead time {tau}, noise seed {outcome.seed if outcome.seed is not None else '–'}, "
-                   f"calibration {args.calibration or 'SSP default'}, master {spec.algorithm}, rows every {interval_s:g} s"
+                   f"calibration {args.calibration or ('SSP default' if spec.variant == 'full' else 'none')}, master {spec.algorithm}, rows every {interval_s:g} s"
                    + (f", --set {', '.join(f'{n}={v:g}' for n, v in spec.overrides)}" if spec.overrides else ""))
-        run_plot(frame, man, out / "trajectory.png", f"maneuver {man.number} ({man.name}), {what}: {verdict}",
+        run_plot(frame, man, out / "trajectory.png", f"maneuver {man.number}: {man.name}, {what}: {verdict}",
                  caption=caption)
         payload["csv"] = str(out / "timeseries.csv")
         payload["png"] = str(out / "trajectory.png")
