@@ -2,7 +2,9 @@
 
 Every finished run is written to `<out>/runs/<key>.json` the moment it arrives, so a
 campaign that is interrupted, or in which one run fails, loses nothing: rerunning the
-same campaign skips the runs already finished and retries the failed ones.
+same campaign skips the runs already finished and retries the failed ones.  Beside each
+finished record, `<key>.track.csv` keeps the run's flight in local metres with its INS error
+(`navloop.tracks`, recorded every 1 s; what the campaign report's thumbnails draw).
 
 Executors: `processes` (default: `workers` processes at a time, a fresh one per run forked
 from a preloaded server; Python FMUs hold the GIL, so threads would not help) or `dask` (a

@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "report"))
-import browser  # noqa: E402  (tests/report/browser.py)
+import browser
 
-from navloop.cli import main  # noqa: E402
+from navloop.cli import main
 
 pytestmark = pytest.mark.slow
 

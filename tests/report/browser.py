@@ -68,7 +68,7 @@ def browser_check(html_path: Path, tmp_dir: Path) -> dict:
         res = _run(["--enable-logging=stderr", "--v=0", "--dump-dom", probed.resolve().as_uri()], tmp_dir / "profile")
     finally:
         probed.unlink(missing_ok=True)
-    m = re.search(r'<pre id="navloop-check">(.*?)</pre>', res.stdout, re.S)
+    m = re.search(r'<pre id="navloop-check">(.*?)</pre>', res.stdout, re.DOTALL)
     if not m:
         raise AssertionError(f"the page did not finish loading (chromium exit {res.returncode}): {res.stderr[-2000:]}")
     import html as html_lib
