@@ -204,7 +204,7 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
             run_links[(i, 7)] = f"runs/{tr.name}"
     sections.append(h.section(
         "Runs", h.table(["#", "mode", "noise seed", "terminal error, m", "status", "wall time, s", "record (JSON)",
-                         "track (CSV)"], run_rows, links=run_links, numeric_from=3),
+                         "track (CSV)"], run_rows, links=run_links, numeric_columns={0, 2, 3, 5}),
         h.paragraph("Files: " + ", ".join(f.name for f in files)), anchor="runs"))
     title = "NavLoop campaign report" + (" (truth navigation)" if variant == "truth-navigation" else "")
     subtitle = (f"{len(outcomes)} runs, {settings.get('date', '')}; NavLoop {__version__}. Terminal error = metres "

@@ -13,9 +13,9 @@ API (each function returns an HTML fragment as a str, except `page` and `write_p
 - `section(heading, *parts, anchor=None)` - an <h2> section holding fragments.
 - `paragraph(text)` - escaped text in a <p>.
 - `settings_list(settings: dict)` - a two-column definition table of run settings.
-- `table(header, rows, caption=None, links=None, numeric_from=2)` - a data table from
-  plain strings; `links` maps (row, column) to a relative href for that cell; columns
-  from `numeric_from` on are right-aligned.
+- `table(header, rows, caption=None, links=None, numeric_from=2, numeric_columns=None)` - a
+  data table from plain strings; `links` maps (row, column) to a relative href for that
+  cell; the columns in `numeric_columns` (default: from `numeric_from` on) are right-aligned.
 - `image(png, alt, caption=None, width_px=None)` - an embedded PNG (bytes or a path) in a
   <figure>; `png_data_uri(png)` gives the bare data URI.
 - `gallery(figures)` - a responsive grid of `image(...)` fragments (thumbnails).
@@ -100,9 +100,12 @@ def settings_list(settings: dict) -> str:
 
 
 def table(header: list[str], rows: list[list[str]], caption: str | None = None,
-          links: dict[tuple[int, int], str] | None = None, numeric_from: int = 2) -> str:
-    """A data table of plain strings; cell (i, j) of `rows` becomes a link if `links` has it."""
+          links: dict[tuple[int, int], str] | None = None, numeric_from: int = 2,
+          numeric_columns: set[int] | None = None) -> str:
+    """A data table of plain strings; cell (i, j) of `rows` becomes a link if `links` has it.
+    Right-aligned (numbers): `numeric_columns` if given, else every column from `numeric_from`."""
     links = links or {}
+    numeric = numeric_columns if numeric_columns is not None else set(range(numeric_from, len(header)))
     cap = f"<caption>{_e(caption)}</caption>\n" if caption else ""
     head = "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"
     body = []
@@ -110,7 +113,7 @@ def table(header: list[str], rows: list[list[str]], caption: str | None = None,
         cells = []
         for j, cell in enumerate(row):
             content = link(links[(i, j)], cell) if (i, j) in links else _e(cell)
-            cls = ' class="num"' if j >= numeric_from else ""
+            cls = ' class="num"' if j in numeric else ""
             cells.append(f"<td{cls}>{content}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table>\n{cap}<thead>{head}</thead>\n<tbody>\n" + "\n".join(body) + "\n</tbody>\n</table>"
