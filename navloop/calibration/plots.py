@@ -2,7 +2,7 @@
 
 Every report function takes `truth`, an optional {parameter: true value} mapping in the
 calibrate `--json` naming (the virtual lab writes it beside its CSV, `navloop lab`): when
-given, the true values are marked (red: a dashed line or a cross) on the estimate and
+given, the true values are marked (black: a dashed line or a cross) on the estimate and
 stabilisation plots.  Orientations of the magnetic turntable have one colour each in every
 panel (`ORIENTATION_COLOURS`).
 """
@@ -14,8 +14,8 @@ import numpy as np
 
 from navloop.plots import _plt, save_figure
 
-#: true values on every calibration plot
-TRUTH_COLOUR = "#CC0000"
+#: true values on every calibration plot (black: no series colour of the default cycle)
+TRUTH_COLOUR = "#000000"
 #: upright / turned-over module, the same in every panel of the magnetic report
 ORIENTATION_COLOURS = {"up": "#0072B2", "down": "#E69F00"}
 
