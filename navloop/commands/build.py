@@ -10,9 +10,10 @@ from navloop import REPO_ROOT
 def register(sub) -> None:
     p = sub.add_parser("build", help="build the FMUs (build/fmus/<Name>.fmu) and pack build/NavLoop.ssp",
                        description="Build every FMU under fmus/ with pythonfmu (FMI 2.0 Co-Simulation), patch "
-                                   "its modelDescription.xml (units, InitialUnknowns, deterministic GUID) and pack "
-                                   "the SSP archive from ssp/ with the FMUs under resources/; also compiles the C "
-                                   "Compensator (vendor/CCompensator) when gcc is installed, else says it skipped it.",
+                                   "its modelDescription.xml (units, ranges, dependencies, exact start values, "
+                                   "DefaultExperiment, runtime requirements, deterministic GUID) and pack the SSP "
+                                   "archive from ssp/ with the FMUs under resources/; also compiles the C Compensator "
+                                   "(vendor/CCompensator) when gcc is installed, else says it skipped it.",
                        epilog="Examples: navloop build ; navloop build --out /tmp/nl-build --json "
                               "(prints {\"fmus\": [...], \"ssp\": \"...\", \"vendor\": [...]})")
     p.add_argument("--out", type=Path, default=REPO_ROOT / "build", help="output folder (default: build/)")
