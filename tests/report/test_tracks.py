@@ -1,0 +1,50 @@
+"""navloop.tracks: a recorded run in local metres, the INS error as the distance estimate-truth."""
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from navloop.maneuvers import maneuver
+from navloop.tracks import read_track, target_ned_m, track_frame, write_track
+
+R_EARTH_M = 6.37e6
+
+
+def _frame(m, with_ins: bool):
+    bc = m.boundary_conditions()
+    t = np.arange(0.0, 11.0)
+    north_m = 100.0 * t                                # flying north at 100 m/s
+    lat = bc.latitude0_rad + north_m / R_EARTH_M       # small offsets: a sphere is close enough
+    frame = pd.DataFrame({"Aircraft.latitude_rad": lat, "Aircraft.longitude_rad": bc.longitude0_rad + 0 * t,
+                          "Aircraft.height_m": bc.height0_m + 0 * t,
+                          "PursuitGuidance.program_north_m": north_m, "PursuitGuidance.program_east_m": 0 * t,
+                          "PursuitGuidance.program_down_m": 0 * t}, index=pd.Index(t, name="time_s"))
+    if with_ins:  # the INS 3 m east and 4 m high of the truth: a 5 m error
+        frame["StrapdownINS.latitude_rad"] = lat
+        frame["StrapdownINS.longitude_rad"] = bc.longitude0_rad + 3.0 / (R_EARTH_M * math.cos(bc.latitude0_rad))
+        frame["StrapdownINS.height_m"] = bc.height0_m + 4.0
+    return frame
+
+
+def test_track_is_metres_from_the_start_with_the_ins_error():
+    m = maneuver(1)
+    tr = track_frame(_frame(m, True), m)
+    assert tr["north_m"].to_numpy() == pytest.approx(100.0 * tr.index.to_numpy(), rel=5e-3, abs=1e-6)
+    assert tr["east_m"].abs().max() < 1e-6
+    assert tr["ins_error_m"].to_numpy() == pytest.approx(5.0, rel=5e-3)
+    assert tr["ins_height_error_m"].to_numpy() == pytest.approx(4.0, abs=1e-9)
+
+
+def test_truth_navigation_track_has_no_ins_error(tmp_path):
+    m = maneuver(1)
+    tr = track_frame(_frame(m, False), m)
+    assert tr["ins_error_m"].isna().all()
+    write_track(tr, tmp_path / "t.csv")
+    back = read_track(tmp_path / "t.csv")
+    assert back["north_m"].to_numpy() == pytest.approx(tr["north_m"].to_numpy(), abs=1e-3)
+
+
+def test_target_of_a_northbound_cruise_is_north():
+    n, e, d = target_ned_m(maneuver(1))
+    assert n > 1e5 and abs(e) < 1e-3 * n
