@@ -62,6 +62,24 @@ def _parse_sets(items) -> dict:
     return out
 
 
+#: rows per chunk of the CSV writer (the 200-Hz chamber's 8.6 M rows take a minute to write)
+CSV_CHUNK_ROWS = 500_000
+
+
+def _write_csv(frame, path: str, float_format, disable) -> None:
+    """`frame.to_csv(path, index=False)` in chunks, with a progress bar over the rows; the
+    bytes are those of one `to_csv` call."""
+    from tqdm import tqdm
+
+    with tqdm(total=len(frame), desc="writing CSV", unit="row", unit_scale=True, disable=disable,
+              leave=False) as bar:
+        for start in range(0, max(len(frame), 1), CSV_CHUNK_ROWS):
+            chunk = frame.iloc[start:start + CSV_CHUNK_ROWS]
+            chunk.to_csv(path, index=False, float_format=float_format, mode="w" if start == 0 else "a",
+                         header=start == 0)
+            bar.update(len(chunk))
+
+
 def run(args) -> int:
     from tqdm import tqdm
 
@@ -83,7 +101,7 @@ def run(args) -> int:
         if not os.path.isdir(out_dir):
             raise InputError("--out", f"directory {out_dir} does not exist")
         fmt = {"accel": None, "thermal": "%.10g", "magnetic": "%.10g"}[args.kind]
-        frame.to_csv(args.out, index=False, float_format=fmt)
+        _write_csv(frame, args.out, fmt, disable=args.no_progress or None)
         truth_file = lab.write_truth_sidecar(args.out, args.kind, lab.true_parameters(args.kind, params), args.seed)
         bar.update(steps - bar.n)
     if args.json:

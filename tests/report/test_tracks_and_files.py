@@ -48,3 +48,14 @@ def test_truth_navigation_track_has_no_ins_error(tmp_path):
 def test_target_of_a_northbound_cruise_is_north():
     n, e, d = target_ned_m(maneuver(1))
     assert n > 1e5 and abs(e) < 1e-3 * n
+
+
+def test_lab_csv_in_chunks_is_the_one_shot_csv(tmp_path, monkeypatch):
+    from navloop.commands import lab
+
+    monkeypatch.setattr(lab, "CSV_CHUNK_ROWS", 7)
+    rng = np.random.default_rng(0)
+    f = pd.DataFrame({"time_s": np.arange(50) * 0.1, "temperature_C": rng.random(50), "rate_deg_h": rng.random(50)})
+    lab._write_csv(f, str(tmp_path / "a.csv"), "%.10g", True)
+    f.to_csv(tmp_path / "b.csv", index=False, float_format="%.10g")
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
