@@ -15,6 +15,7 @@ PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet pip==$(PIP_VERSION)
+	@echo "installing exact versions from requirements.lock into $(VENV) (~1 min, quiet)..."
 	$(BIN)/python -m pip install --quiet --require-virtualenv -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
