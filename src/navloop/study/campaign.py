@@ -2,7 +2,9 @@
 
 Every finished run is written to `<out>/runs/<key>.json` the moment it arrives, so a
 campaign that is interrupted, or in which one run fails, loses nothing: rerunning the
-same campaign skips the runs already finished and retries the failed ones.
+same campaign skips the runs already finished and retries the failed ones.  Beside each
+finished record, `<key>.track.csv` keeps the run's flight in local metres with its INS error
+(`navloop.study.tracks`, recorded every 1 s; what the campaign report's thumbnails draw).
 
 Executors: `processes` (default: `workers` processes at a time, a fresh one per run forked
 from a preloaded server; Python FMUs hold the GIL, so threads would not help) or `dask` (a
@@ -25,19 +27,41 @@ from navloop.outputs import dumps, printable
 from navloop.study.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
 
 
-def _run_job(spec: RunSpec, ssp: str, beacon=None) -> dict:
-    """One run in its own process (navloop.cosim.isolation)."""
+def _track(spec: RunSpec, outcome: RunOutcome, frame):
+    """The run's flight in local metres for the report's thumbnails (navloop.study.tracks), or None."""
+    if frame is None or outcome.status != "ok":
+        return None
+    from navloop.study.maneuvers import maneuver
+    from navloop.study.tracks import track_frame
+
+    return track_frame(frame, maneuver(spec.maneuver))
+
+
+def _run_job(spec: RunSpec, ssp: str, beacon=None):
+    """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None)."""
     from navloop.study.runs import run_in_child
 
-    outcome, _ = run_in_child(spec, ssp, 1.0, False, False, beacon=beacon)
+    outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon)
     outcome.isolated = True
-    return outcome.as_json()
+    return outcome.as_json(), _track(spec, outcome, frame)
 
 
-def _run_one_isolated(spec: RunSpec, ssp: str) -> dict:
+def _run_one_isolated(spec: RunSpec, ssp: str):
     """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
-    outcome, _ = run(spec, ssp, keep_frame=False, isolate=True)
-    return outcome.as_json()
+    outcome, frame = run(spec, ssp, keep_frame=True, isolate=True)
+    return outcome.as_json(), _track(spec, outcome, frame)
+
+
+def track_path(run_dir: Path, key: str) -> Path:
+    """Where a finished run's track (time, local metres, INS error; navloop.study.tracks) is kept;
+    `key` is the run's identity (navloop.study.identity, the "key" of its record)."""
+    return Path(run_dir) / f"{key}.track.csv"
+
+
+def record_path(run_dir: Path, key: str) -> Path:
+    """The JSON record of a run: `<key>.json` when it finished, `<key>.failed.json` when it failed."""
+    ok = Path(run_dir) / f"{key}.json"
+    return ok if ok.is_file() else Path(run_dir) / f"{key}.failed.json"
 
 
 def _write_atomic(path: Path, payload: dict) -> None:
@@ -150,11 +174,15 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
     bar = tqdm(total=len(by_key), initial=len(by_key) - len(todo), desc="campaign", unit="run",
                disable=not progress, dynamic_ncols=True)
 
-    def keep(key: str, payload: dict) -> None:
+    def keep(key: str, payload: dict, track=None) -> None:
         spec = by_key[key]
         payload = dict(payload, key=key, spec=spec.as_json(), identity=fields_of[key])
         results[key] = payload
         if payload.get("status") == "ok":
+            if track is not None:
+                from navloop.study.tracks import write_track
+
+                write_track(track, track_path(run_dir, key))
             _write_atomic(run_dir / f"{key}.json", payload)
             (run_dir / f"{key}.failed.json").unlink(missing_ok=True)
         else:
@@ -188,7 +216,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                 for fut in as_completed(futures):
                     key = futures[fut]
                     try:
-                        keep(key, fut.result())
+                        keep(key, *fut.result())
                     except Exception as exc:  # a worker crash must not lose the other runs
                         keep(key, failure(by_key[key], exc))
             finally:
@@ -205,7 +233,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
             def done(result) -> None:
                 spec = by_key[result.key]
                 if result.status == "ok":
-                    keep(result.key, result.value)
+                    keep(result.key, *result.value)
                 elif result.status == "raised":
                     keep(result.key, failure(spec, result.value))
                 else:
