@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from navloop import REPO_ROOT
+from repo_paths import REPO_ROOT
 
 WRAPPER = r"""
 #include "fmi2Functions.h"
