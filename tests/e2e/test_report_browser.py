@@ -28,11 +28,13 @@ def campaign(built_ssp, tmp_path_factory):
 def test_report_links_resolve_and_carry_the_settings(campaign):
     page = (campaign / "report.html").read_text(encoding="utf-8")
     links = re.findall(r'href="([^"]+)"', page)
-    assert "runs/m04_full_both_h0.1.json" in links and "runs/m04_full_uncompensated_h0.1.json" in links
+    # records are named by the run's identity (a content hash, navloop.study.identity)
+    outcomes = {o["mode"]: o for o in json.loads((campaign / "runs.json").read_text())}
+    assert f"runs/{outcomes['both']['key']}.json" in links and f"runs/{outcomes['uncompensated']['key']}.json" in links
     for href in links:
         assert not href.startswith(("http:", "https:", "/")), href
         assert (campaign / href).is_file(), href
-    record = json.loads((campaign / "runs" / "m04_full_both_h0.1.json").read_text())
+    record = json.loads((campaign / "runs" / f"{outcomes['both']['key']}.json").read_text())
     for text in ("noise seeds (IMUErrors.seed)", "calibration sha256", "communication step", "lead time tau",
                  "SSP sha256", "NavLoop version", "date", f"{record['terminal_error_m']:.0f} (122)"):
         assert text in page, text
