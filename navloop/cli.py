@@ -21,6 +21,7 @@ COMMANDS = [
     "terminal_error",
     "lab",
     "calibrate",
+    "discover",
     "export",
     "swap",
 ]

@@ -15,6 +15,11 @@ def _plt():
     return plt
 
 
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (files only)."""
+    return _plt()
+
+
 def save_figure(fig, path) -> Path:
     """Write `fig` as a PNG (110 dpi; parent folders made) and close it."""
     path = Path(path)

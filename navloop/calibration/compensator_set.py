@@ -67,6 +67,11 @@ def _qualify(values: dict) -> dict:
     return {f"{COMPONENT}.{n}": float(v) for n, v in values.items()}
 
 
+def qualify(values: dict) -> dict:
+    """``{"Compensator.<name>": float}`` of unqualified Compensator names (KeyError if unknown)."""
+    return _qualify(values)
+
+
 def from_accel(result, axis: str = "x") -> dict:
     """From a :class:`tilt_table.TiltTableResult`: zero offset and scale-factor error."""
     a = _axis(axis)

@@ -38,7 +38,8 @@ from navloop.calibration import catalog as _catalog
 from navloop.calibration.terms import Product, evaluate, parse_product, split_terms
 from navloop.errors import InputError
 
-__all__ = ["Dataset", "Term", "NoiseModel", "Fit", "Discovery", "resolve_terms", "fit_model", "discover",
+__all__ = ["Dataset", "Term", "NoiseModel", "Fit", "Discovery", "Whitener", "resolve_terms", "fit_model", "discover",
+           "candidates_for", "parse_candidate", "stability_p",
            "ALPHA", "BIC_MARGIN", "FOLDS", "FIRST_FITTED_ORDINATE"]
 
 #: family-wise significance level of the candidate ranking and of each structure test
@@ -280,7 +281,7 @@ def fit_noise(resid: np.ndarray, data: Dataset) -> NoiseModel:
     return noise
 
 
-class _Whitener:
+class Whitener:
     """v -> L^-1 v for the noise model's correlation matrix (L its Cholesky factor), per segment.
 
     Computed with the Kalman filter of the state-space form (bias s_t = phi s_(t-1) + e_t,
@@ -481,7 +482,7 @@ def fit_model(data: Dataset, terms, where: str = "--model", strict: bool = True)
                                         f"these data (collinear)")
     beta_ols, *_ = np.linalg.lstsq(x, y, rcond=None)
     noise = fit_noise(y - x @ beta_ols, data)
-    white = _Whitener(noise, data)
+    white = Whitener(noise, data)
     xw, yw = white(x), white(y)
     beta, *_ = np.linalg.lstsq(xw, yw, rcond=None)
     rw = yw - xw @ beta
@@ -548,7 +549,7 @@ def test_candidate(data: Dataset, fit: Fit, cand: Term) -> dict:
     n, p, r = len(y), x.shape[1], zk.shape[1]
     beta_ols, *_ = np.linalg.lstsq(xa, y, rcond=None)
     noise = fit_noise(y - xa @ beta_ols, data)
-    white = _Whitener(noise, data)
+    white = Whitener(noise, data)
     xw, yw, zw = white(x), white(y), white(zk)
     q = _span(xw)
     rw0 = yw - q @ (q.T @ yw)
@@ -612,13 +613,13 @@ def stability_p(data: Dataset, terms, cand: Term) -> float:
 
 
 def candidates_for(data: Dataset, model_terms, extra=()) -> list[Term]:
-    """Catalog effects of the kind whose columns are not all in the model, then ``extra``."""
-    have = {p.factors for t in model_terms for p in t.products}
+    """Catalog effects of the kind not in the model (by name), then ``extra``; one whose
+    columns the model already has is kept, to be reported as aliased with the reason."""
     names = {t.name for t in model_terms}
     out = []
     for e in _catalog.effects(data.kind):
         t = _term(e.name, data.kind, "catalog")
-        if t.name in names or all(p.factors in have for p in t.products):
+        if t.name in names:
             continue
         if any(v not in data.variables for p in t.products for v in p.variables):
             continue                      # the data lack its variables (no field columns, ...)
@@ -665,8 +666,10 @@ class Discovery:
                 "notes": d.notes}
 
 
-def discover(data: Dataset, model: str, add=(), candidates=()) -> Discovery:
-    """Fit ``model`` (+ each of ``add`` in turn), rank the candidates, give the verdict."""
+def discover(data: Dataset, model: str, add=(), candidates=(), progress=None) -> Discovery:
+    """Fit ``model`` (+ each of ``add`` in turn), rank the candidates, give the verdict.
+
+    ``progress(k)``, if given, is called as work advances (k units of ``work_units``)."""
     terms = resolve_terms(model, data.kind, "--model")
     steps = [fit_model(data, terms)]
     for a in add:
@@ -691,6 +694,8 @@ def discover(data: Dataset, model: str, add=(), candidates=()) -> Discovery:
             continue
         seen.append((c.name, cols))
         rows.append(test_candidate(data, fit, c))
+        if progress:
+            progress(1)
     ranked = [r for r in rows if not r["aliased"]]
     aliased = [r for r in rows if r["aliased"]]
     if ranked:

@@ -468,32 +468,3 @@ def calibrate_thermal_units(frames, model="8", ci: str = "arma", confidence: flo
                                        f"(4)-(9) needs at least {len(TERM_NAMES) + 5}")
     table = selection_table([r.windows for _, r in units], ci=ci) if select else None
     return ThermalUnitsResult(units, table)
-
-
-def missing_effect_candidates(windows: pd.DataFrame, terms) -> dict[str, np.ndarray]:
-    """Physical effects a thermal-drift model may lack, as regressors on the usable windows:
-    the eq. (4) terms outside ``terms``; elapsed time (an in-run drift that no temperature term
-    follows: ageing, a slow bias trend); and, when the data carry them, the magnetic field (the
-    FOG's Faraday-effect sensitivity, DIGEST §4) and the heading (a horizontal Earth-rate or
-    field component that turns with the table)."""
-    w = windows[windows["ok"]]
-    tau, dtau = w["tau"].to_numpy(), w["dtau"].to_numpy()
-    out = {f"{term_label(t)} ({t})": design_matrix(tau, dtau, (t,)) for t in TERM_NAMES if t not in terms}
-    out["elapsed time, linear drift"] = (w["t_s"].to_numpy() - w["t_s"].to_numpy()[0]) / 3600.0
-    field = [c for c in ("Bx_uT", "By_uT", "Bz_uT") if c in w.columns]
-    if field:
-        out["magnetic field (" + ", ".join(field) + ")"] = w[field].to_numpy()
-    if "heading_sin" in w.columns:
-        out["heading (sin, cos)"] = w[["heading_sin", "heading_cos"]].to_numpy()
-    return out
-
-
-def missing_effects(result: "ThermalResult", ci: str = "arma") -> pd.DataFrame:
-    """`navloop.discovery.rank_missing_effects` for a fitted thermal model."""
-    from navloop.discovery import rank_missing_effects
-
-    w = result.windows[result.windows["ok"]]
-    x = design_matrix(w["tau"].to_numpy(), w["dtau"].to_numpy(), result.fit.terms)
-    return rank_missing_effects(w["rate_deg_h"].to_numpy(), x, missing_effect_candidates(result.windows,
-                                                                                         result.fit.terms),
-                                errors="arma" if ci == "arma" else "ols")

@@ -44,6 +44,10 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="FILE.ssv", help="write (merge into) a Compensator parameter set")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--report", metavar="DIR", help="write PNG plots into DIR")
+    p.add_argument("--diagnose", action="store_true",
+                   help="also run `navloop discover` on the data with the calibrated model (thermal: --model; "
+                        "accel: bias + scale_factor + table_angle; magnetic: 1 + Bx + By + Bz, gyro --axis X or "
+                        "Y): which catalog effect the model lacks, with a verdict")
     p.add_argument("--axis", default="x", choices=("x", "y", "z"),
                    help="IMU axis the accel/thermal estimates belong to in the .ssv (default x)")
     p.add_argument("--confidence", type=float, default=0.95, help="confidence level (default 0.95)")
@@ -66,10 +70,6 @@ def register(subparsers) -> None:
                    help="interval method: arma (default; regression with ARMA errors), hac (Newey-West), "
                         "ols (naive, too narrow when the bias wanders); magnetic: arma or ols")
     g.add_argument("--no-select", action="store_true", help="skip the model-selection table over (4)-(9)")
-    g.add_argument("--diagnose", action="store_true",
-                   help="rank the physical effects the fitted --model lacks (missing eq. (4) terms, elapsed "
-                        "time, and the magnetic field and heading if the data carry them) by how much of the "
-                        "misfit each explains; add the best with --model and watch the residual fall")
     g = p.add_argument_group("magnetic")
     g.add_argument("--bn", type=float, default=None, metavar="UT", help="north field component, uT")
     g.add_argument("--be", type=float, default=None, metavar="UT", help="east field component, uT")
@@ -119,18 +119,15 @@ def run(args) -> int:
                                  for p in result.summary.index})
         ssv = (lambda: compensator_set.from_accel(result, args.axis))
         plots = "accel_report"
+        diagnose_model = None
     elif args.kind == "thermal":
-        from navloop.calibration.thermal import calibrate_thermal
+        from navloop.calibration.thermal import calibrate_thermal, term_label
         result = calibrate_thermal(data.frame, args.model, args.ci or "arma", args.confidence,
                                    not args.no_select, data.name)
         text = result.table2() + _selection_text(result.selection)
         out.update(model=result.fit.name, ci_method=result.fit.ci_method, windows=result.fit.n,
                    error_model=result.fit.error_model, selection=_selection_json(result.selection))
-        if args.diagnose:
-            from navloop.calibration.thermal import missing_effects
-            effects = missing_effects(result, args.ci or "arma")
-            out["missing_effects"] = json.loads(effects.to_json(orient="records"))
-            text += _effects_text(effects, result.fit.name)
+        diagnose_model = " + ".join(term_label(t) for t in result.fit.terms)
         ssv = (lambda: compensator_set.from_thermal(result, args.axis, latitude))
         plots = "thermal_report"
     else:
@@ -156,8 +153,11 @@ def run(args) -> int:
                          for (a, o), f in result.fits.items()])
         ssv = (lambda: compensator_set.from_magnetic(result))
         plots = "magnetic_report"
+        diagnose_model = None
 
     out["parameters"] = result.parameters()
+    if args.diagnose:
+        text += "\n\n" + _diagnose(args, data, diagnose_model, latitude, out)
     notes = list(getattr(result, "notes", []))
     out["notes"] = notes
     if args.out:
@@ -188,15 +188,24 @@ def _selection_text(selection, pooled: bool = False) -> str:
             + selection.to_string(float_format=lambda v: f"{v:.4g}"))
 
 
-def _effects_text(effects, model: str) -> str:
-    shown = effects[["effect", "df", "lr", "p_value", "delta_bic", "rms_before", "rms_after", "estimate"]]
-    best = effects.iloc[0] if len(effects) and bool(effects.iloc[0]["supported"]) else None
-    verdict = (f"most supported: {best['effect']} (delta BIC {best['delta_bic']:.1f}, residual RMS "
-               f"{best['rms_before']:.4g} -> {best['rms_after']:.4g} deg/h)" if best is not None
-               else "no candidate effect lowers BIC: nothing the data can show is missing")
-    return (f"\n\nMissing-effect check for model {model} (each candidate added alone, same error model; "
-            f"negative delta BIC = supported):\n" + shown.to_string(index=False, float_format=lambda v: f"{v:.4g}")
-            + f"\n{verdict}")
+def _diagnose(args, data, model, latitude, out) -> str:
+    """`--diagnose`: `navloop discover` on the same data and the fitted model (one implementation)."""
+    from navloop.calibration import catalog
+    from navloop.calibration.discover import discover
+    from navloop.calibration.discover_data import accel_dataset, magnetic_dataset, thermal_dataset
+    from navloop.commands.discover import summary_text
+
+    if args.kind == "thermal":
+        dataset = thermal_dataset(data.frame, data.name)
+    elif args.kind == "accel":
+        dataset = accel_dataset(data.frame, data.name, _gravity(args), args.k_nominal)
+    else:
+        b = out["field_uT"]
+        dataset = magnetic_dataset(data.frame, (b["B_N"], b["B_E"], b["B_H_up"]), data.name, latitude,
+                                   args.axis.upper() if args.axis.upper() in ("X", "Y") else "X")
+    result = discover(dataset, model or catalog.DEFAULT_MODELS[args.kind])
+    out["discovery"] = result.as_dict()
+    return summary_text(out["discovery"])
 
 
 def _selection_json(selection):

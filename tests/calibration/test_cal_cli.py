@@ -138,6 +138,6 @@ def test_thermal_diagnose_json(tmp_path, capsys):
     main(["lab", "thermal", "--out", csv, "--rate", "0.5", "--seed", "4", "--no-progress", "--set", "K20=0.3"])
     capsys.readouterr()
     out = _json(capsys, ["calibrate", "thermal", csv, "--no-select", "--diagnose", "--json"])
-    effects = out["missing_effects"]
-    assert effects[0]["effect"] == "tau^2 (K20)" and effects[0]["supported"]
-    assert {"effect", "df", "lr", "p_value", "delta_bic", "rms_before", "rms_after", "estimate", "ci95"} <= set(effects[0])
+    found = out["discovery"]
+    assert found["model"] == ["1", "tau", "dtau", "tau*dtau"] and found["verdict"] == "missing: tau^2", found["reasons"]
+    assert {"term", "effect", "p_value", "rms_if_added", "cv_rms_if_added", "estimate", "ci95"} <= set(found["ranking"][0])

@@ -1,28 +1,15 @@
-"""Missing-effect discovery: candidate effects ranked against a fitted model's residuals."""
+"""`navloop discover` engine on virtual-lab records and on small hand-made data: terms, aliasing,
+multi-column candidates with a constant column, verdicts (rates over many seeds of data the
+project did not generate: test_discover_rates.py)."""
 import numpy as np
+import pandas as pd
 import pytest
 
 from navloop.calibration import formats, lab
-from navloop.calibration.thermal import calibrate_thermal, missing_effects
-from navloop.discovery import rank_missing_effects
-
-
-def test_ranks_the_hidden_regressor_first_ols():
-    rng = np.random.Generator(np.random.PCG64(1))
-    n = 400
-    t = np.linspace(0.0, 1.0, n)
-    x = np.column_stack([np.ones(n), t])
-    hidden, unrelated = np.sin(7 * t), rng.standard_normal(n)
-    y = x @ [1.0, 2.0] + 0.5 * hidden + 0.1 * rng.standard_normal(n)
-    table = rank_missing_effects(y, x, {"hidden": hidden, "unrelated": unrelated, "collinear": 3 * t},
-                                 errors="ols")
-    assert list(table["effect"])[:2] == ["hidden", "unrelated"]
-    first = table.iloc[0]
-    assert first["supported"] and first["ci95"][0] < 0.5 < first["ci95"][1]
-    assert first["rms_after"] < 0.5 * first["rms_before"]
-    assert not table.set_index("effect").loc["unrelated", "supported"]
-    collinear = table.set_index("effect").loc["collinear"]
-    assert np.isnan(collinear["lr"]) and "already in the model" in collinear["note"]
+from navloop.calibration.discover import Dataset, discover, resolve_terms
+from navloop.calibration.discover_data import thermal_dataset
+from navloop.calibration.terms import parse_product
+from navloop.errors import InputError
 
 
 def _thermal(seed, **true):
@@ -31,21 +18,80 @@ def _thermal(seed, **true):
     return formats.validate_thermal(lab.run_thermal(p, seed=seed), "chamber.csv")
 
 
-def test_hidden_tau_squared_is_found_and_adding_it_lowers_the_error():
-    """Data with a K20 the model (8) lacks: the check names tau^2 (K20); with it added the
-    residual falls and K20 is recovered."""
-    frame = _thermal(7, K20=0.3)
-    effects = missing_effects(calibrate_thermal(frame, "8", select=False))
-    best = effects.iloc[0]
-    assert best["effect"] == "tau^2 (K20)" and best["supported"], effects
-    assert int(effects["supported"].sum()) == 1, effects
-    refit = calibrate_thermal(frame, "1 + tau + dtau + tau*dtau + tau**2", select=False)
-    lo, hi = refit.fit.ci["K20"]
-    assert lo < 0.3 < hi
-    assert np.sqrt(np.mean(refit.fit.residuals ** 2)) == pytest.approx(best["rms_after"], rel=0.02)
-    assert best["rms_after"] < best["rms_before"]
+def test_hidden_tau_squared_in_the_virtual_lab_is_named_and_adding_it_lowers_the_error():
+    """A K20 the model (8) lacks: named, and refitting with it lowers the held-out RMS."""
+    data = thermal_dataset(_thermal(7, K20=0.3), "chamber.csv")
+    found = discover(data, "1 + tau + dtau + tau*dtau")
+    assert found.verdict == "missing: tau^2", found.reasons
+    refit = discover(data, "1 + tau + dtau + tau*dtau", add=["tau^2"])
+    assert refit.verdict == "adequate", refit.reasons
+    assert refit.fit.cv_rms < found.fit.cv_rms
+    est = dict(zip(refit.fit.labels, refit.fit.estimate))
+    se = dict(zip(refit.fit.labels, refit.fit.se))
+    assert abs(est["tau^2"] - 0.3) < 3 * se["tau^2"]
+    assert [w["added"] for w in refit.as_dict()["waterfall"]] == [None, "tau^2"]
 
 
-def test_nothing_is_flagged_on_data_the_model_describes():
-    effects = missing_effects(calibrate_thermal(_thermal(8), "8", select=False))
-    assert not effects["supported"].any(), effects
+def test_nothing_is_flagged_on_virtual_lab_data_the_model_describes():
+    found = discover(thermal_dataset(_thermal(8), "chamber.csv"), "1 + tau + dtau + tau*dtau")
+    assert found.verdict == "adequate", found.reasons
+
+
+def _chamber_with_field(seed, mu_x=0.0):
+    rng = np.random.Generator(np.random.PCG64(seed))
+    frame = _thermal(seed)
+    n = len(frame)
+    bx = 20.0 + 15.0 * np.sin(np.arange(n) / 3000.0)      # a coil swept slowly in x
+    by = 5.0 * np.cos(np.arange(n) / 1700.0)
+    frame = frame.assign(Bx_uT=bx, By_uT=by, Bz_uT=np.full(n, -45.0))
+    frame["rate_deg_h"] = frame["rate_deg_h"] + mu_x * bx + 0.0 * rng.standard_normal(n)
+    return frame
+
+
+def test_a_multi_column_candidate_with_a_constant_column_is_tested_on_the_rest():
+    """Bz is constant in a chamber: 'field' is not declared untestable, it is tested on Bx, By."""
+    data = thermal_dataset(_chamber_with_field(3, mu_x=0.01), "chamber.csv")
+    found = discover(data, "1 + tau + dtau + tau*dtau")
+    field = next(r for r in found.ranking if r["term"] == "field")
+    assert "Bz" in field["note"] and field["df"] == 2, field
+    assert found.verdict == "missing: field", found.reasons
+
+
+def test_identical_regressors_are_aliased_with_the_reason():
+    """Cross-axis sensitivity and the table's angle error are the same regressor on a tilt table."""
+    n = 300
+    rng = np.random.Generator(np.random.PCG64(1))
+    a = np.linspace(0, np.pi / 2, n)
+    g = 9.80665
+    data = Dataset("accel", "t.csv", 0.01 + 0.002 * g * np.sin(a) + 1e-3 * rng.standard_normal(n), "y", "m/s2",
+                   {"gs": g * np.sin(a), "gc": g * np.cos(a), "series": np.ones((n, 1))}, np.arange(n), "row",
+                   np.zeros(n, dtype=int), {"spacing": 1.0})
+    found = discover(data, "bias + scale_factor + table_angle")
+    aliased = {r["term"]: r["reason"] for r in found.aliased}
+    assert "same regressor as the model's 'table_angle'" in aliased["cross_axis"]
+    assert "intercept" in aliased["series_bias"] or "bias" in aliased["series_bias"]
+    assert found.verdict == "adequate", found.reasons
+
+
+@pytest.mark.parametrize("text, message", [
+    ("1 + tau +", "empty term"),
+    ("1 + tau^0", "power 0"),
+    ("1 + 2tau", "cannot read term '2tau'"),
+    ("tau + tau", "appears twice"),
+])
+def test_malformed_expressions_are_one_clear_error(text, message):
+    with pytest.raises(InputError, match=message):
+        resolve_terms(text, "thermal")
+
+
+def test_terms_canonical_and_catalog_names():
+    assert parse_product("dtau*tau").label == "dtau*tau"
+    assert parse_product("tau*tau*dtau").label == "tau^2*dtau"
+    assert [t.name for t in resolve_terms("1 + tau + dtau*tau", "thermal")] == ["1", "tau", "tau*dtau"]
+    assert [t.name for t in resolve_terms("bias + scale_factor", "accel")] == ["bias", "scale_factor"]
+
+
+def test_unknown_variable_names_the_term():
+    data = thermal_dataset(_thermal(2), "chamber.csv")
+    with pytest.raises(InputError, match="term 'Bx': no variable 'Bx'"):
+        discover(data, "1 + tau + Bx")

@@ -1,0 +1,154 @@
+"""``navloop discover --report DIR``: the plots and a self-contained ``index.html``.
+
+Residuals before (the ``--model``) and after (the final model, or the model plus the top
+candidate) against time; residuals against every variable; the added-variable plot of the top
+candidate (its part orthogonal to the model against the model's residual: the slope is its
+coefficient); the residual autocorrelation (raw and after the noise model's whitening); the RMS
+waterfall over the successive ``--add`` terms.  Images are embedded (base64) so the page is one file.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+
+import numpy as np
+
+from navloop.plots import pyplot, save_figure
+
+__all__ = ["write_report"]
+
+
+def _acf(r, lags):
+    r = r - r.mean()
+    d = float(r @ r)
+    return np.array([float(r[: len(r) - k] @ r[k:]) / d for k in range(lags + 1)]) if d > 0 else np.zeros(lags + 1)
+
+
+def write_report(result, out_dir) -> list[str]:
+    from navloop.calibration.discover import Whitener
+
+    plt = pyplot()
+    os.makedirs(out_dir, exist_ok=True)
+    d, fit0, fit = result.data, result.steps[0], result.fit
+    after = fit if len(result.steps) > 1 else (result.top_fit or fit)
+    unit = d.unit
+    files = []
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True, sharey=True)
+    for ax, f, title in ((axes[0], fit0, "before"), (axes[1], after, "after")):
+        ax.plot(d.time, f.residuals, ".", ms=2)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_title(f"{title}: {' + '.join(f.model)} (RMS {f.rms:.4g} {unit})", fontsize=9)
+        ax.set_ylabel(f"residual, {unit}")
+    axes[1].set_xlabel(d.time_label)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "residuals.png"))))
+
+    names = [k for k, v in d.variables.items() if np.ndim(v) == 1]
+    cols = 3
+    rows = max(1, int(np.ceil(len(names) / cols)))
+    fig, axes = plt.subplots(rows, cols, figsize=(10, 2.6 * rows), squeeze=False)
+    for i, name in enumerate(names):
+        ax = axes[i // cols][i % cols]
+        ax.plot(d.variables[name], fit.residuals, ".", ms=2)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel(name, fontsize=8)
+    for j in range(len(names), rows * cols):
+        axes[j // cols][j % cols].axis("off")
+    fig.suptitle(f"residuals of {' + '.join(fit.model)} against every variable, {unit}", fontsize=9)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "residuals_vs_variables.png"))))
+
+    if result.ranking:
+        top = result.ranking[0]
+        from navloop.calibration.discover import candidates_for
+        cand = next((c for c in candidates_for(d, fit.terms, ()) if c.name == top["term"]), None)
+        if cand is not None:
+            z = cand.columns(d, "--candidate")
+            q = np.linalg.svd(fit.x / np.maximum(np.linalg.norm(fit.x, axis=0), 1e-300), full_matrices=False)[0]
+            zp = z - q @ (q.T @ z)
+            fig, ax = plt.subplots(figsize=(6, 4.5))
+            for k in range(zp.shape[1]):
+                ax.plot(zp[:, k], fit.residuals, ".", ms=2, label=cand.column_labels(d)[k])
+            ax.set_xlabel(f"{top['term']} orthogonalised against the model")
+            ax.set_ylabel(f"residual of the model, {unit}")
+            ax.set_title(f"added-variable plot: {top['term']} (p = {top['p_value']:.2g})", fontsize=9)
+            ax.legend(fontsize=7)
+            fig.tight_layout()
+            files.append(str(save_figure(fig, os.path.join(out_dir, "added_variable.png"))))
+
+    lags = int(min(40, d.n // 4))
+    white = Whitener(fit.noise, d)(fit.residuals)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    k = np.arange(lags + 1)
+    ax.bar(k - 0.2, _acf(fit.residuals, lags), width=0.4, label="residuals")
+    ax.bar(k + 0.2, _acf(white, lags), width=0.4, label="after the noise model (whitened)")
+    band = 1.96 / np.sqrt(d.n)
+    ax.axhspan(-band, band, color="0.85", zorder=0)
+    ax.set_xlabel("lag, points")
+    ax.set_ylabel("autocorrelation")
+    ax.legend(fontsize=8)
+    ax.set_title(f"Ljung-Box p = {fit.ljung_box_p:.2g} (whitened)", fontsize=9)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "acf.png"))))
+
+    steps = [(" + ".join(s.model) if i == 0 else f"+ {s.model[-1]}", s.rms, s.cv_rms) for i, s in enumerate(result.steps)]
+    if len(result.steps) == 1 and result.ranking:
+        steps.append((f"(+ {result.ranking[0]['term']}, not added)", result.ranking[0]["rms_if_added"],
+                      result.ranking[0]["cv_rms_if_added"]))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    x = np.arange(len(steps))
+    ax.bar(x - 0.2, [s[1] for s in steps], width=0.4, label="residual RMS")
+    ax.bar(x + 0.2, [s[2] for s in steps], width=0.4, label="held-out RMS")
+    ax.set_xticks(x, [s[0] for s in steps], fontsize=7, rotation=15)
+    ax.set_ylabel(f"RMS, {unit}")
+    ax.legend(fontsize=8)
+    ax.set_title("RMS waterfall", fontsize=9)
+    fig.tight_layout()
+    files.append(str(save_figure(fig, os.path.join(out_dir, "waterfall.png"))))
+
+    files.append(_html(result, files, os.path.join(out_dir, "index.html")))
+    return files
+
+
+def _table(rows, keys) -> str:
+    head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
+    body = ""
+    for r in rows:
+        cells = []
+        for k in keys:
+            v = r.get(k, "")
+            cells.append(f"{v:.4g}" if isinstance(v, float) else html.escape(str(v)))
+        body += "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _html(result, images, path) -> str:
+    res = result.as_dict()
+    parts = [f"<h1>navloop discover: {html.escape(res['data'])} ({res['kind']})</h1>",
+             f"<p><b>verdict: {html.escape(res['verdict'])}</b> &mdash; {html.escape('; '.join(res['reasons']))}</p>",
+             f"<p>model {html.escape(' + '.join(res['model']))}: residual RMS {res['rms']:.4g} {res['unit']}, "
+             f"held-out RMS {res['cv_rms']:.4g} {res['unit']}, {res['points']} points.</p>",
+             "<h2>Estimates (GLS under the fitted noise model)</h2>",
+             _table(res["parameters"], ["column", "estimate", "se", "ci95"]),
+             "<h2>Candidates, best first</h2>",
+             _table(res["ranking"], ["term", "effect", "df", "p_value", "p_holm", "delta_bic", "rms_if_added",
+                                     "cv_rms_if_added", "significant", "confirmed_held_out", "note"]),
+             "<h2>Aliased (the data cannot separate them from the model)</h2>",
+             _table(res["aliased"], ["term", "effect", "reason"]),
+             "<h2>Waterfall</h2>", _table(res["waterfall"], ["model", "added", "rms", "cv_rms"]),
+             "<h2>Residual diagnostics</h2>",
+             f"<pre>{html.escape(json.dumps(res['diagnostics'], indent=1, default=float))}</pre>"]
+    for img in images:
+        with open(img, "rb") as fh:
+            b64 = base64.b64encode(fh.read()).decode("ascii")
+        parts.append(f"<h3>{html.escape(os.path.basename(img))}</h3><img src=\"data:image/png;base64,{b64}\">")
+    page = ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>navloop discover</title><style>"
+            "body{font-family:sans-serif;max-width:1100px;margin:1em auto}table{border-collapse:collapse;"
+            "font-size:12px}td,th{border:1px solid #bbb;padding:2px 5px}img{max-width:100%}</style></head><body>"
+            + "\n".join(parts) + "</body></html>")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(page)
+    return path

@@ -1,0 +1,177 @@
+"""`navloop discover`: compare a sensor model with laboratory data, see where it fails, name the
+missing physical effect, add it and watch the error fall (docs/discovery.md)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from navloop.errors import InputError
+
+EPILOG = """\
+Terms: products of variables with integer powers joined by '+', or catalog names:
+  thermal   variables tau, dtau (seed eq. (4), from time_s, temperature_C over 60-s windows),
+            t (h), Bx, By, Bz, sin_heading, cos_heading (if the file has Bx_uT..heading_deg)
+  accel     bias, scale_factor, table_angle (seed eq. (3)), nonlinearity, cubic, cross_axis,
+            series_bias; variables gs = g sin(alpha*), gc = g cos(alpha*), series
+  magnetic  1, Bx, By, Bz (site field on the module axes, seed eq. (13)), heading, t, field_quadratic
+
+Examples:
+  navloop lab thermal --out chamber.csv --set K11=0.3 --rate 1
+  navloop discover chamber.csv --kind thermal --model "1 + tau + dtau"           # -> missing: tau*dtau
+  navloop discover chamber.csv --kind thermal --model "1 + tau + dtau" --add "tau*dtau" --report rep/
+  navloop discover chamber.csv --kind thermal --model 1+tau+dtau --candidate "cubic=tau^3*dtau^2"
+  navloop discover tilt.csv --kind accel --model "bias + scale_factor" --k-nominal 0.012
+  navloop discover turntable.csv --kind magnetic --model "1 + Bx + By" --bn 19.5 --be 1.5 --bh -45.5
+
+--json prints {"kind", "model", "rms", "verdict", "ranking": [{"term", "effect", "p_value",
+"rms_if_added", "cv_rms_if_added", ...}], "aliased": [...], ...}, ranking best first.
+Verdicts: adequate | missing: TERM | unexplained.  Bad input: one line, exit status 2.
+"""
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "discover", help="find the physical effect a sensor model is missing, from lab data",
+        description="Fit a sensor-error model to laboratory data with autocorrelation-robust inference, "
+                    "test its residuals, rank the catalog's candidate effects (each added alone, "
+                    "orthogonalised, Holm-corrected, checked on held-out contiguous blocks) and give a "
+                    "verdict: adequate, missing: TERM, or unexplained.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", metavar="DATA", help="laboratory CSV (formats: docs/calibration.md)")
+    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic"))
+    p.add_argument("--target", default=None, help="thermal: the column the model explains (default rate_deg_h)")
+    p.add_argument("--model", default=None, metavar="TERMS",
+                   help="the model, e.g. \"1 + tau + dtau + tau*dtau\" (default: the kind's calibration model)")
+    p.add_argument("--candidate", action="append", default=[], metavar="NAME=EXPR",
+                   help="an extra candidate effect, e.g. gsens=tau^2*dtau (repeatable)")
+    p.add_argument("--add", action="append", default=[], metavar="TERM",
+                   help="refit with this term added (repeatable, in order: the RMS waterfall)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--report", metavar="DIR", help="write plots and index.html into DIR")
+    p.add_argument("--out", metavar="FILE.ssv", help="write (merge into) the Compensator set of the final model")
+    p.add_argument("--axis", default=None,
+                   help="thermal/accel: IMU axis x|y|z of the --out parameters (default x); magnetic: the "
+                        "tested gyro X|Y (default X)")
+    p.add_argument("--latitude", type=float, default=50.0, metavar="DEG",
+                   help="site latitude: Earth rate (thermal K00 for --out, magnetic), IGRF (default 50)")
+    p.add_argument("--g", type=float, default=9.80665, metavar="M_S2", help="accel: local gravity")
+    p.add_argument("--k-nominal", type=float, default=None, metavar="M_S2_PER_COUNT",
+                   help="accel: nominal scale factor (needed for --out)")
+    p.add_argument("--bn", type=float, default=None, metavar="UT", help="magnetic: north field, uT")
+    p.add_argument("--be", type=float, default=None, metavar="UT", help="magnetic: east field, uT")
+    p.add_argument("--bh", type=float, default=None, metavar="UT", help="magnetic: vertical field, uT, positive UP")
+    p.add_argument("--longitude", type=float, default=None, metavar="DEG", help="magnetic: for IGRF")
+    p.add_argument("--date", default=None, help="magnetic: for IGRF, YYYY-MM-DD or decimal year")
+    p.add_argument("--rate-hz", type=float, default=10.0, help="magnetic: sample rate of the file (for t)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def field_of(args):
+    """(B_N, B_E, B_H up) in uT from --bn/--be/--bh or IGRF (as `calibrate magnetic`)."""
+    given = [v is not None for v in (args.bn, args.be, args.bh)]
+    if all(given):
+        return (args.bn, args.be, args.bh)
+    if any(given):
+        raise InputError("--bn/--be/--bh", "give all three field components, or none (IGRF)")
+    if args.longitude is None:
+        raise InputError("--bn/--be/--bh", "give the site's field, or --longitude (and --latitude, --date) for IGRF")
+    from navloop.calibration.magnetic import field_from_igrf
+    return field_from_igrf(args.latitude, args.longitude, args.date)
+
+
+def load(args):
+    """The dataset of ``args.data`` for ``args.kind`` (shared with `calibrate --diagnose`)."""
+    from navloop.calibration.discover_data import load_dataset
+
+    if args.kind == "magnetic":
+        axis = (args.axis or "X").upper()
+        return load_dataset("magnetic", args.data, b_uT=field_of(args), latitude_deg=args.latitude,
+                            axis=axis, rate_hz=args.rate_hz, target=args.target)
+    if args.kind == "accel":
+        if not 9.0 < args.g < 10.5:
+            raise InputError("--g", f"{args.g:g} m/s2 is not a plausible local gravity")
+        return load_dataset("accel", args.data, g_m_s2=args.g, k_nominal=args.k_nominal, target=args.target)
+    return load_dataset("thermal", args.data, target=args.target)
+
+
+def summary_text(res: dict) -> str:
+    lines = [f"navloop discover: {res['data']} ({res['kind']}, {res['points']} points, target {res['target']})",
+             f"model {' + '.join(res['model'])}: residual RMS {res['rms']:.4g} {res['unit']}, "
+             f"held-out RMS {res['cv_rms']:.4g} {res['unit']}"]
+    for p in res["parameters"]:
+        lines.append(f"  {p['column']:<14} {p['estimate']:+.5g} +- {1.96 * p['se']:.3g} (95 %)")
+    dg = res["diagnostics"]
+    nm = dg["noise_model"]
+    lines.append(f"residuals: Ljung-Box p {dg['ljung_box_p']:.2g}, RESET p {dg['reset_p']:.2g}, low-frequency p "
+                 f"{nm['low_frequency_p']:.2g}, periodicity p {nm['periodicity_p']:.2g}; noise: bias instability "
+                 f"{100 * nm['bias_instability_fraction']:.0f} % of the variance, correlation time "
+                 f"{nm['correlation_time']:.3g}")
+    if len(res["waterfall"]) > 1:
+        lines.append("RMS waterfall:")
+        for w in res["waterfall"]:
+            lines.append(f"  {('+ ' + w['added']) if w['added'] else ' + '.join(w['model']):<28} "
+                         f"RMS {w['rms']:.4g}  held-out {w['cv_rms']:.4g} {res['unit']}")
+    lines.append("candidates (each added alone; Holm-corrected p; delta BIC; RMS if added; held-out RMS):")
+    for r in res["ranking"]:
+        mark = "*" if r.get("significant") else " "
+        lines.append(f" {mark}{r['term']:<14} p {r['p_holm']:.2g}  dBIC {r['delta_bic']:+7.1f}  "
+                     f"RMS {r['rms_if_added']:.4g}  held-out {r['cv_rms_if_added']:.4g}  {r['effect']}"
+                     + (f"  [{r['note']}]" if r.get("note") else ""))
+    for a in res["aliased"]:
+        lines.append(f"  aliased: {a['term']}: {a['reason']}")
+    lines.append(f"verdict: {res['verdict']} -- {'; '.join(res['reasons'])}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from navloop.calibration import catalog
+    from navloop.calibration.discover import candidates_for, discover, parse_candidate, resolve_terms
+
+    data = load(args)
+    model = args.model or catalog.DEFAULT_MODELS[args.kind]
+    user = [parse_candidate(c, args.kind) for c in args.candidate]
+    # check every expression before the work starts: a bad term is one line, nothing written
+    terms = resolve_terms(model, args.kind)
+    for a in args.add:
+        terms += resolve_terms(a, args.kind, "--add")
+    for t in terms + user:
+        t.columns(data, "--candidate" if t.user else "--model")
+    if args.out and not args.out.endswith(".ssv"):
+        raise InputError("--out", f"'{args.out}' is not an .ssv file")
+    total = len(candidates_for(data, terms, user))
+    with tqdm(total=total, desc="discover", leave=False,
+              disable=args.no_progress or args.json or None) as bar:
+        result = discover(data, model, args.add, user, progress=bar.update)
+    res = result.as_dict()
+    if args.out:
+        from navloop.calibration import compensator_set
+        from navloop.calibration.discover_set import compensator_values
+        axis = args.axis or "x"
+        values = compensator_values(result, axis if args.kind != "magnetic" else "x", args.latitude)
+        compensator_set.write_ssv(values, args.out, description="navloop discover")
+        res["ssv"] = {"file": args.out, "parameters": values}
+    if args.report:
+        from navloop.calibration.discover_report import write_report
+        res["report"] = write_report(result, args.report)
+    if args.json:
+        print(json.dumps(res, indent=2, default=_json_default))
+    else:
+        print(summary_text(res))
+        if args.out:
+            print(f"wrote {len(res['ssv']['parameters'])} Compensator parameters to {args.out}")
+        if args.report:
+            print(f"report: {res['report'][-1]}")
+    return 0
+
+
+def _json_default(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return str(v)
