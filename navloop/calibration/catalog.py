@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Effect", "CATALOG", "VARIABLES", "DEFAULT_MODELS", "TARGETS", "effects", "lookup"]
+__all__ = ["CATALOG", "DEFAULT_MODELS", "TARGETS", "VARIABLES", "Effect", "effects", "lookup"]
 
 
 @dataclass(frozen=True)

@@ -35,12 +35,27 @@ import numpy as np
 from scipy import stats
 
 from navloop.calibration import catalog as _catalog
-from navloop.calibration.terms import Product, evaluate, parse_product, split_terms
+from navloop.calibration.terms import evaluate, parse_product, split_terms
 from navloop.errors import InputError
 
-__all__ = ["Dataset", "Term", "NoiseModel", "Fit", "Discovery", "Whitener", "resolve_terms", "fit_model", "discover",
-           "candidates_for", "parse_candidate", "stability_p",
-           "ALPHA", "BIC_MARGIN", "FOLDS", "FIRST_FITTED_ORDINATE"]
+__all__ = [
+    "ALPHA",
+    "BIC_MARGIN",
+    "FIRST_FITTED_ORDINATE",
+    "FOLDS",
+    "Dataset",
+    "Discovery",
+    "Fit",
+    "NoiseModel",
+    "Term",
+    "Whitener",
+    "candidates_for",
+    "discover",
+    "fit_model",
+    "parse_candidate",
+    "resolve_terms",
+    "stability_p",
+]
 
 #: family-wise significance level of the candidate ranking and of each structure test
 ALPHA = 0.01

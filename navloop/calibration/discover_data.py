@@ -27,7 +27,7 @@ from navloop.calibration.discover import Dataset
 from navloop.errors import InputError
 from navloop_shared.earth import OMEGA_IE_RAD_S
 
-__all__ = ["thermal_dataset", "accel_dataset", "magnetic_dataset", "load_dataset"]
+__all__ = ["accel_dataset", "load_dataset", "magnetic_dataset", "thermal_dataset"]
 
 OMEGA_IE_DEG_H = math.degrees(OMEGA_IE_RAD_S) * 3600.0
 
@@ -59,7 +59,11 @@ def thermal_dataset(frame: pd.DataFrame, name: str = "thermal data", target: str
 
 def accel_dataset(frame: pd.DataFrame, name: str = "tilt table", g_m_s2: float = 9.80665,
                   k_nominal_m_s2_per_count: float | None = None) -> Dataset:
-    from navloop.calibration.tilt_table import average_readings, k_from_up_down, set_axis_tilt_rad
+    from navloop.calibration.tilt_table import (
+        average_readings,
+        k_from_up_down,
+        set_axis_tilt_rad,
+    )
 
     points = average_readings(frame).sort_values("first_row", kind="stable").reset_index(drop=True)
     series = points["series"].astype(str).to_numpy()

@@ -61,23 +61,32 @@ def write_report(result, out_dir) -> list[str]:
     fig.tight_layout()
     files.append(str(save_figure(fig, os.path.join(out_dir, "residuals_vs_variables.png"))))
 
-    if result.ranking:
-        top = result.ranking[0]
+    # the added-variable plot of the first --add term against the starting model (the discovery
+    # the user acted on), else of the top candidate against the final model
+    if len(result.steps) > 1:
+        base, cand = fit0, result.steps[1].terms[len(fit0.terms)]
+        title = f"added-variable plot: {cand.name} (added)"
+    elif result.ranking:
         from navloop.calibration.discover import candidates_for
+        top = result.ranking[0]
+        base = fit
         cand = next((c for c in candidates_for(d, fit.terms, ()) if c.name == top["term"]), None)
-        if cand is not None:
-            z = cand.columns(d, "--candidate")
-            q = np.linalg.svd(fit.x / np.maximum(np.linalg.norm(fit.x, axis=0), 1e-300), full_matrices=False)[0]
-            zp = z - q @ (q.T @ z)
-            fig, ax = plt.subplots(figsize=(6, 4.5))
-            for k in range(zp.shape[1]):
-                ax.plot(zp[:, k], fit.residuals, ".", ms=2, label=cand.column_labels(d)[k])
-            ax.set_xlabel(f"{top['term']} orthogonalised against the model")
-            ax.set_ylabel(f"residual of the model, {unit}")
-            ax.set_title(f"added-variable plot: {top['term']} (p = {top['p_value']:.2g})", fontsize=9)
-            ax.legend(fontsize=7)
-            fig.tight_layout()
-            files.append(str(save_figure(fig, os.path.join(out_dir, "added_variable.png"))))
+        title = f"added-variable plot: {top['term']} (p = {top['p_value']:.2g})"
+    else:
+        cand = None
+    if cand is not None:
+        z = cand.columns(d, "--candidate")
+        q = np.linalg.svd(base.x / np.maximum(np.linalg.norm(base.x, axis=0), 1e-300), full_matrices=False)[0]
+        zp = z - q @ (q.T @ z)
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        for k in range(zp.shape[1]):
+            ax.plot(zp[:, k], base.residuals, ".", ms=2, label=cand.column_labels(d)[k])
+        ax.set_xlabel(f"{cand.name} orthogonalised against {' + '.join(base.model)}")
+        ax.set_ylabel(f"residual of {' + '.join(base.model)}, {unit}")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        files.append(str(save_figure(fig, os.path.join(out_dir, "added_variable.png"))))
 
     lags = int(min(40, d.n // 4))
     white = Whitener(fit.noise, d)(fit.residuals)

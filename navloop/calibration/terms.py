@@ -23,7 +23,7 @@ import numpy as np
 
 from navloop.errors import InputError
 
-__all__ = ["Product", "parse_product", "split_terms", "evaluate"]
+__all__ = ["Product", "evaluate", "parse_product", "split_terms"]
 
 _FACTOR = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\^(\d+))?")
 MAX_POWER = 9

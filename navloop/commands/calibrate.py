@@ -192,7 +192,11 @@ def _diagnose(args, data, model, latitude, out) -> str:
     """`--diagnose`: `navloop discover` on the same data and the fitted model (one implementation)."""
     from navloop.calibration import catalog
     from navloop.calibration.discover import discover
-    from navloop.calibration.discover_data import accel_dataset, magnetic_dataset, thermal_dataset
+    from navloop.calibration.discover_data import (
+        accel_dataset,
+        magnetic_dataset,
+        thermal_dataset,
+    )
     from navloop.commands.discover import summary_text
 
     if args.kind == "thermal":

@@ -129,15 +129,21 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from navloop.calibration import catalog
-    from navloop.calibration.discover import candidates_for, discover, parse_candidate, resolve_terms
+    from navloop.calibration.discover import (
+        candidates_for,
+        discover,
+        parse_candidate,
+        resolve_terms,
+    )
 
     data = load(args)
     model = args.model or catalog.DEFAULT_MODELS[args.kind]
     user = [parse_candidate(c, args.kind) for c in args.candidate]
     # check every expression before the work starts: a bad term is one line, nothing written
+    by_name = {t.name: t for t in user}
     terms = resolve_terms(model, args.kind)
     for a in args.add:
-        terms += resolve_terms(a, args.kind, "--add")
+        terms += [by_name.get(t.name, t) for t in resolve_terms(a, args.kind, "--add")]
     for t in terms + user:
         t.columns(data, "--candidate" if t.user else "--model")
     if args.out and not args.out.endswith(".ssv"):

@@ -3,12 +3,11 @@ and `calibrate ... --diagnose` through the same engine."""
 import json
 import os
 
+import hidden_effects as he  # tests/calibration is on sys.path (rootdir-less test folder)
 import pytest
 
 from navloop.calibration import compensator_set
 from navloop.cli import main
-
-import hidden_effects as he  # tests/calibration is on sys.path (rootdir-less test folder)
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +49,8 @@ def test_add_refits_and_the_error_falls_then_out_writes_the_set(chamber, tmp_pat
     assert values["Compensator.gyro_x_K20_rad_s"] == 0.0
     for name in ("residuals.png", "added_variable.png", "acf.png", "waterfall.png", "index.html"):
         assert os.path.getsize(os.path.join(rep, name)) > 1000
-    page = open(os.path.join(rep, "index.html"), encoding="utf-8").read()
+    with open(os.path.join(rep, "index.html"), encoding="utf-8") as fh:
+        page = fh.read()
     assert "data:image/png;base64," in page and "tau*dtau" in page
 
 

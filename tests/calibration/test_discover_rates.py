@@ -13,13 +13,16 @@ rates are `slow`.
 """
 import collections
 
+import hidden_effects as he
 import pytest
 
 from navloop.calibration import formats
 from navloop.calibration.discover import discover
-from navloop.calibration.discover_data import accel_dataset, magnetic_dataset, thermal_dataset
-
-import hidden_effects as he  # noqa: E402 - tests/calibration is on sys.path (rootdir-less test folder)
+from navloop.calibration.discover_data import (
+    accel_dataset,
+    magnetic_dataset,
+    thermal_dataset,
+)
 
 SEEDS = range(20)
 FIELD_UT = (19.5, 1.5, -45.5)       # the generator's site field, B_H positive up

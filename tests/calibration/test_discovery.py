@@ -2,7 +2,6 @@
 multi-column candidates with a constant column, verdicts (rates over many seeds of data the
 project did not generate: test_discover_rates.py)."""
 import numpy as np
-import pandas as pd
 import pytest
 
 from navloop.calibration import formats, lab
