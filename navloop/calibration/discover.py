@@ -195,7 +195,8 @@ class NoiseModel:
 
     def as_dict(self) -> dict:
         return {"ar_per_point": self.phi, "bias_instability_fraction": self.signal, "variance": self.variance,
-                "correlation_time": self.correlation_points * self.spacing, "at_bound": self.at_bound,
+                "correlation_time": self.correlation_points * self.spacing, "time_unit": self.time_unit,
+                "at_bound": self.at_bound,
                 "correlation_time_max": (-1.0 / math.log(self.phi_max)) * self.spacing,
                 "low_frequency_p": self.low_frequency_p, "periodicity_p": self.periodicity_p}
 

@@ -107,7 +107,7 @@ def summary_text(res: dict) -> str:
     lines.append(f"residuals: Ljung-Box p {dg['ljung_box_p']:.2g}, RESET p {dg['reset_p']:.2g}, low-frequency p "
                  f"{nm['low_frequency_p']:.2g}, periodicity p {nm['periodicity_p']:.2g}; noise: bias instability "
                  f"{100 * nm['bias_instability_fraction']:.0f} % of the variance, correlation time "
-                 f"{nm['correlation_time']:.3g}")
+                 f"{nm['correlation_time']:.3g} {nm.get('time_unit', '')}".rstrip())
     if len(res["waterfall"]) > 1:
         lines.append("RMS waterfall:")
         for w in res["waterfall"]:
