@@ -4,8 +4,8 @@ IMUErrors model).  Per kind, over >= 20 seeds:
 
 * no missing effect -> ``adequate`` in >= 95 % (no false discovery);
 * one catalog effect missing -> that effect named (``missing: TERM``) in >= 90 %;
-* a disturbance outside the catalog (a step, a sinusoid) -> ``unexplained`` in >= 90 %, and never
-  a wrong name... in the sense of the bound: wrong names at most 10 %.
+* a disturbance outside the catalog (a step, a sinusoid) -> ``unexplained`` in >= 90 %;
+* in every case, a wrong name (``missing: X`` with X not the hidden effect) in at most 10 %.
 
 The measured rates are printed (run with -s); docs/discovery.md has the table.  A fast subset
 (3 seeds of every scenario, the expected verdict in at least 2) runs in the unit tier; the

@@ -94,3 +94,18 @@ def test_unknown_variable_names_the_term():
     data = thermal_dataset(_thermal(2), "chamber.csv")
     with pytest.raises(InputError, match="term 'Bx': no variable 'Bx'"):
         discover(data, "1 + tau + Bx")
+
+
+def test_on_one_turntable_orientation_the_heading_is_the_field():
+    """Upright only, the field on the module axes is a fixed mix of sin and cos of the heading:
+    'heading' is aliased with the model's Bx + By, said so, not ranked; with the reversal it is not."""
+    import hidden_effects as he
+    from navloop.calibration.discover_data import magnetic_dataset
+
+    frame = formats.validate_turntable(he.magnetic(4), "turntable.csv")
+    upright = frame[frame["orientation"] == "up"].reset_index(drop=True)
+    one = discover(magnetic_dataset(upright, (19.5, 1.5, -45.5), "turntable.csv", rate_hz=2.0), "1 + Bx + By")
+    reasons = {r["term"]: r["reason"] for r in one.aliased}
+    assert "heading" in reasons and "combination of the model's terms" in reasons["heading"], one.aliased
+    both = discover(magnetic_dataset(frame, (19.5, 1.5, -45.5), "turntable.csv", rate_hz=2.0), "1 + Bx + By + Bz")
+    assert "heading" in {r["term"] for r in both.ranking}
