@@ -6,25 +6,26 @@ one or more contiguous *segments* -- a chamber run, a tilt-table series, a turnt
 1. **Fit** the model (terms of :mod:`navloop.calibration.terms`) by generalised least squares
    under a noise model of bias instability plus white noise: a first-order Gauss-Markov
    process (AR(1) at the point spacing) plus white noise, the two noises every gyro and
-   accelerometer datasheet specifies.  Its parameters come from the autocorrelation of the
-   least-squares residuals at lags 1..10, and its correlation time is *bounded* to a fifth of
-   the shortest segment: a correlation "time" comparable to the record is not noise but slow
-   structure (a step, an oscillation), and an unbounded fit would absorb it and report
-   nothing missing (the issue-16 failure, AR -> 0.997).  A fit at the bound is itself a
-   finding ("structure remains").
-2. **Diagnose**: Ljung-Box on the whitened residuals (what the noise model leaves must be
-   white), a RESET test (squares and cubes of the fitted values, GLS F test), the noise fit
-   at its bound or not; residuals against time and every variable (plots).
+   accelerometer datasheet specifies.  Its parameters come from Whittle's likelihood on the
+   residual periodogram at ordinates j >= 2 of each segment only, with the spectral knee bounded
+   inside that band (correlation time <= m / (4 pi) points): slow structure (a step, a drift, a
+   slow cycle) lives below, and an unbounded fit would absorb it and report nothing missing (the
+   issue-16 failure, AR -> 0.997).  Periodogram outliers are left out of the fit.
+2. **Diagnose**, Bonferroni over five tests at ALPHA: the low band's excess power, the largest
+   periodogram ordinate, Ljung-Box on the whitened residuals, RESET (squares and cubes of the
+   fitted values, GLS F test), a sup-F level-shift test; residuals against time and every
+   variable (plots, :mod:`discover_report`).
 3. **Rank** each catalog candidate not in the model: its columns orthogonalised against the
    model's; a candidate with nothing left (or a column with nothing left, e.g. a constant Bz
-   beside an intercept) is *aliased* -- listed with the reason, not ranked.  Each testable
-   candidate is added alone, the noise model refitted, and an F test of its orthogonalised
-   columns under GLS gives the p value; Holm's correction over the candidates; delta BIC
-   (must be below -6, "strong" evidence); residual RMS after adding it, and the RMS on
-   held-out contiguous blocks (5 folds, each fold one contiguous fifth of every segment).
+   beside an intercept) is *aliased* -- listed with the reason, not ranked; two candidates with
+   the same regressor are one.  Each testable candidate is added alone, the noise model refitted,
+   and an F test of its orthogonalised columns under GLS gives the p value; Holm's correction over
+   the candidates; delta BIC must be below -6 ("strong" evidence); residual RMS after adding it,
+   and the RMS on held-out contiguous blocks (5 folds, each one contiguous fifth of every segment).
 4. **Verdict**: ``adequate`` when no candidate is significant and no structure remains;
-   ``missing: TERM`` when the top candidate is significant, lowers the held-out RMS, and
-   leaves no structure once added; ``unexplained`` otherwise (structure no candidate explains).
+   ``missing: TERM`` when the top candidate is significant, lowers the held-out RMS, leaves no
+   structure once added and is stable (first and second halves agree, seed §3's stabilisation of
+   the estimates); ``unexplained`` otherwise (structure no candidate explains).
 """
 from __future__ import annotations
 
@@ -35,6 +36,12 @@ import numpy as np
 from scipy import stats
 
 from navloop.calibration import catalog as _catalog
+from navloop.calibration.noise_model import (
+    FIRST_FITTED_ORDINATE,
+    NoiseModel,
+    Whitener,
+    segments,
+)
 from navloop.calibration.terms import evaluate, parse_product, split_terms
 from navloop.errors import InputError
 
@@ -63,12 +70,6 @@ ALPHA = 0.01
 BIC_MARGIN = 6.0
 #: contiguous held-out folds per segment
 FOLDS = 5
-#: the noise model is fitted to periodogram ordinates j >= FIRST_FITTED_ORDINATE of each segment
-#: (periods up to half the segment); ordinates below are the low band of the slow-structure test,
-#: and the noise's spectral knee must lie in the fitted band: correlation time <= m / (2 pi j0)
-FIRST_FITTED_ORDINATE = 2
-#: lags of the autocorrelation fit of the noise model
-NOISE_LAGS = 10
 #: relative singular value below which an orthogonalised candidate direction is aliased
 ALIAS_TOL = 1e-6
 
@@ -165,178 +166,11 @@ def parse_candidate(spec: str, kind: str) -> Term:
 
 # -- noise model and GLS ------------------------------------------------------------------------
 
-@dataclass
-class NoiseModel:
-    """Residual covariance: bias instability (AR(1), coefficient ``phi`` per point) with variance
-    fraction ``signal`` of the total, plus white noise (fraction 1 - signal); ``variance`` the
-    total.  Fitted by :func:`fit_noise`, which also gives the spectral structure tests."""
-
-    phi: float
-    signal: float
-    phi_max: float
-    spacing: float                  # median time between points (time units of the dataset)
-    variance: float = 1.0
-    time_unit: str = ""
-    low_frequency_p: float = 1.0    # excess power below the fitted band (steps, drifts, slow cycles)
-    periodicity_p: float = 1.0      # the largest periodogram ordinate (a periodic disturbance)
-
-    @property
-    def at_bound(self) -> bool:
-        return self.signal > 0.05 and self.phi >= self.phi_max - 1e-6
-
-    @property
-    def correlation_points(self) -> float:
-        return float("inf") if self.phi >= 1 else (-1.0 / math.log(self.phi) if self.phi > 0 else 0.0)
-
-    def spectrum(self, omega: np.ndarray) -> np.ndarray:
-        """Expected periodogram ordinate |FFT|^2 / m at angular frequency ``omega`` (rad/point)."""
-        s2, w2 = self.variance * self.signal, self.variance * (1.0 - self.signal)
-        return s2 * (1.0 - self.phi ** 2) / np.abs(1.0 - self.phi * np.exp(-1j * omega)) ** 2 + w2
-
-    def as_dict(self) -> dict:
-        return {"ar_per_point": self.phi, "bias_instability_fraction": self.signal, "variance": self.variance,
-                "correlation_time": self.correlation_points * self.spacing, "time_unit": self.time_unit,
-                "at_bound": self.at_bound,
-                "correlation_time_max": (-1.0 / math.log(self.phi_max)) * self.spacing,
-                "low_frequency_p": self.low_frequency_p, "periodicity_p": self.periodicity_p}
-
-
-def _segments(seg: np.ndarray) -> list[slice]:
-    edges = np.flatnonzero(np.diff(seg)) + 1
-    bounds = np.concatenate([[0], edges, [len(seg)]])
-    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-
-
-def _periodogram(resid: np.ndarray, data: Dataset):
-    """Pooled periodogram ordinates of the segments: (omega, ordinate, is_low)."""
-    om, ii, low = [], [], []
-    for s in _segments(data.segments):
-        r = resid[s] - resid[s].mean()
-        m = len(r)
-        j = np.arange(1, (m - 1) // 2 + 1)
-        if j.size == 0:
-            continue
-        spec = np.abs(np.fft.rfft(r)[1: j.size + 1]) ** 2 / m
-        om.append(2 * np.pi * j / m)
-        ii.append(spec)
-        low.append(j < FIRST_FITTED_ORDINATE)
-    return np.concatenate(om), np.concatenate(ii), np.concatenate(low)
-
-
 def fit_noise(resid: np.ndarray, data: Dataset) -> NoiseModel:
-    """Noise model by Whittle's likelihood on the residual periodogram, fitted only at
-    periods up to half the segment (slow structure -- a step, a drift, a slow
-    cycle -- lives below, and would otherwise be absorbed as "noise"); then two tests of the
-    periodogram against the fitted spectrum (ordinates / spectrum are Exp(1) under the model):
-    the low band's excess power (chi^2) and the largest ordinate over all frequencies."""
-    from scipy.optimize import minimize
+    """:func:`noise_model.fit_noise` on a dataset's segments."""
+    from navloop.calibration.noise_model import fit_noise as _fit
 
-    slices = _segments(data.segments)
-    n_min = min(s.stop - s.start for s in slices)
-    phi_max = max(1.0 - 2.0 * math.pi * FIRST_FITTED_ORDINATE / max(n_min, 1), 0.0)
-    spacing = data.info.get("spacing", 1.0)
-    omega, ordinate, low = _periodogram(resid, data)
-    total = float(np.mean(resid ** 2)) if len(resid) else 0.0
-    if total <= 0 or omega.size < 4:
-        return NoiseModel(0.0, 0.0, phi_max, spacing, max(total, 1e-300))
-    band = ~low
-    # Whittle with the total variance profiled out: spectrum v h(omega; phi, a),
-    # h = a (1 - phi^2) / (1 - 2 phi cos omega + phi^2) + (1 - a); v-hat = mean(I / h).
-    # A deterministic grid over (phi, a), then Nelder-Mead from the best point.
-    def shape(phi, a, om):
-        return a * (1 - phi ** 2) / (1 - 2 * phi * np.cos(om) + phi * phi) + (1 - a)
-
-    def fit(use):
-        ob, ib = omega[use], ordinate[use]
-        m = ob.size
-        gap = np.geomspace(max(1.0 - phi_max, 1e-6), 1.0, 48)
-        phis = np.clip(1.0 - gap, 0.0, phi_max)
-        avals = np.linspace(0.0, 0.999, 41)
-        h = shape(phis[:, None, None], avals[None, :, None], ob[None, None, :])
-        v = np.mean(ib / h, axis=2)
-        obj = m * np.log(v) + np.log(h).sum(axis=2)
-        i, j = np.unravel_index(int(np.argmin(obj)), obj.shape)
-
-        def objective(z):
-            phi = phi_max / (1.0 + math.exp(-z[0]))
-            a_ = 0.999 / (1.0 + math.exp(-z[1]))
-            hh = shape(phi, a_, ob)
-            return float(m * math.log(np.mean(ib / hh)) + np.log(hh).sum())
-
-        def logit(x, top):
-            x = min(max(x / top, 1e-6), 1 - 1e-6)
-            return math.log(x / (1 - x))
-
-        res = minimize(objective, np.array([logit(phis[i], phi_max), logit(avals[j], 0.999)]),
-                       method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-8, "maxiter": 300})
-        phi = phi_max / (1.0 + math.exp(-res.x[0]))
-        a_ = 0.999 / (1.0 + math.exp(-res.x[1]))
-        vv = float(np.mean(ib / shape(phi, a_, ob)))
-        return phi, vv * a_, vv * (1 - a_)
-
-    # robust to a periodic disturbance: ordinates beyond what the fitted model allows at level
-    # ALPHA over the band (ratio > ln(m / ALPHA)) are left out and the fit repeated, until
-    # none is left (at most 4 rounds); a disturbance first inflates the fit, so one round is
-    # not enough when it sits near the noise's knee
-    use = band.copy()
-    phi, s2, w2 = fit(use)
-    for _ in range(4):
-        spec = s2 * (1 - phi ** 2) / (1 - 2 * phi * np.cos(omega) + phi * phi) + w2
-        outlying = use & (ordinate / spec > math.log(band.sum() / ALPHA))
-        if not outlying.any() or (use & ~outlying).sum() <= 6:
-            break
-        use &= ~outlying
-        phi, s2, w2 = fit(use)
-    noise = NoiseModel(phi, s2 / (s2 + w2), phi_max, spacing, s2 + w2, data.info.get("time_unit", ""))
-    ratio = ordinate / noise.spectrum(omega)
-    n_low = int(low.sum())
-    if n_low:
-        noise.low_frequency_p = float(stats.chi2.sf(2.0 * ratio[low].sum(), 2 * n_low))
-    # max of m Exp(1): P(max > x) = 1 - (1 - e^-x)^m
-    noise.periodicity_p = float(-np.expm1(ratio.size * np.log1p(-math.exp(-float(ratio.max())))))
-    return noise
-
-
-class Whitener:
-    """v -> L^-1 v for the noise model's correlation matrix (L its Cholesky factor), per segment.
-
-    Computed with the Kalman filter of the state-space form (bias s_t = phi s_(t-1) + e_t,
-    reading s_t + w_t): the standardised innovations are exactly L^-1 v, in O(n) -- a dense
-    Cholesky of a 720-window record costs 100x more on a loaded 2-core machine."""
-
-    def __init__(self, noise: NoiseModel, data: Dataset):
-        self.slices = _segments(data.segments)
-        self.phi = noise.phi
-        a = noise.signal
-        r = max(1.0 - a, 1e-9)
-        self.gains = {}
-        for s in self.slices:
-            m = s.stop - s.start
-            if m in self.gains:
-                continue
-            gain, scale = np.empty(m), np.empty(m)
-            p_pred = a
-            for t in range(m):
-                f = p_pred + r
-                gain[t], scale[t] = p_pred / f, 1.0 / math.sqrt(f)
-                p_pred = self.phi ** 2 * p_pred * (1.0 - gain[t]) + a * (1.0 - self.phi ** 2)
-            self.gains[m] = (gain, scale)
-
-    def __call__(self, v: np.ndarray) -> np.ndarray:
-        v = np.asarray(v, dtype=float)
-        out = np.empty_like(v)
-        phi = self.phi
-        for s in self.slices:
-            gain, scale = self.gains[s.stop - s.start]
-            seg = v[s]
-            filt = np.zeros(seg.shape[1:])
-            o = out[s]
-            for t in range(len(seg)):
-                pred = phi * filt
-                innov = seg[t] - pred
-                o[t] = innov * scale[t]
-                filt = pred + gain[t] * innov
-        return out
+    return _fit(resid, data.segments, data.info.get("spacing", 1.0), data.info.get("time_unit", ""))
 
 
 def _span(x: np.ndarray) -> np.ndarray:
@@ -425,7 +259,7 @@ def _design(terms, data: Dataset, where: str):
 def _blocked_cv_rms(y, x, data: Dataset) -> float:
     """RMS on held-out contiguous blocks: fold k holds out the k-th fifth of every segment."""
     fold = np.empty(len(y), dtype=int)
-    for s in _segments(data.segments):
+    for s in segments(data.segments):
         for k, idx in enumerate(np.array_split(np.arange(s.start, s.stop), FOLDS)):
             fold[idx] = k
     sq = np.empty(len(y))
@@ -459,7 +293,7 @@ def _level_shift_p(data: Dataset, white, xw, rw, dof) -> float:
     leaves its break here."""
     q = _span(xw)
     s2 = float(rw @ rw) / max(dof, 1)
-    p_min, segs = 1.0, _segments(data.segments)
+    p_min, segs = 1.0, segments(data.segments)
     for sl in segs:
         m = sl.stop - sl.start
         ks = np.arange(int(math.ceil(BREAK_TRIM * m)), int(math.floor((1 - BREAK_TRIM) * m)) + 1)
@@ -498,7 +332,7 @@ def fit_model(data: Dataset, terms, where: str = "--model", strict: bool = True)
                                         f"these data (collinear)")
     beta_ols, *_ = np.linalg.lstsq(x, y, rcond=None)
     noise = fit_noise(y - x @ beta_ols, data)
-    white = Whitener(noise, data)
+    white = Whitener(noise, data.segments)
     xw, yw = white(x), white(y)
     beta, *_ = np.linalg.lstsq(xw, yw, rcond=None)
     rw = yw - xw @ beta
@@ -565,7 +399,7 @@ def test_candidate(data: Dataset, fit: Fit, cand: Term) -> dict:
     n, p, r = len(y), x.shape[1], zk.shape[1]
     beta_ols, *_ = np.linalg.lstsq(xa, y, rcond=None)
     noise = fit_noise(y - xa @ beta_ols, data)
-    white = Whitener(noise, data)
+    white = Whitener(noise, data.segments)
     xw, yw, zw = white(x), white(y), white(zk)
     q = _span(xw)
     rw0 = yw - q @ (q.T @ yw)
@@ -606,7 +440,7 @@ def stability_p(data: Dataset, terms, cand: Term) -> float:
     the two halves).  A step that a trend term ``t`` half explains gives a slope near zero on
     either side of it and a large one overall: not stable, so not that effect."""
     first = np.zeros(data.n, dtype=bool)
-    for sl in _segments(data.segments):
+    for sl in segments(data.segments):
         first[sl.start: sl.start + (sl.stop - sl.start) // 2] = True
     k = len(cand.columns(data, "--candidate")[0])
     est = []

@@ -27,7 +27,7 @@ def _acf(r, lags):
 
 
 def write_report(result, out_dir) -> list[str]:
-    from navloop.calibration.discover import Whitener
+    from navloop.calibration.noise_model import Whitener
 
     plt = pyplot()
     os.makedirs(out_dir, exist_ok=True)
@@ -89,7 +89,7 @@ def write_report(result, out_dir) -> list[str]:
         files.append(str(save_figure(fig, os.path.join(out_dir, "added_variable.png"))))
 
     lags = int(min(40, d.n // 4))
-    white = Whitener(fit.noise, d)(fit.residuals)
+    white = Whitener(fit.noise, d.segments)(fit.residuals)
     fig, ax = plt.subplots(figsize=(7, 4))
     k = np.arange(lags + 1)
     ax.bar(k - 0.2, _acf(fit.residuals, lags), width=0.4, label="residuals")
