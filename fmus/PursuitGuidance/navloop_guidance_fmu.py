@@ -1,10 +1,11 @@
-"""pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_guidance`."""
+"""pythonfmu adapter of the PursuitGuidance FMU: declares the interface and calls `navloop_models.guidance`."""
 from dataclasses import replace
 
+import pythonfmu
 from pythonfmu import Fmi2Slave
 
-from navloop_shared.fmi import Var, parameter_values, register, set_defaults, start_values
-import navloop_guidance as core
+from navloop_models import guidance as core
+from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
 _BC_DOC = {
     "latitude0_rad": ("rad", "initial latitude phi0 of the maneuver", "14"),
@@ -71,7 +72,7 @@ class PursuitGuidance(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
-        register(self, VARIABLES)
+        register(self, VARIABLES, pythonfmu)
         self.law = None
 
     def exit_initialization_mode(self):

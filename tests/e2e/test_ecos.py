@@ -5,7 +5,6 @@ previous outputs).  ecos applies parameter sets by name: every component-level s
 named `NavLoop`; the FMUs' start values equal those sets, so without `--parameterSet`
 ecos flies the same case."""
 import pytest
-
 from third_party_hosts import distance_to_ours, ecos_final, in_fresh_process
 
 pytestmark = pytest.mark.slow
@@ -13,7 +12,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def ours_jacobi(built_ssp):
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     ours, _ = run(RunSpec(1, mode="both", algorithm="jacobi"), built_ssp, keep_frame=False)
     assert ours.status == "ok"

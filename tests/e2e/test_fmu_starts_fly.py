@@ -5,7 +5,6 @@ declare are what the FMUs do (issue 13, item 3)."""
 import math
 
 import pytest
-
 from third_party_hosts import in_fresh_process
 
 pytestmark = pytest.mark.slow
@@ -14,8 +13,8 @@ pytestmark = pytest.mark.slow
 def _bare_master_final(ssp: str) -> dict:
     """Our master with every binding dropped: only the FMUs' starts and the connections,
     stop time and step from the SSD (as a host that ignores parameter sets runs it)."""
-    from orchestration.master import CoSimulation
-    from orchestration.ssp import SspPackage, read_ssd
+    from navloop.cosim.master import CoSimulation
+    from navloop.cosim.ssp import SspPackage, read_ssd
 
     with SspPackage(ssp) as package:
         structure = read_ssd(package)
@@ -29,9 +28,9 @@ def _bare_master_final(ssp: str) -> dict:
 
 
 def test_a_host_that_ignores_every_binding_flies_the_default_case(built_ssp):
-    from navloop.maneuvers import maneuver
-    from navloop_shared import earth
-    from orchestration.runs import RunSpec, run
+    from navloop.study.maneuvers import maneuver
+    from navloop.study.runs import RunSpec, run
+    from navloop_models import earth
 
     ours, _ = run(RunSpec(1, mode="both"), built_ssp, keep_frame=False)
     bare = in_fresh_process(_bare_master_final, str(built_ssp))
@@ -90,8 +89,8 @@ def _probe_dependencies(fmu_dir_by_name: dict) -> dict:
 
 
 def test_declared_dependencies_are_what_the_fmus_do(built_fmus, tmp_path):
-    from navloop.build import FMU_NAMES, fmu_sources, load_adapter
-    from orchestration.ssp import safe_extract
+    from navloop.authoring.build import FMU_NAMES, fmu_sources, load_adapter
+    from navloop.cosim.ssp import safe_extract
 
     folders = {}
     for name in FMU_NAMES:
@@ -121,8 +120,8 @@ def _aircraft_alone(fmu: str) -> dict:
 def test_the_aircraft_alone_flies_the_trimmed_initial_path(built_fmus):
     """Commands start at the trimmed actuator state: alone, the Aircraft cruises from the start
     of maneuver 1 toward its target (no guidance: only the Earth's rotation bends the path)."""
-    from navloop.maneuvers import maneuver
-    from navloop_shared import earth
+    from navloop.study.maneuvers import maneuver
+    from navloop_models import earth
 
     final = in_fresh_process(_aircraft_alone, str(built_fmus["Aircraft"]))
     bc = maneuver(1).boundary_conditions()
@@ -189,7 +188,8 @@ def _tunable_probe(folders: dict) -> dict:
 
 def test_tunable_parameters_act_between_steps(built_fmus, tmp_path):
     from fmpy import read_model_description
-    from orchestration.ssp import safe_extract
+
+    from navloop.cosim.ssp import safe_extract
 
     folders = {}
     for name in ("Compensator", "PursuitGuidance"):

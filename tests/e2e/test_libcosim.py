@@ -2,7 +2,6 @@
 maneuver 1, mode both) and lands where NavLoop's own master, in its Jacobi mode (libcosim's
 fixed-step algorithm steps every component from the others' previous outputs), lands."""
 import pytest
-
 from third_party_hosts import distance_to_ours, in_fresh_process, libcosim_final
 
 pytestmark = pytest.mark.slow
@@ -17,7 +16,7 @@ def libcosim_minus_ours(ssp, ours) -> tuple[float, float]:
 
 def test_libcosim_runs_the_ssp_and_agrees_with_the_jacobi_master(built_ssp):
     pytest.importorskip("libcosimpy")
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     ours, _ = run(RunSpec(1, mode="both", algorithm="jacobi"), built_ssp, keep_frame=False)
     assert ours.status == "ok"
@@ -33,7 +32,7 @@ def test_exported_run_is_what_libcosim_runs(built_ssp, tmp_path):
     libcosim then runs maneuver 4, uncompensated, seed 5, not the archive's maneuver-1 defaults."""
     pytest.importorskip("libcosimpy")
     from navloop.cli import main
-    from orchestration.runs import RunSpec, run
+    from navloop.study.runs import RunSpec, run
 
     target = tmp_path / "m4.ssp"
     assert main(["export", str(target), "--maneuver", "4", "--mode", "uncompensated", "--seed", "5",

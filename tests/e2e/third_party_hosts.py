@@ -52,8 +52,8 @@ def ecos_final(ssp: str, stop_time_s: float, step_s: float, parameter_set: str |
 
 
 def in_fresh_process(fn, *args):
-    from orchestration.master import hard_exit_at_shutdown
-    from orchestration.runs import isolated_context
+    from navloop.cosim.process import hard_exit_at_shutdown
+    from navloop.study.runs import isolated_context
 
     with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1,
                              initializer=hard_exit_at_shutdown) as pool:
