@@ -17,7 +17,9 @@ def register(sub) -> None:
         "campaign", help="run maneuvers x modes in parallel and write the analogue of seed Table 4",
         description="Run every selected maneuver of seed Table 3 in every selected mode, in parallel "
                     "processes (or on Dask), and write Markdown and CSV tables beside the seed's Table 4 and a "
-                    "grouped bar chart. Finished runs are kept in OUT/runs/; rerunning skips them.",
+                    "grouped bar chart, and OUT/report.html: one self-contained page with the settings, the table, "
+                    "the plot, a thumbnail per maneuver (ground track, INS error against time) and links to "
+                    "every run's JSON record. Finished runs are kept in OUT/runs/; rerunning skips them.",
         epilog="Examples: navloop campaign --out results/campaign ; "
                "navloop campaign --variant truth-navigation --maneuvers 1-4 ; "
                "navloop campaign --modes uncompensated,both --seeds 5 --executor dask")
@@ -40,6 +42,13 @@ def register(sub) -> None:
 def _run(args) -> int:
     from navloop.cli.run import parse_overrides
     from navloop.study.campaign import run_campaign
+    from navloop.study.campaign_report import (
+        campaign_settings,
+        plot_title,
+        settings_caption,
+        table_caption,
+        write_campaign_report,
+    )
     from navloop.study.maneuvers import parse_selection
     from navloop.study.plots import campaign_plot, plots_available
     from navloop.study.report import table4, to_markdown
@@ -72,15 +81,24 @@ def _run(args) -> int:
     table = table4(outcomes)
     args.out.mkdir(parents=True, exist_ok=True)
     stem = "table4" if args.variant == "full" else "truth_navigation"
+    # the Markdown, CSV and PNG carry no date, so that the same campaign gives the same bytes
+    settings = campaign_settings(specs, outcomes, args.ssp, with_date=False)
+    n_seeds = len(seeds)
     table.to_csv(args.out / f"{stem}.csv")
-    (args.out / f"{stem}.md").write_text(to_markdown(table))
-    written = [args.out / f"{stem}.md", args.out / f"{stem}.csv"]
-    if plots_available():
-        campaign_plot(table, args.out / f"{stem}.png", f"terminal error, {args.variant} ({len(outcomes)} runs)")
-        written.append(args.out / f"{stem}.png")
-    else:
-        print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): no PNG", file=sys.stderr)
+    (args.out / f"{stem}.md").write_text(to_markdown(table, caption=table_caption(args.variant, n_seeds),
+                                                     settings=settings))
     (args.out / "runs.json").write_text(json.dumps(outcomes, indent=1))
+    files = [args.out / f"{stem}.{ext}" for ext in ("md", "csv")] + [args.out / "runs.json"]
+    report = None
+    if plots_available():
+        campaign_plot(table, args.out / f"{stem}.png", plot_title(args.variant), caption=settings_caption(settings))
+        files.insert(2, args.out / f"{stem}.png")
+        report = write_campaign_report(args.out / "report.html", table, specs, outcomes,
+                                       campaign_settings(specs, outcomes, args.ssp), args.out / f"{stem}.png", files,
+                                       progress=not args.json)
+    else:
+        print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): "
+              "no PNG and no report.html", file=sys.stderr)
     failed = [o for o in outcomes if o.get("status") != "ok"]
     if args.json:
         print(json.dumps([{k: o.get(k) for k in ("maneuver", "mode", "variant", "terminal_error_m", "duration_s",
@@ -88,7 +106,7 @@ def _run(args) -> int:
                           for o in outcomes]))
     else:
         print(to_markdown(table))
-        print("wrote " + ", ".join(str(p) for p in written))
+        print("wrote " + ", ".join(str(f) for f in ([report] if report else []) + files))
         for o in failed:
             e = o.get("error") or {}
             print(f"FAILED maneuver {o['maneuver']} mode {o.get('mode')}: {e.get('component')}: "
