@@ -8,9 +8,6 @@ waterfall over the successive ``--add`` terms.  Images are embedded (base64) so 
 """
 from __future__ import annotations
 
-import base64
-import html
-import json
 import os
 
 import numpy as np
@@ -122,42 +119,49 @@ def write_report(result, out_dir) -> list[str]:
     return files
 
 
-def _table(rows, keys) -> str:
-    head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
-    body = ""
-    for r in rows:
-        cells = []
-        for k in keys:
-            v = r.get(k, "")
-            cells.append(f"{v:.4g}" if isinstance(v, float) else html.escape(str(v)))
-        body += "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
-    return f"<table><tr>{head}</tr>{body}</table>"
+def _cell(v) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return ", ".join(_cell(x) for x in v)
+    return "" if v is None else str(v)
+
+
+def _rows(rows, keys):
+    return [[_cell(r.get(k, "")) for k in keys] for r in rows]
 
 
 def _html(result, images, path) -> str:
+    """The page, on the project's one HTML skeleton (:mod:`navloop.study.html_report`)."""
+    from navloop.study import html_report as H
+
     res = result.as_dict()
-    parts = [f"<h1>navloop discover: {html.escape(res['data'])} ({res['kind']})</h1>",
-             f"<p><b>verdict: {html.escape(res['verdict'])}</b> &mdash; {html.escape('; '.join(res['reasons']))}</p>",
-             f"<p>model {html.escape(' + '.join(res['model']))}: residual RMS {res['rms']:.4g} {res['unit']}, "
-             f"held-out RMS {res['cv_rms']:.4g} {res['unit']}, {res['points']} points.</p>",
-             "<h2>Estimates (GLS under the fitted noise model)</h2>",
-             _table(res["parameters"], ["column", "estimate", "se", "ci95"]),
-             "<h2>Candidates, best first</h2>",
-             _table(res["ranking"], ["term", "effect", "df", "p_value", "p_holm", "delta_bic", "rms_if_added",
-                                     "cv_rms_if_added", "significant", "confirmed_held_out", "note"]),
-             "<h2>Aliased (the data cannot separate them from the model)</h2>",
-             _table(res["aliased"], ["term", "effect", "reason"]),
-             "<h2>Waterfall</h2>", _table(res["waterfall"], ["model", "added", "rms", "cv_rms"]),
-             "<h2>Residual diagnostics</h2>",
-             f"<pre>{html.escape(json.dumps(res['diagnostics'], indent=1, default=float))}</pre>"]
-    for img in images:
-        with open(img, "rb") as fh:
-            b64 = base64.b64encode(fh.read()).decode("ascii")
-        parts.append(f"<h3>{html.escape(os.path.basename(img))}</h3><img src=\"data:image/png;base64,{b64}\">")
-    page = ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>navloop discover</title><style>"
-            "body{font-family:sans-serif;max-width:1100px;margin:1em auto}table{border-collapse:collapse;"
-            "font-size:12px}td,th{border:1px solid #bbb;padding:2px 5px}img{max-width:100%}</style></head><body>"
-            + "\n".join(parts) + "</body></html>")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(page)
-    return path
+    unit = res["unit"]
+    rank_keys = ["term", "effect", "df", "p_value", "p_holm", "delta_bic", "rms_if_added", "cv_rms_if_added",
+                 "significant", "confirmed_held_out", "note"]
+    sections = [
+        H.section("Verdict", H.paragraph(f"{res['verdict']}: " + "; ".join(res["reasons"])),
+                  H.paragraph(f"model {' + '.join(res['model'])}: residual RMS {res['rms']:.4g} {unit}, held-out "
+                              f"RMS {res['cv_rms']:.4g} {unit}, {res['points']} points (target {res['target']}).")),
+        H.section("Estimates (GLS under the fitted noise model)",
+                  H.table(["column", "estimate", "se", "ci95"], _rows(res["parameters"], ["column", "estimate", "se",
+                                                                                         "ci95"]), numeric_from=1)),
+        H.section("Candidates, best first",
+                  H.table(rank_keys, _rows(res["ranking"], rank_keys), numeric_columns={2, 3, 4, 5, 6, 7})),
+        H.section("Aliased: the data cannot separate them from the model",
+                  H.table(["term", "effect", "reason"], _rows(res["aliased"], ["term", "effect", "reason"]),
+                          numeric_columns=set())),
+        H.section("RMS waterfall", H.table(["model", "added", "rms", "cv_rms"],
+                                           _rows([{**w, "model": " + ".join(w["model"])} for w in res["waterfall"]],
+                                                 ["model", "added", "rms", "cv_rms"]))),
+        H.section("Residual diagnostics",
+                  H.settings_list({k: _cell(v) for k, v in {**{kk: vv for kk, vv in res["diagnostics"].items()
+                                                                 if kk != "noise_model"},
+                                                              **res["diagnostics"]["noise_model"]}.items()})),
+        H.section("Plots", H.gallery([H.image(img, os.path.basename(img), os.path.basename(img)) for img in images])),
+    ]
+    H.write_page(path, H.page(f"navloop discover: {res['data']} ({res['kind']})", sections,
+                              subtitle="docs/discovery.md: method, catalog, verdict rules"))
+    return str(path)
