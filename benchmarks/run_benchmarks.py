@@ -55,6 +55,54 @@ def fmu_step_cost_us(name: str, steps: int = 2000, h: float = 0.1, fmu: Path | N
     return dt / steps * 1e6
 
 
+def _sensor_inputs(k: int):
+    """A varying, plausible sensor-chain input sequence at 10 Hz (turning, accelerating, cooling)."""
+    import math
+
+    t = 0.1 * k
+    dtheta = (1e-4 * math.sin(0.1 * t), 2e-4 * math.cos(0.05 * t), 5e-3 * math.sin(0.02 * t))
+    dv = (0.2 * math.sin(0.03 * t), 0.05 * math.cos(0.07 * t), -0.98 + 0.1 * math.sin(0.1 * t))
+    return dtheta, dv, 15.0 - 0.05 * t, (2e-5 * math.cos(0.01 * t), 2e-5 * math.sin(0.01 * t), 4.5e-5)
+
+
+def core_step_cost_us(steps: int = 2000, repeats: int = 3) -> dict[str, float]:
+    """Plain-Python cost of one step of the IMUErrors, Compensator and StrapdownINS cores (best
+    of `repeats`), without FMI.  Reference: the StrapdownINS core was 8 us per step on the
+    development machine, the budget it was designed to stay well under is 60 us."""
+    from navloop_models import compensator as comp
+    from navloop_models import imu_errors as imu
+    from navloop_models import strapdown_ins as ins
+
+    inputs = [_sensor_inputs(k) for k in range(steps)]
+
+    def best(make, step) -> float:
+        out = float("inf")
+        for _ in range(repeats):
+            model = make()
+            t0 = time.perf_counter()
+            for x in inputs:
+                step(model, x)
+            out = min(out, (time.perf_counter() - t0) / steps * 1e6)
+        return out
+
+    def make_comp():
+        c = comp.CompensatorModel(comp.parameters_from_flat(
+            comp.estimates_from_truth(imu.flat_defaults(), comp.DEFAULT_CALIBRATION_UNCERTAINTY, seed=1)))
+        c.rate_estimator.reset(20.0)
+        return c
+
+    def ins_step(nav, x):
+        nav.step(0.1, x[0], x[1], 1000.0)
+        nav.attitude_euler_rad()
+
+    return {
+        "IMUErrors core": best(lambda: imu.ImuErrorModel(imu.ImuErrorParameters()),
+                               lambda m, x: m.step(*x, 0.1)),
+        "Compensator core": best(make_comp, lambda c, x: c.step(*x, 0.1)),
+        "StrapdownINS core": best(lambda: ins.StrapdownINS(ins.INSParameters()), ins_step),
+    }
+
+
 def one_run_s(maneuver: int, variant: str, mode: str | None) -> dict:
     from navloop.study.runs import RunSpec, run
 
@@ -83,6 +131,10 @@ def main() -> None:
     args = ap.parse_args()
     workers = os.cpu_count() or 1
     res = {"machine": {"cpus": workers, "python": platform.python_version(), "platform": platform.platform()}}
+    res["core_step_us"] = {n: round(v, 1) for n, v in core_step_cost_us().items()}
+    print("cost per step of the plain-Python cores (no FMI), µs:")
+    for n, v in res["core_step_us"].items():
+        print(f"  {n:18s} {v:8.1f}")
     res["fmu_step_us"] = {n: round(fmu_step_cost_us(n), 1) for n in FMU_NAMES}
     c_fmu = BUILD / "vendor" / "CCompensator.fmu"
     if c_fmu.exists():  # the C stand-in vendor FMU, same interface as the Compensator

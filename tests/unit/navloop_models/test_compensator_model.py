@@ -2,7 +2,6 @@
 eq. (4) terms and the magnetic compensation of DIGEST section 4, and the calibration estimates."""
 import math
 import re
-import time
 from dataclasses import replace
 
 import pytest
@@ -118,8 +117,16 @@ def test_estimates_from_truth_is_seeded_and_documented():
 
 
 def test_estimate_names_are_imu_error_parameter_names():
-    assert set(comp.ESTIMATE_NAMES) <= set(imu.flat_defaults())
-    assert comp.TERM_NAMES == imu.TERM_NAMES and comp.MISALIGNMENT_PAIRS == imu.MISALIGNMENT_PAIRS
+    """The Compensator FMU declares each estimate under the name of the IMUErrors parameter it
+    estimates (the two adapters' VARIABLES tables, which become the modelDescriptions)."""
+    declared = {v.name for v in fmu_adapter("Compensator").VARIABLES if v.causality == "parameter"}
+    truth = {v.name for v in fmu_adapter("IMUErrors").VARIABLES if v.causality == "parameter"}
+    estimates = set(comp.ESTIMATE_NAMES)
+    assert len(estimates) == 60
+    assert estimates <= declared, sorted(estimates - declared)
+    assert estimates <= truth, sorted(estimates - truth)
+    # the only other shared name is the thermal model's reference temperature T0 (a setting)
+    assert (declared & truth) - estimates == {"reference_temperature_degC"}
 
 
 def test_flat_parameters_round_trip():
@@ -139,17 +146,6 @@ def test_readme_interface_table_covers_every_variable():
     assert inputs == imu_outputs
     outputs = {v.name for v in adapter.VARIABLES if v.causality == "output"}
     assert {f"dtheta_{a}_rad" for a in "xyz"} | {f"dv_{a}_m_s" for a in "xyz"} <= outputs
-
-
-def test_per_step_cost():
-    c = comp.CompensatorModel(comp.parameters_from_flat(
-        comp.estimates_from_truth(imu.flat_defaults(), comp.DEFAULT_CALIBRATION_UNCERTAINTY, seed=1)))
-    c.rate_estimator.reset(20.0)
-    inputs = [flight_inputs(k) for k in range(2000)]
-    t0 = time.perf_counter()
-    for dtheta, dv, ambient, field in inputs:
-        c.step(dtheta, dv, ambient, field, 0.1)
-    print(f"\nCompensatorModel.step: {(time.perf_counter() - t0) / len(inputs) * 1e6:.1f} us per step")
 
 
 def test_imu_links_connect_existing_variables():

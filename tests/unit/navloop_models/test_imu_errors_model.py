@@ -1,7 +1,6 @@
 """Specification of the IMUErrors physics core (seed eq. (1), (2), (4), DIGEST section 4)."""
 import math
 import re
-import time
 from dataclasses import replace
 
 import pytest
@@ -232,16 +231,6 @@ def test_readme_interface_table_covers_every_variable():
     inputs = {v.name for v in adapter.VARIABLES if v.causality == "input"}
     outputs = {v.name for v in adapter.VARIABLES if v.causality == "output"}
     assert not inputs & outputs
-
-
-def test_per_step_cost():
-    m = imu.ImuErrorModel(imu.ImuErrorParameters())
-    inputs = [flight_inputs(k) for k in range(2000)]
-    t0 = time.perf_counter()
-    for x in inputs:
-        m.step(*x, 0.1)
-    cost_us = (time.perf_counter() - t0) / len(inputs) * 1e6
-    print(f"\nImuErrorModel.step: {cost_us:.1f} us per step")
 
 
 def test_sensor_starts_in_equilibrium_with_the_first_ambient_unless_told_otherwise():

@@ -1,9 +1,9 @@
 """StrapdownINS fed with ideal increments from the Aircraft truth model reproduces the truth.
 
-Acceptance: position error below 1 m through the longest maneuver (10, 753 s) and through
-turning ones (4, 11), ideal increments at one pair per 0.1 s step, baro height from the
-Aircraft.  Measured (fmus/StrapdownINS/README.md, "Accuracy"): 0.042 m (10), 0.058 m (4),
-0.063 m (11); the worst of all twelve is maneuver 5 ("snake") with 0.066 m.  The residual is
+Acceptance: the largest position error of each maneuver stays within 2.5 times the value
+measured on 2026-12-13 (fmus/StrapdownINS/README.md, "Accuracy"; ideal increments at one pair
+per 0.1 s step, baro height from the Aircraft): e.g. 0.042 m (10, the longest, 753 s), 0.058 m
+(4), 0.063 m (11); the worst of all twelve is maneuver 5 ("snake") with 0.066 m.  The residual is
 the one-sample-per-interval algorithm's own truncation error: it falls at least as dt^2.
 (With first-order actuator lags the body rates jumped at every communication point and the
 worst error was 0.97 m; the Aircraft's second-order actuator responses removed that.)
@@ -15,28 +15,33 @@ import pytest
 import ins_flight
 
 ARCSEC = math.radians(1.0 / 3600.0)
+#: largest position error per maneuver, m, measured 2026-12-13 (README table, 2 significant digits)
+MEASURED_M = {1: 0.0013, 2: 0.0011, 3: 0.0014, 4: 0.058, 5: 0.066, 6: 0.0010, 7: 0.0005, 8: 0.0004,
+              9: 0.0040, 10: 0.042, 11: 0.063, 12: 0.028}
+#: bounds are this multiple of the measured value (the project's 2-3x rule)
+FACTOR = 2.5
 
 
-def _check(n: int, limit_m: float = 1.0):
+def _check(n: int):
     flight = ins_flight.fly(n)
     run = ins_flight.run_ins(flight)
     worst = max(run.position_error_m)
-    assert worst < limit_m, f"maneuver {n}: INS position error {worst:.3f} m"
+    assert worst < FACTOR * MEASURED_M[n], f"maneuver {n}: INS position error {worst:.4f} m"
     v_err = max(math.dist(a, b) for a, b in zip(run.velocity_ned, flight.velocity_ned))
-    assert v_err < 0.01, f"maneuver {n}: velocity error {v_err:.2e} m/s"
+    assert v_err < 0.01, f"maneuver {n}: velocity error {v_err:.2e} m/s (measured below 5 mm/s)"
     for est, true in zip(run.ypr[-1], flight.ypr[-1]):
-        assert abs(math.remainder(est - true, 2 * math.pi)) < 1.0 * ARCSEC
+        assert abs(math.remainder(est - true, 2 * math.pi)) < 1.0 * ARCSEC  # measured below 0.5"
     return worst
 
 
 @pytest.mark.parametrize("n", [10, 4])
-def test_ideal_increments_reproduce_truth_within_1m(n):
+def test_ideal_increments_reproduce_truth(n):
     _check(n)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("n", range(1, 13))
-def test_every_maneuver_within_1m(n):
+def test_every_maneuver_reproduces_truth(n):
     _check(n)
 
 
