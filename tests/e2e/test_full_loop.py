@@ -20,18 +20,23 @@ def _ins_error_m(frame):
     return (n ** 2 + e ** 2 + d ** 2) ** 0.5
 
 
+# bounds are 2-3x what was measured through the built FMUs on 2026-12-15: maneuver 10, largest INS
+# position error 0.042 m, |ideal - truth-navigation| terminal error 0.037 m; maneuver 4, largest INS
+# error 0.058 m, ideal terminal error 0.267 m
+
+
 @pytest.mark.slow
 def test_ideal_sensors_reproduce_truth_navigation(built_ssp):
     ideal, frame = run(RunSpec(LONGEST, mode="ideal"), built_ssp)
     truth, _ = run(RunSpec(LONGEST, mode=None, variant="truth-navigation"), built_ssp, keep_frame=False)
     assert ideal.status == truth.status == "ok"
-    assert _ins_error_m(frame).max() < 1.0
-    assert abs(ideal.terminal_error_m - truth.terminal_error_m) < 1.0
+    assert _ins_error_m(frame).max() < 0.1
+    assert abs(ideal.terminal_error_m - truth.terminal_error_m) < 0.1
 
 
 def test_ideal_sensors_short_maneuver(built_ssp):
     ideal, frame = run(RunSpec(4, mode="ideal"), built_ssp)
-    assert ideal.status == "ok" and _ins_error_m(frame).max() < 1.0 and ideal.terminal_error_m < 1.0
+    assert ideal.status == "ok" and _ins_error_m(frame).max() < 0.15 and ideal.terminal_error_m < 0.7
 
 
 def test_sensor_errors_degrade_and_compensation_restores(built_ssp):
