@@ -10,7 +10,7 @@ PIP_VERSION := 26.3.1
 # two workers, one test file each at a time (files keep their module-level caches)
 PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
 
-.PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e check-wheel bench lock clean
+.PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e test-slow check-wheel bench lock clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -33,21 +33,24 @@ lint: setup
 	$(BIN)/lint-imports
 
 # the test pyramid, in order: lint, unit (no build), fmu (each built FMU alone), e2e (the loop),
-# then the installed wheel outside the checkout
-test: lint test-unit test-fmu test-e2e check-wheel
+# the slow statistics replications of the unit tier, then the installed wheel outside the checkout
+test: lint test-unit test-fmu test-e2e test-slow check-wheel
 
 # lint and the unit tier: no build
-test-fast: lint
-	$(PYTEST) tests/unit -m "not slow"
+test-fast: lint test-unit
 
 test-unit: setup
-	$(PYTEST) tests/unit
+	$(PYTEST) tests/unit -m "not slow"
 
 test-fmu: build
 	$(PYTEST) tests/fmu
 
 test-e2e: build
 	$(PYTEST) tests/e2e
+
+# unit tests marked slow: ARMA model selection and coverage over many seeds (no build)
+test-slow: setup
+	$(PYTEST) tests/unit -m slow
 
 check-wheel: setup
 	PIP_VERSION=$(PIP_VERSION) PYTHON=$(PYTHON) tests/install/check_wheel.sh

@@ -133,6 +133,8 @@ def test_thermal_units_cli_refusals(argv, message, capsys):
     assert len(err) == 1 and message in err[0], err
 
 
+# ARMA fits of models (4)-(9): statistics tier (make test-slow), not the fast unit tier
+@pytest.mark.slow
 def test_thermal_diagnose_json(tmp_path, capsys):
     csv = str(tmp_path / "chamber.csv")
     main(["lab", "thermal", "--out", csv, "--rate", "0.5", "--seed", "4", "--no-progress", "--set", "K20=0.3"])

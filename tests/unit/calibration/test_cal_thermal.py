@@ -82,6 +82,8 @@ def _selected(p, seed):
     return table.index[table["selected"]][0], table
 
 
+# ARMA fits of models (4)-(9): statistics tier (make test-slow), not the fast unit tier
+@pytest.mark.slow
 def test_selection_picks_8_on_table2_unit1_when_identifiable():
     picked, table = _selected(_params(TABLE2_UNIT1, **QUIET), seed=11)
     assert picked == "(8)", table
@@ -116,6 +118,8 @@ def test_pooled_selection_prefers_8_on_the_four_table2_units_at_the_seed_noise()
     assert alone.count("(8)") <= 2, alone
 
 
+# ARMA fits of models (4)-(9): statistics tier (make test-slow), not the fast unit tier
+@pytest.mark.slow
 @pytest.mark.parametrize("number, coefficients", [
     (9, {"K00": 11.5, "K10": 0.1, "K01": 0.9}),
     (6, {"K00": 11.5, "K10": 0.1, "K20": -0.08, "K30": 0.05, "K01": 0.9, "K02": -0.1, "K03": 0.04}),

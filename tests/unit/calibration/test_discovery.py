@@ -31,6 +31,8 @@ def _thermal(seed, **true):
     return formats.validate_thermal(lab.run_thermal(p, seed=seed), "chamber.csv")
 
 
+# ARMA fits of models (4)-(9): statistics tier (make test-slow), not the fast unit tier
+@pytest.mark.slow
 def test_hidden_tau_squared_is_found_and_adding_it_lowers_the_error():
     """Data with a K20 the model (8) lacks: the check names tau^2 (K20); with it added the
     residual falls and K20 is recovered."""
@@ -46,6 +48,8 @@ def test_hidden_tau_squared_is_found_and_adding_it_lowers_the_error():
     assert best["rms_after"] < best["rms_before"]
 
 
+# ARMA fits of models (4)-(9): statistics tier (make test-slow), not the fast unit tier
+@pytest.mark.slow
 def test_nothing_is_flagged_on_data_the_model_describes():
     effects = missing_effects(calibrate_thermal(_thermal(8), "8", select=False))
     assert not effects["supported"].any(), effects
