@@ -3,7 +3,7 @@ import pythonfmu
 from pythonfmu import Fmi2Slave
 
 from navloop_models import strapdown_ins as core
-from navloop_models.interface import Var, parameter_values, register, set_defaults
+from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
 _PARAMETER_DOC = {
     "latitude0_rad": ("rad", "initial geodetic latitude phi0", "14"),
@@ -49,7 +49,7 @@ class StrapdownINS(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, core.flat_defaults())
+        set_defaults(self, VARIABLES, start_values(core.flat_defaults(), self.resources))
         register(self, VARIABLES, pythonfmu)
         self.ins = None
 

@@ -41,6 +41,7 @@ def regenerate_maneuvers(ssp_dir: Path | None = None) -> None:
 
 def regenerate_modes(ssp_dir: Path | None = None) -> None:
     """Rewrite `ssp/modes/*.ssv`, `ssp/calibration/estimates.ssv` and `ssp/components/*.ssv`."""
+    from navloop.study.export import COMPONENT_SET_NAME  # one name for all five (ecos applies sets by name)
     from navloop.study.maneuvers import maneuver, parameter_set
     from navloop.study.modes import MODE_SWITCHES
 
@@ -56,8 +57,7 @@ def regenerate_modes(ssp_dir: Path | None = None) -> None:
         comp, var = key.split(".", 1)
         by_component.setdefault(comp, {})[var] = value
     for comp, values in by_component.items():
-        write_ssv(ssp_dir / "components" / f"{comp}.ssv", values,
-                  name=f"{comp} defaults: maneuver 1, mode both")
+        write_ssv(ssp_dir / "components" / f"{comp}.ssv", values, name=COMPONENT_SET_NAME)
 
 
 if __name__ == "__main__":

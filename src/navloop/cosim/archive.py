@@ -15,11 +15,12 @@ __all__ = ["FIXED_ZIP_DATE", "readme_html", "write_deterministic_zip"]
 FIXED_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
-def readme_html(name: str, readme: Path) -> bytes:
-    """`readme` (Markdown shown as preformatted text) as an HTML page titled `name`."""
+def readme_html(name: str, readme: Path, extra_html: str = "") -> bytes:
+    """`readme` (Markdown shown as preformatted text) as an HTML page titled `name`, after
+    `extra_html` (already HTML)."""
     text = readme.read_text(encoding="utf-8") if readme.exists() else f"{name}: no README"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title></head>"
-            f"<body><pre>{html.escape(text)}</pre></body></html>").encode()
+            f"<body>{extra_html}<pre>{html.escape(text)}</pre></body></html>").encode()
 
 
 def write_deterministic_zip(target: Path, entries: dict[str, bytes]) -> None:

@@ -23,6 +23,9 @@ from navloop.study.runs import RunSpec, parameter_sets, parameter_value, validat
 
 __all__ = ["export_run", "merged_component_parameters", "swap_component"]
 
+#: every component-level set gets this one name (ecos applies sets by name: `--parameterSet NavLoop`)
+COMPONENT_SET_NAME = "NavLoop"
+
 
 def merged_component_parameters(package: SspPackage, structure, spec: RunSpec) -> tuple[dict[str, dict], float]:
     """{component: {variable: value}} as the master would bind them, and the run's duration."""
@@ -60,7 +63,7 @@ def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
                     raise InputError(f"{package.path}: {structure.file.name}: Component {comp.name!r}",
                                      "needs a component-level ParameterBinding file under resources/ "
                                      "to carry its defaults")
-                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=f"{comp.name}: {spec.key}")
+                path = write_ssv(Path(tmp) / f"{comp.name}.ssv", merged[comp.name], name=COMPONENT_SET_NAME)
                 entries[source] = path.read_bytes()
                 written[comp.name] = {"source": source, "parameters": len(merged[comp.name])}
     write_deterministic_zip(target, entries)
