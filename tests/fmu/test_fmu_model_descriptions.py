@@ -109,13 +109,16 @@ def test_runtime_is_declared_with_the_lock_file_pins(built_fmus, name):
 
 
 def test_runtime_requirements_follow_the_imports(built_fmus):
-    """The physics that needs IGRF (Aircraft) pulls in ppigrf; the INS needs nothing but pythonfmu."""
+    """The physics that needs IGRF (Aircraft) pulls in ppigrf; the INS needs pythonfmu and numpy:
+    the bundled package `navloop_models` is imported whole (its __init__ loads every module, so
+    that no later import looks into an FMU's resources/ folder a host may since have removed),
+    and imu_errors / compensator import numpy."""
     reqs = {}
     for name in ("Aircraft", "StrapdownINS"):
         with zipfile.ZipFile(built_fmus[name]) as z:
             reqs[name] = {line.split("==")[0] for line in z.read("resources/requirements.txt").decode().split()}
     assert {"ppigrf", "numpy", "ambiance"} <= reqs["Aircraft"]
-    assert reqs["StrapdownINS"] == {"pythonfmu"}
+    assert reqs["StrapdownINS"] == {"pythonfmu", "numpy"}
 
 
 def test_every_component_level_set_is_named_navloop(built_ssp, tmp_path):

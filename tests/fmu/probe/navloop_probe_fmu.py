@@ -6,6 +6,7 @@ outputs `y` = the time at the end of its last step (`y0` before the first).  Wit
 >= 0, `y` turns NaN at the end of the first step that ends after that time.
 """
 import math
+from types import SimpleNamespace
 
 import pythonfmu
 from pythonfmu import Fmi2Slave
@@ -22,6 +23,8 @@ VARIABLES = [
     Var("last_step_s", "output", "s", "length of the last communication step"),
 ]
 DEFAULTS = {"y0": 0.0, "nan_after_s": -1.0}
+#: what `navloop build` reads from an adapter besides VARIABLES: its core's defaults
+core = SimpleNamespace(flat_defaults=lambda: dict(DEFAULTS))
 
 
 class Probe(Fmi2Slave):
@@ -30,7 +33,7 @@ class Probe(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        set_defaults(self, VARIABLES, DEFAULTS)
+        set_defaults(self, VARIABLES, core.flat_defaults())
         register(self, VARIABLES, pythonfmu)
 
     def exit_initialization_mode(self):
