@@ -41,7 +41,9 @@ def test_swap_refuses_an_fmu_that_does_not_fit(built_ssp, c_fmu, tmp_path, capsy
     assert main(["swap", str(tmp_path / "x.ssp"), "--component", "Aircraft", "--fmu", str(c_fmu),
                  "--ssp", str(built_ssp)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "has no variable 'thrust_cmd_N'" in err[0]
+    # one line listing every mismatch (navloop.cosim.fmu.interface_problems), not just the first
+    assert len(err) == 1 and "Connector 'thrust_cmd_N': the FMU CCompensator.fmu has no such variable" in err[0]
+    assert "parameter 'bank0_rad'" in err[0] and err[0].count(";") >= 2
     hostile = tmp_path / "hostile.fmu"
     with zipfile.ZipFile(c_fmu) as zin, zipfile.ZipFile(hostile, "w") as zout:
         for name in zin.namelist():
