@@ -26,6 +26,8 @@ of the virtual lab calibrates the IMU the campaign flies); change any with --set
   navloop lab thermal --out chamber.csv --rate 2 --set K11=0 --set K21=0.05
   navloop lab magnetic --out turntable.csv --set mu_XZ=0.004 --json
 
+The true values are also written beside the CSV, as FILE.truth.json (chamber.csv ->
+chamber.truth.json); `navloop calibrate ... --report DIR` finds it there and marks them.
 `--json` prints the true parameters (also the ones calibrate reports, under "true") and
 nothing else on stdout; then run `navloop calibrate KIND FILE` on the CSV.  Names of all
 parameters: `navloop lab KIND --out x.csv --json --set nonsense=1` lists them.
@@ -62,6 +64,24 @@ def _parse_sets(items) -> dict:
     return out
 
 
+#: rows per chunk of the CSV writer (the 200-Hz chamber's 8.6 M rows take a minute to write)
+CSV_CHUNK_ROWS = 500_000
+
+
+def _write_csv(frame, path: str, float_format, disable) -> None:
+    """`frame.to_csv(path, index=False)` in chunks, with a progress bar over the rows; the
+    bytes are those of one `to_csv` call."""
+    from tqdm import tqdm
+
+    with tqdm(total=len(frame), desc="writing CSV", unit="row", unit_scale=True, disable=disable,
+              leave=False) as bar:
+        for start in range(0, max(len(frame), 1), CSV_CHUNK_ROWS):
+            chunk = frame.iloc[start:start + CSV_CHUNK_ROWS]
+            chunk.to_csv(path, index=False, float_format=float_format, mode="w" if start == 0 else "a",
+                         header=start == 0)
+            bar.update(len(chunk))
+
+
 def run(args) -> int:
     from tqdm import tqdm
 
@@ -83,14 +103,17 @@ def run(args) -> int:
         if not os.path.isdir(out_dir):
             raise InputError("--out", f"directory {out_dir} does not exist")
         fmt = {"accel": None, "thermal": "%.10g", "magnetic": "%.10g"}[args.kind]
-        frame.to_csv(args.out, index=False, float_format=fmt)
+        _write_csv(frame, args.out, fmt, disable=args.no_progress or None)
+        truth_file = lab.write_truth_sidecar(args.out, args.kind, lab.true_parameters(args.kind, params), args.seed)
         bar.update(steps - bar.n)
     if args.json:
         clean = {k: (list(v) if isinstance(v, tuple) else float(v) if hasattr(v, "__float__") else v)
                  for k, v in params.items()}
         print(json.dumps({"kind": args.kind, "seed": args.seed, "rows": len(frame), "out": args.out,
+                          "truth_file": str(truth_file),
                           "true": {k: float(v) for k, v in lab.true_parameters(args.kind, params).items()},
                           "parameters": clean}, indent=2))
     else:
-        print(f"wrote {len(frame)} rows to {args.out}")
+        print(f"wrote {len(frame)} rows to {args.out} and the true values to {truth_file} "
+              "(`navloop calibrate --report` marks them)")
     return 0

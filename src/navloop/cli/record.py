@@ -8,8 +8,6 @@ from pathlib import Path
 
 from navloop.cli.run import parse_overrides
 
-__all__ = ["register"]
-
 
 def register(sub) -> None:
     from navloop.flight.recorder import REFERENCES

@@ -8,8 +8,6 @@ from pathlib import Path
 
 from navloop.cli.run import parse_overrides
 
-__all__ = ["register"]
-
 _CHANNELS = (("error_north_m", "m"), ("error_east_m", "m"), ("error_down_m", "m"), ("error_vn_m_s", "m/s"),
              ("error_ve_m_s", "m/s"), ("error_vd_m_s", "m/s"), ("error_roll_deg", "deg"),
              ("error_pitch_deg", "deg"), ("error_heading_deg", "deg"))

@@ -17,7 +17,7 @@ FIXED_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 def readme_html(name: str, readme: Path, extra_html: str = "") -> bytes:
     """`readme` (Markdown shown as preformatted text) as an HTML page titled `name`, after
-    `extra_html` (already HTML)."""
+    `extra_html` (trusted HTML written by the build, e.g. the FMU's runtime section)."""
     text = readme.read_text(encoding="utf-8") if readme.exists() else f"{name}: no README"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(name)}</title></head>"
             f"<body>{extra_html}<pre>{html.escape(text)}</pre></body></html>").encode()

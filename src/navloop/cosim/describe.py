@@ -15,8 +15,6 @@ from pathlib import Path
 from navloop.cosim.ssp import SspPackage, parse_xml, read_ssd, read_ssv
 from navloop.errors import InputError
 
-__all__ = ["describe_fmu", "describe_ssp"]
-
 
 def describe_fmu(path: Path | str) -> dict:
     from navloop.cosim.fmu import unpack_fmu

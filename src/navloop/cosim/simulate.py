@@ -14,8 +14,6 @@ from navloop.cosim.master import CoSimulation, Result
 from navloop.cosim.ssp import SspPackage, read_ssd
 from navloop.errors import InputError
 
-__all__ = ["real_outputs", "simulate"]
-
 
 def real_outputs(sim: CoSimulation) -> list[str]:
     """"Component.variable" of every Real output, in component then model-description order."""

@@ -5,16 +5,25 @@ from pathlib import Path
 
 import numpy as np
 
-from navloop.study.plots import pyplot, save_figure
+from navloop.study.plots import save_figure
 
 __all__ = ["replay_plot", "signature_plot"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def replay_plot(frame, path: Path, envelope=None, k_sigma: float = 3.0, title: str = "") -> Path:
     """Three panels over time: position errors N/E/D (m), velocity errors (m/s), attitude
     errors (deg); rows without a reference are gaps (GNSS fixes show as points).  With a
     noise `envelope`, the +-k sigma band of each channel is shaded in its colour."""
-    plt = pyplot()
+    plt = _plt()
 
     t = frame["time_s"].to_numpy()
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
@@ -48,7 +57,7 @@ def replay_plot(frame, path: Path, envelope=None, k_sigma: float = 3.0, title: s
 
 def signature_plot(signatures: dict, path: Path, title: str) -> Path:
     """One row per signature: position (N/E/D) and velocity error per unit of the parameter."""
-    plt = pyplot()
+    plt = _plt()
     n = len(signatures)
     fig, axes = plt.subplots(n, 2, figsize=(11, 2.6 * n + 0.8), sharex=True, squeeze=False)
     for row, (name, sig) in enumerate(signatures.items()):

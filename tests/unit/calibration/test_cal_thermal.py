@@ -1,6 +1,5 @@
 """Thermal-chamber calibration (seed eq. (4)-(9)): model parsing, round trips, model selection."""
 import json
-import os
 
 import numpy as np
 import pytest
@@ -90,7 +89,9 @@ def test_selection_picks_8_on_table2_unit1_when_identifiable():
 
 
 def _table2_units():
-    with open(os.path.join(os.path.dirname(lab.__file__), "..", "data", "seed_tables.json")) as f:
+    from navloop.study.maneuvers import SEED_TABLES
+
+    with open(SEED_TABLES) as f:
         rows = json.load(f)["table2_fog_oius501_model8_deg_h"]
     return [{k: row[k] for k in ("K00", "K10", "K01", "K11")} for row in rows]
 

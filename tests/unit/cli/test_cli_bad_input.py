@@ -58,3 +58,8 @@ def test_help_teaches(capsys):
     assert "terminal error" in out and "--maneuver" in out and "Example" in out
 
 
+@pytest.mark.parametrize("value", ["0.25", "0", "-1", "nan"])
+def test_record_step_must_be_a_multiple_of_the_step(value, capsys):
+    assert main(["run", "--maneuver", "4", "--record-step", value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("navloop: error: --record-step:") and "\n" not in err
