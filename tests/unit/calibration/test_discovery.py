@@ -100,6 +100,7 @@ def test_on_one_turntable_orientation_the_heading_is_the_field():
     """Upright only, the field on the module axes is a fixed mix of sin and cos of the heading:
     'heading' is aliased with the model's Bx + By, said so, not ranked; with the reversal it is not."""
     import hidden_effects as he
+
     from navloop.calibration.discover_data import magnetic_dataset
 
     frame = formats.validate_turntable(he.magnetic(4), "turntable.csv")
