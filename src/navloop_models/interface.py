@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["parameter_values", "register", "set_defaults", "Var"]
+__all__ = ["DEFAULTS_FILE", "parameter_values", "register", "set_defaults", "start_values", "Var"]
 
 
 @dataclass(frozen=True)

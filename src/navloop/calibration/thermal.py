@@ -53,7 +53,7 @@ from navloop.errors import InputError
 from navloop_models.sensor_parameters import TERM_NAMES  # seed eq. (4): K_ij multiplies tau^i dtau^j
 
 __all__ = ["average_windows", "calibrate_thermal", "calibrate_thermal_units", "design_matrix", "estimate_shift_se",
-           "fit_model", "held_out_rms", "missing_effect_candidates", "missing_effects", "model_name",
+           "fit_model", "held_out_rms", "model_name",
            "OPTIONAL_COLUMNS", "parse_model", "REFERENCE_TEMPERATURE_C", "reject_window_outliers", "SEED_MODELS",
            "selection_table", "term_label", "TERM_POWERS", "ThermalFit", "ThermalResult", "ThermalUnitsResult",
            "WINDOW_S"]
@@ -456,32 +456,3 @@ def calibrate_thermal_units(frames, model="8", ci: str = "arma", confidence: flo
                                        f"(4)-(9) needs at least {len(TERM_NAMES) + 5}")
     table = (selection_table([r.windows for _, r in units], ci=ci, progress=progress) if select else None)
     return ThermalUnitsResult(units, table)
-
-
-def missing_effect_candidates(windows: pd.DataFrame, terms) -> dict[str, np.ndarray]:
-    """Physical effects a thermal-drift model may lack, as regressors on the usable windows:
-    the eq. (4) terms outside ``terms``; elapsed time (an in-run drift that no temperature term
-    follows: ageing, a slow bias trend); and, when the data carry them, the magnetic field (the
-    FOG's Faraday-effect sensitivity, DIGEST §4) and the heading (a horizontal Earth-rate or
-    field component that turns with the table)."""
-    w = windows[windows["ok"]]
-    tau, dtau = w["tau"].to_numpy(), w["dtau"].to_numpy()
-    out = {f"{term_label(t)} ({t})": design_matrix(tau, dtau, (t,)) for t in TERM_NAMES if t not in terms}
-    out["elapsed time, linear drift"] = (w["t_s"].to_numpy() - w["t_s"].to_numpy()[0]) / 3600.0
-    field = [c for c in ("Bx_uT", "By_uT", "Bz_uT") if c in w.columns]
-    if field:
-        out["magnetic field (" + ", ".join(field) + ")"] = w[field].to_numpy()
-    if "heading_sin" in w.columns:
-        out["heading (sin, cos)"] = w[["heading_sin", "heading_cos"]].to_numpy()
-    return out
-
-
-def missing_effects(result: ThermalResult, ci: str = "arma") -> pd.DataFrame:
-    """`navloop.calibration.discovery.rank_missing_effects` for a fitted thermal model."""
-    from navloop.calibration.discovery import rank_missing_effects
-
-    w = result.windows[result.windows["ok"]]
-    x = design_matrix(w["tau"].to_numpy(), w["dtau"].to_numpy(), result.fit.terms)
-    return rank_missing_effects(w["rate_deg_h"].to_numpy(), x, missing_effect_candidates(result.windows,
-                                                                                         result.fit.terms),
-                                errors="arma" if ci == "arma" else "ols")

@@ -27,6 +27,7 @@ COMMANDS = [
     "terminal_error",
     "lab",
     "calibrate",
+    "discover",
     "export",
     "swap",
     "record",

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from navloop.errors import InputError
 
+__all__ = ["register"]
+
 
 def register(sub) -> None:
     p = sub.add_parser(

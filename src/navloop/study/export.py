@@ -67,7 +67,7 @@ def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
                 entries[source] = path.read_bytes()
                 written[comp.name] = {"source": source, "parameters": len(merged[comp.name])}
     write_deterministic_zip(target, entries)
-    return {"ssp": str(target), "run": spec.key, "duration_s": duration_s, "components": written}
+    return {"ssp": str(target), "run": spec.label, "duration_s": duration_s, "components": written}
 
 
 def swap_component(ssp: Path | str, component: str, fmu: Path | str, target: Path | str) -> dict:
