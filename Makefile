@@ -10,7 +10,7 @@ PIP_VERSION := 26.3.1
 # two workers, one test file each at a time (files keep their module-level caches)
 PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
 
-.PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e test-interop test-slow check-wheel bench lock clean
+.PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e test-interop test-robustness test-slow check-wheel bench lock clean
 
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
@@ -35,7 +35,7 @@ lint: setup
 
 # the test pyramid, in order: lint, unit (no build), fmu (each built FMU alone), e2e (the loop),
 # the slow statistics replications of the unit tier, then the installed wheel outside the checkout
-test: lint test-unit test-fmu test-e2e test-interop test-slow check-wheel
+test: lint test-unit test-fmu test-e2e test-interop test-robustness test-slow check-wheel
 
 # lint and the unit tier: no build
 test-fast: lint test-unit
@@ -48,6 +48,10 @@ test-fmu: build
 
 test-e2e: build
 	$(PYTEST) tests/e2e
+
+# attacks and bad input: crafted archives and FMUs (a C FMU that segfaults or hangs), property tests
+test-robustness: build
+	$(PYTEST) tests/robustness
 
 # third-party C hosts (a small C host of ours, compiled with the system gcc) on every FMU
 test-interop: build

@@ -90,8 +90,10 @@ def register(sub) -> None:
                    help="folder for the CSV and PNG (default results/run_mNN_<variant>_<mode>)")
     p.add_argument("--record-step", type=float, default=None, metavar="S",
                    help="interval of the rows of timeseries.csv, s: a whole multiple of --step (default: the "
-                        "communication step, one row per step; 7,500 rows x 22 columns, ~3 MB, for maneuver 10). "
-                        "CSV only: Parquet would need pyarrow, which NavLoop does not install")
+                        "communication step, one row per step; 7,500 rows x 22 columns, ~3 MB, for maneuver 10)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv", dest="table_format",
+                   help="file format of the time series: csv (timeseries.csv, default) or parquet "
+                        "(timeseries.parquet, ~4x smaller, exact doubles; needs pyarrow: the 'analysis' extra)")
     add_run_options(p, single=True)
     p.set_defaults(func=_run)
 
@@ -129,7 +131,11 @@ def _run(args) -> int:
     payload.pop("final_state", None)
     if frame is not None:
         out.mkdir(parents=True, exist_ok=True)
-        frame.to_csv(out / "timeseries.csv")
+        series = out / f"timeseries.{args.table_format}"
+        if args.table_format == "parquet":
+            frame.to_parquet(series)
+        else:
+            frame.to_csv(series)
         verdict = (f"terminal error {outcome.terminal_error_m:.3g} m" if outcome.status == "ok"
                    else f"FAILED ({failure_line(outcome.error, outcome.status)})")
         what = "truth navigation" if spec.variant == "truth-navigation" else f"mode {outcome.mode}"
@@ -137,7 +143,7 @@ def _run(args) -> int:
         caption = (f"step {spec.step_s:g} s, lead time {tau}, noise seed {outcome.seed if outcome.seed is not None else '–'}, "
                    f"calibration {args.calibration or ('SSP default' if spec.variant == 'full' else 'none')}, master {spec.algorithm}, rows every {interval_s:g} s"
                    + (f", --set {', '.join(f'{n}={v:g}' for n, v in spec.overrides)}" if spec.overrides else ""))
-        payload["csv"] = str(out / "timeseries.csv")
+        payload["csv" if args.table_format == "csv" else "parquet"] = str(series)
         payload["png"] = None
         if plots_available():
             run_plot(frame, man, out / "trajectory.png", f"maneuver {man.number}: {man.name}, {what}: {verdict}",
@@ -152,7 +158,7 @@ def _run(args) -> int:
         print(f"maneuver {man.number} ({man.name}), variant {spec.variant}, mode {outcome.mode or '-'}: "
               f"terminal error {outcome.terminal_error_m:.3f} m after T = {outcome.duration_s:g} s "
               f"(step {spec.step_s:g} s, {outcome.wall_time_s:.1f} s wall)")
-        print(f"wrote {payload['csv']}" + (f" and {payload['png']}" if payload["png"] else ""))
+        print(f"wrote {series}" + (f" and {payload['png']}" if payload["png"] else ""))
     else:
         print(f"navloop: maneuver {man.number}: run {failure_line(outcome.error, outcome.status)}", file=sys.stderr)
     return 0 if outcome.status == "ok" else 1
