@@ -6,10 +6,10 @@ import zipfile
 
 import pytest
 
-from navloop.errors import InputError
 from navloop.cosim.budget import ResourceBudget
 from navloop.cosim.fmu import unpack_fmu
 from navloop.cosim.ssp import SspPackage, safe_extract
+from navloop.errors import InputError
 
 
 def navloop(*args, env=None):

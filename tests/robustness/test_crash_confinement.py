@@ -8,8 +8,8 @@ import time
 
 import psutil
 import pytest
-
 from faulty_fmu import build_faulty_compensator
+
 from navloop.study.campaign import run_campaign
 from navloop.study.export import swap_component
 from navloop.study.runs import RunSpec
@@ -98,9 +98,9 @@ def test_ctrl_c_stops_everything_and_keeps_finished_runs(faulty_ssps, tmp_path):
 
 
 def test_replay_on_a_crashing_fmu_is_child_failed(faulty_ssps, built_ssp, tmp_path):
+    from navloop.cosim.isolation import ChildFailed
     from navloop.flight.record import read_record
     from navloop.flight.replay import replay_many
-    from navloop.cosim.isolation import ChildFailed
 
     path = tmp_path / "m4.csv"
     proc = _navloop("record", "--maneuver", 4, "--mode", "both", "--set", "PursuitGuidance.duration_s=6",

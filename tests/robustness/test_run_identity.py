@@ -3,10 +3,10 @@ import shutil
 
 import pytest
 
+from navloop.cosim.ssp import read_ssv, write_ssv
 from navloop.study.campaign import run_campaign
 from navloop.study.identity import code_version, identity_fields, run_identity
 from navloop.study.runs import RunSpec
-from navloop.cosim.ssp import read_ssv, write_ssv
 
 SHORT = (("PursuitGuidance.duration_s", 20.0),)
 

@@ -12,8 +12,8 @@ import argparse
 import importlib
 import sys
 
-from navloop.errors import InputError
 from navloop.cosim.isolation import ChildFailed
+from navloop.errors import InputError
 from navloop.outputs import printable
 
 __all__ = ["COMMANDS", "build_parser", "entry", "main"]

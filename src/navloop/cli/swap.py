@@ -27,9 +27,8 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from navloop.study.export import swap_component
-
     from navloop.outputs import check_output_file
+    from navloop.study.export import swap_component
 
     check_output_file(args.target, "OUT.ssp")
     out = swap_component(args.ssp, args.component, args.fmu, args.target)

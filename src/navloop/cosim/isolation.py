@@ -25,8 +25,8 @@ import signal
 import tempfile
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 __all__ = ["Beacon", "ChildFailed", "Job", "JobResult", "run_jobs", "run_one"]
 
@@ -38,7 +38,7 @@ class ChildFailed(RuntimeError):
     """A job's process crashed or timed out (`run_one`); the message says which and where.
     Not a bug of the host: the CLI prints it as one line with exit status 1."""
 
-    def __init__(self, result: "JobResult"):
+    def __init__(self, result: JobResult):
         where = " ".join(x for x in (result.component, None if result.time_s is None else
                                      f"at t = {result.time_s:.3f} s") if x)
         super().__init__(f"{result.status}: {where + ': ' if where else ''}{result.message}")

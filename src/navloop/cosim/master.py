@@ -35,13 +35,20 @@ from pathlib import Path
 
 import numpy as np
 
-from navloop.cosim.fmu import (check_binary_present, checked_binding, first_line, fmi_logger_factory,
-                               interface_problems, load_holding_gil, unpack_fmu)
+from navloop.cosim.budget import ResourceBudget
+from navloop.cosim.fmu import (
+    check_binary_present,
+    checked_binding,
+    first_line,
+    fmi_logger_factory,
+    interface_problems,
+    load_holding_gil,
+    unpack_fmu,
+)
 from navloop.cosim.process import mark_fmu_binaries_loaded
 from navloop.cosim.recorder import Result
 from navloop.cosim.ssp import Parameter, SspPackage, SystemStructure
 from navloop.errors import InputError
-from navloop.cosim.budget import ResourceBudget
 
 __all__ = ["CoSimulation", "ComponentError", "Result"]
 

@@ -23,10 +23,10 @@ from functools import cache
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from navloop.errors import InputError
 from navloop.cosim.budget import ResourceBudget
+from navloop.errors import InputError
 
-__all__ = ["Component", "Connection", "Connector", "load_schema", "MAX_MEMBERS", "MAX_UNPACKED_BYTES", "NS",
+__all__ = ["Component", "Connection", "Connector", "load_schema", "NS",
            "Parameter", "parameters_from_element", "parse_xml", "read_ssd", "read_ssv", "safe_extract", "SCHEMAS",
            "SspPackage", "SystemStructure", "write_ssv"]
 

@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import math
 import time
-from functools import lru_cache
 from dataclasses import asdict, dataclass, field
+from functools import cache
 from pathlib import Path
 
-from navloop.errors import InputError
 from navloop.cosim.budget import ResourceBudget
-from navloop.cosim.master import ComponentError, CoSimulation
 from navloop.cosim.fmu import checked_binding, unpack_fmu
+from navloop.cosim.master import ComponentError, CoSimulation
 from navloop.cosim.process import isolated_context as _forkserver_context
 from navloop.cosim.ssp import Parameter, SspPackage, read_ssd, read_ssv
+from navloop.errors import InputError
 
 __all__ = ["DEFAULT_CALIBRATION", "DEFAULT_SSP", "DEFAULT_STEP_S", "MODES", "RECORD_AIRCRAFT", "RECORD_GUIDANCE",
            "RunOutcome", "RunSpec", "TRUE_STATE", "VARIANTS", "isolated_context", "parameter_sets",
@@ -240,7 +240,7 @@ def expected_steps(spec: RunSpec) -> float:
     return program_duration_s(spec) / spec.step_s
 
 
-@lru_cache(maxsize=None)
+@cache
 def _maneuver_duration_s(number: int) -> float:
     from navloop.study.maneuvers import maneuver, parameter_set
 
