@@ -1,44 +1,8 @@
 """Bad input: one clear line naming the file or element, exit status 2, no traceback."""
-import shutil
-import subprocess
-import sys
-import zipfile
-
 import pytest
 
+from cli_helpers import assert_one_line_error, navloop
 from navloop.cli import main
-
-
-def navloop(*args):
-    return subprocess.run([sys.executable, "-m", "navloop.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
-
-
-def assert_one_line_error(proc, *needles):
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, proc.stderr
-    for needle in needles:
-        assert needle in lines[0], lines[0]
-
-
-def _copy_ssp(built_ssp, tmp_path):
-    target = tmp_path / "NavLoop.ssp"
-    shutil.copy(built_ssp, target)
-    return target
-
-
-def _rewrite(ssp, member, data):
-    with zipfile.ZipFile(ssp) as z:
-        entries = {n: z.read(n) for n in z.namelist()}
-    if data is None:
-        entries.pop(member)
-    else:
-        entries[member] = data
-    with zipfile.ZipFile(ssp, "w") as z:
-        for n, d in entries.items():
-            z.writestr(n, d)
 
 
 def test_bad_cli_argument_types():
