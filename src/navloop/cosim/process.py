@@ -50,6 +50,35 @@ def isolated_context(preload: list[str] | tuple[str, ...] = ()):
     process with the modules `preload` imported ("forkserver"): fast to start, safe to fork."""
     import multiprocessing
 
+    _short_socket_dir()
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(list(preload))
     return ctx
+
+
+#: longest AF_UNIX socket path Linux accepts (sun_path is 108 bytes with its NUL)
+_AF_UNIX_PATH_MAX = 107
+
+
+def _short_socket_dir() -> None:
+    """Keep the forkserver's socket path within AF_UNIX's limit.
+
+    multiprocessing puts its socket at `$TMPDIR/pymp-XXXXXXXX/listener-XXXXXXXX`; a long TMPDIR
+    (a deep test or CI folder) makes that path too long and the server cannot start.  Then
+    multiprocessing's folder goes to /tmp instead: it is fixed for the process at its first use,
+    so choosing it here, before the server starts, is enough."""
+    import os
+    import tempfile
+    from multiprocessing import util
+
+    if len(os.path.join(tempfile.gettempdir(), "pymp-xxxxxxxx", "listener-xxxxxxxx")) <= _AF_UNIX_PATH_MAX:
+        return
+    short = "/tmp"
+    if not (os.path.isdir(short) and os.access(short, os.W_OK | os.X_OK)):
+        return  # nowhere shorter to go: the server's own error will say why
+    saved = tempfile.tempdir
+    tempfile.tempdir = short
+    try:
+        util.get_temp_dir()  # creates and caches multiprocessing's folder under /tmp
+    finally:
+        tempfile.tempdir = saved
