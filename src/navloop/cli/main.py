@@ -38,8 +38,9 @@ COMMANDS = [
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own errors: one line, exit 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
+    def error(self, message):  # argparse's own errors: one line `navloop: error: ...`, exit 2
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        self.exit(2, f"navloop: error: {command + ': ' if command else ''}{message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -192,6 +192,11 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
         sections.append(h.section("Flights", h.paragraph(
             "No run tracks in runs/ (records from an older NavLoop): delete runs/ and rerun to get thumbnails.",
             "note")))
+    def _short_name(name: str) -> str:
+        """A record's file name as link text: its identity hash cut to 12 hex digits (the link keeps it whole)."""
+        stem, dot, ext = name.partition(".")
+        return f"{stem[:12]}….{ext}" if len(stem) > 16 else name
+
     run_rows, run_links = [], {}
     for i, (spec, o, key) in enumerate(zip(specs, outcomes, keys)):
         rec = record_path(run_dir, key)
@@ -200,7 +205,8 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
         run_rows.append([str(spec.maneuver), MODE_LABELS.get(spec.mode or "truth", str(spec.mode)),
                          str(o.get("seed", "–")), format_metres(o.get("terminal_error_m")),
                          o.get("status", "ok") if not err else f"failed: {err.get('component')}: {err.get('message')}",
-                         f"{o.get('wall_time_s', float('nan')):.1f}", rec.name, tr.name if tr.is_file() else "–"])
+                         f"{o.get('wall_time_s', float('nan')):.1f}", _short_name(rec.name),
+                         _short_name(tr.name) if tr.is_file() else "–"])
         run_links[(i, 6)] = f"runs/{rec.name}"
         if tr.is_file():
             run_links[(i, 7)] = f"runs/{tr.name}"

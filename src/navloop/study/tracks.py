@@ -63,8 +63,9 @@ def track_frame(frame: pd.DataFrame, maneuver) -> pd.DataFrame:
 
 
 def write_track(track: pd.DataFrame, path) -> None:
-    """CSV at millimetre resolution (what a thumbnail needs; the full record is `navloop run`'s)."""
-    track.to_csv(path, float_format="%.3f")
+    """CSV with 7 significant digits: centimetres of a 100-km track, and the micrometres of an
+    ideal-sensor INS error, which a fixed millimetre format drew as a staircase."""
+    track.to_csv(path, float_format="%.7g")
 
 
 def read_track(path) -> pd.DataFrame:
