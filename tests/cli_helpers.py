@@ -37,3 +37,11 @@ def rewrite_member(ssp, member, data):
     with zipfile.ZipFile(ssp, "w") as z:
         for n, d in entries.items():
             z.writestr(n, d)
+
+
+def write_zip(path, members: dict, compression: int = zipfile.ZIP_STORED):
+    """An archive at `path` holding `members` {name: bytes} (crafted SSPs and FMUs for the tests)."""
+    with zipfile.ZipFile(path, "w", compression) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return path

@@ -6,6 +6,7 @@ import zipfile
 
 import pytest
 
+from cli_helpers import write_zip as _zip
 from navloop.cli import main
 
 SHORT = "PursuitGuidance.duration_s=5"
@@ -112,12 +113,6 @@ def test_calibrate_out_refuses_a_hostile_set_before_the_fit(capsys, tmp_path):
 
 
 # -- item 6: tracebacks -> one line --------------------------------------------------------
-def _zip(path, members):
-    with zipfile.ZipFile(path, "w") as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-    return path
-
 
 @pytest.mark.parametrize("members,needle", [
     ({"a" * 300: b"x"}, "too long"),

@@ -3,13 +3,17 @@ import os
 import subprocess
 import sys
 import zipfile
+from functools import partial
 
 import pytest
 
+from cli_helpers import write_zip
 from navloop.cosim.budget import ResourceBudget
 from navloop.cosim.fmu import unpack_fmu
 from navloop.cosim.ssp import SspPackage, safe_extract
 from navloop.errors import InputError
+
+_zip = partial(write_zip, compression=zipfile.ZIP_DEFLATED)
 
 
 def navloop(*args, env=None):
@@ -25,12 +29,6 @@ def one_line(proc, *needles, code=2):
         assert n in lines[0], lines[0]
     return lines[0]
 
-
-def _zip(path, members):
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-    return path
 
 
 def test_unpacked_bytes_are_budgeted_across_archives(tmp_path):

@@ -1,6 +1,4 @@
 """The SSP sources: valid SSP 1.0, libcosim's dialect, connectors that exist in the FMUs."""
-import zipfile
-from pathlib import Path
 
 import pytest
 
@@ -66,11 +64,5 @@ def test_maneuver_sets_match_the_generator():
         committed = {p.name: p.value for p in read_ssv(SSP_DIR / "parameters" / f"maneuver_{m.number:02d}.ssv")}
         assert committed == pytest.approx(parameter_set(m), rel=1e-12, abs=1e-12)
 
-
-def _zip(path: Path, members: dict[str, bytes]) -> Path:
-    with zipfile.ZipFile(path, "w") as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-    return path
 
 

@@ -1,9 +1,8 @@
 """The SSP sources: valid SSP 1.0, libcosim's dialect, connectors that exist in the FMUs."""
-import zipfile
-from pathlib import Path
 
 import pytest
 
+from cli_helpers import write_zip as _zip
 from navloop.cosim.ssp import NS, SspPackage, parse_xml, read_ssd, safe_extract
 from navloop.errors import InputError
 
@@ -12,12 +11,6 @@ from repo_paths import REPO_ROOT
 SSP_DIR = REPO_ROOT / "ssp"
 SSDS = sorted(SSP_DIR.glob("*.ssd"))
 
-
-def _zip(path: Path, members: dict[str, bytes]) -> Path:
-    with zipfile.ZipFile(path, "w") as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-    return path
 
 
 def test_zip_slip_is_refused(tmp_path):
