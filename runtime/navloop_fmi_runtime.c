@@ -79,6 +79,10 @@ typedef struct {
     PyObject *slave;
     PyObject *log_queue;
     PyObject *strings;    /* last get_string result: keeps the returned char* alive */
+    /* the fast path of fmi2GetReal/fmi2SetReal (see "Getters and setters"): the slave's lists
+     * _navloop_real_get/_navloop_real_set, one attribute name (or None) per value reference */
+    PyObject *real_get;
+    PyObject *real_set;
 } Component;
 
 /* an fmi2FMUstate: a box, so that fmi2GetFMUstate can update a state in place */
@@ -429,6 +433,15 @@ static PyObject *find_slave_class(PyObject *module) {
     return cls ? cls : find_slave_class_in(module, 0);
 }
 
+/* The slave's optional list `attr` of attribute names by value reference (new reference), or
+ * NULL when it has none (then every call goes through the slave's get_real/set_real). */
+static PyObject *fast_names(PyObject *slave, const char *attr) {
+    PyObject *names = PyObject_GetAttrString(slave, attr);
+    if (names != NULL && !PyList_Check(names)) Py_CLEAR(names);
+    PyErr_Clear();
+    return names;
+}
+
 /* Create c->slave from c->cls and fetch its log queue.  fmi2OK or a logged fmi2Error. */
 static fmi2Status construct_slave(Component *c, const char *function) {
     PyObject *args = PyTuple_New(0);
@@ -443,6 +456,10 @@ static fmi2Status construct_slave(Component *c, const char *function) {
     c->slave = slave;
     c->log_queue = PyObject_CallMethod(slave, "_get_log_queue", NULL);
     if (c->log_queue == NULL) return python_error(c, function);
+    Py_CLEAR(c->real_get);
+    Py_CLEAR(c->real_set);
+    c->real_get = fast_names(slave, "_navloop_real_get");
+    c->real_set = fast_names(slave, "_navloop_real_set");
     drain_log_queue(c);
     return fmi2OK;
 }
@@ -569,6 +586,8 @@ void fmi2FreeInstance(fmi2Component component) {
     drain_log_queue(c);
     Py_XDECREF(c->strings);
     Py_XDECREF(c->log_queue);
+    Py_XDECREF(c->real_get);
+    Py_XDECREF(c->real_set);
     Py_XDECREF(c->slave); /* releases the Python slave object */
     Py_XDECREF(c->cls);
     PyErr_Clear();
@@ -757,6 +776,50 @@ fmi2Status fmi2Reset(fmi2Component component) {
 /* ------------------------------------------------------------------------------------------ */
 /* FMI 2.0: getters and setters                                                               */
 
+/* The fast path of fmi2GetReal (`set` NULL) and fmi2SetReal (`get` NULL): a slave that lists, in
+ * _navloop_real_get / _navloop_real_set, the attribute of each Real variable by value reference
+ * (navloop_models.interface.register does, for variables with pythonfmu's default getter and
+ * setter) is read and written attribute by attribute here - what pythonfmu's get_real
+ * (float(getattr(slave, name))) and set_real (setattr(slave, name, value)) do, without building
+ * two Python lists and running a Python loop per call (a third of the FMI cost of a step).
+ * Returns 0 (nothing done: take the slave's method) when the slave has no list or a value
+ * reference is not in it, so every error the slave's method reports is still reported by it;
+ * else 1 with *status set.  GIL held. */
+static int fast_real(Component *c, const fmi2ValueReference vr[], size_t nvr, fmi2Real *get,
+                     const fmi2Real *set, fmi2Status *status) {
+    PyObject *names = get ? c->real_get : c->real_set;
+    Py_ssize_t size;
+    size_t i;
+    if (names == NULL || c->slave == NULL) return 0;
+    size = PyList_Size(names);
+    for (i = 0; i < nvr; i++) {
+        if ((Py_ssize_t)vr[i] >= size || PyList_GetItem(names, (Py_ssize_t)vr[i]) == Py_None) return 0;
+    }
+    *status = fmi2OK;
+    for (i = 0; i < nvr; i++) {
+        PyObject *name = PyList_GetItem(names, (Py_ssize_t)vr[i]); /* borrowed */
+        if (get) {
+            PyObject *v = PyObject_GetAttr(c->slave, name);
+            double d = v ? PyFloat_AsDouble(v) : -1.0;
+            Py_XDECREF(v);
+            if (v == NULL || (d == -1.0 && PyErr_Occurred())) {
+                *status = python_error(c, "fmi2GetReal");
+                return 1;
+            }
+            get[i] = d;
+        } else {
+            PyObject *v = PyFloat_FromDouble(set[i]);
+            int rc = v ? PyObject_SetAttr(c->slave, name, v) : -1;
+            Py_XDECREF(v);
+            if (rc != 0) {
+                *status = python_error(c, "fmi2SetReal");
+                return 1;
+            }
+        }
+    }
+    return 1;
+}
+
 fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     Component *c = (Component *)component;
     PyGILState_STATE gil;
@@ -766,6 +829,10 @@ fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], s
     if (c == NULL) return fmi2Error;
     if (nvr == 0) return fmi2OK;
     gil = PyGILState_Ensure();
+    if (fast_real(c, vr, nvr, value, NULL, &st)) {
+        PyGILState_Release(gil);
+        return st;
+    }
     vrs = vr_list(vr, nvr);
     if (vrs == NULL) st = python_error(c, "fmi2GetReal");
     else st = call(c, "fmi2GetReal", &res, "get_real", "(O)", vrs);
@@ -929,8 +996,18 @@ static fmi2Status set_values(Component *c, const char *function, const char *met
     return st;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    return set_values((Component *)c, "fmi2SetReal", "set_real", vr, nvr, value, make_real);
+fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    fmi2Status st;
+    int done;
+    if (c == NULL) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    gil = PyGILState_Ensure();
+    done = fast_real(c, vr, nvr, NULL, value, &st);
+    PyGILState_Release(gil);
+    if (done) return st;
+    return set_values(c, "fmi2SetReal", "set_real", vr, nvr, value, make_real);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {

@@ -109,38 +109,56 @@ class AircraftModel:
         self._field_ned_T = (0.0, 0.0, 0.0)
         self._field_time_s = -math.inf
         self._dcm_cache = None
+        self._kinematics_cache = None
+        # constant per airframe: computed once, as `aero.lift_coefficient` computes them
+        self._lift_slope = params.airframe.lift_slope_per_rad
+        coeffs = tuple(params.airframe.drag_coefficients)
+        if len(coeffs) != 6:  # the inlined Horner sum of `derivatives` is for a0..a5 (seed eq. (17))
+            raise ValueError(f"drag_coefficients: {len(coeffs)} values, the polar of seed eq. (17) has 6")
+        self._drag_coefficients = coeffs
 
     # -- equations of motion ---------------------------------------------------------
     def derivatives(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
-        """d/dt of the state; see the module docstring for the equations."""
+        """d/dt of the state; see the module docstring for the equations.
+
+        This runs 4x per RK4 sub-step, so the shared physics is inlined with the very
+        operations of the functions it stands for (`aero.specific_force_wind`,
+        `earth.navigation_terms`): results are bit-identical to calling them
+        (`derivatives_reference`, tests/unit/navloop_models/test_aircraft_fast.py)."""
         p = self.p
+        af = p.airframe
         lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
         speed = math.sqrt(vn * vn + ve * ve + vd * vd)
         vh = math.hypot(vn, ve)
 
         rho = atmosphere.density_kg_m3(h)
-        f_along, f_normal = aero.specific_force_wind(p.airframe, thrust, alpha, speed, rho)
-        # C_nw = Rz(psi) Ry(theta) Rx(gamma), written out (this runs 4x per RK4 sub-step)
+        # aero.specific_force_wind (seed eq. (17)), its operations in its order
+        q_s = 0.5 * rho * speed * speed * af.wetted_area_m2
+        c_y = self._lift_slope * (alpha - af.zero_lift_aoa_rad)
+        a0, a1, a2, a3, a4, a5 = self._drag_coefficients
+        c_x = ((((((0.0 * c_y + a5) * c_y + a4) * c_y + a3) * c_y + a2) * c_y + a1) * c_y + a0)
+        ang = alpha + af.engine_setting_angle_rad
+        f_along = (thrust * math.cos(ang) - c_x * q_s) / af.mass_kg
+        f_normal = (thrust * math.sin(ang) + c_y * q_s) / af.mass_kg
+        # C_nw = Rz(psi) Ry(theta) Rx(gamma), written out
         s_t, c_t = -vd / speed, vh / speed
         s_p, c_p = ve / vh, vn / vh
         s_g, c_g = math.sin(bank), math.cos(bank)
         s_a, c_a = math.sin(alpha), math.cos(alpha)
-        col0 = (c_p * c_t, s_p * c_t, -s_t)
-        col1 = (-s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g)
-        col2 = (s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g)
+        col00, col01, col02 = c_p * c_t, s_p * c_t, -s_t
+        col10, col11, col12 = -s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g
+        col20, col21, col22 = s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g
         # f_n = C_nw (f_along, 0, -f_normal)
-        f_n = (f_along * col0[0] - f_normal * col2[0], f_along * col0[1] - f_normal * col2[1],
-               f_along * col0[2] - f_normal * col2[2])
+        f_n0 = f_along * col00 - f_normal * col20
+        f_n1 = f_along * col01 - f_normal * col21
+        f_n2 = f_along * col02 - f_normal * col22
 
-        w_ie = earth.earth_rate_ned(lat)
-        w_en = earth.transport_rate_ned(lat, h, vn, ve)
-        g = earth.normal_gravity_m_s2(lat, h)
-        cx, cy, cz = 2.0 * w_ie[0] + w_en[0], 2.0 * w_ie[1] + w_en[1], 2.0 * w_ie[2] + w_en[2]
-        an = f_n[0] - (cy * vd - cz * ve)
-        ae = f_n[1] - (cz * vn - cx * vd)
-        ad = f_n[2] + g - (cx * ve - cy * vn)
-
-        lat_dot, lon_dot, h_dot = earth.position_rates(lat, h, vn, ve, vd)
+        (wie0, wie1, wie2), (wen0, wen1, wen2), g, (lat_dot, lon_dot, h_dot) = earth.navigation_terms(
+            lat, h, vn, ve, vd)
+        cx, cy, cz = 2.0 * wie0 + wen0, 2.0 * wie1 + wen1, 2.0 * wie2 + wen2
+        an = f_n0 - (cy * vd - cz * ve)
+        ae = f_n1 - (cz * vn - cx * vd)
+        ad = f_n2 + g - (cx * ve - cy * vn)
 
         # actuator responses toward the (limited) commands
         thrust_c = min(max(cmd[0], 0.0), p.thrust_max_N)
@@ -161,6 +179,57 @@ class AircraftModel:
         wy = c_g * fpa_dot + s_g * c_t * heading_dot
         wz = -s_g * fpa_dot + c_g * c_t * heading_dot
         # plus omega_in resolved in body axes: Ry(a)^T C_nw^T (omega_ie + omega_en)
+        ix, iy, iz = wie0 + wen0, wie1 + wen1, wie2 + wen2
+        wx += col00 * ix + col01 * iy + col02 * iz
+        wy += col10 * ix + col11 * iy + col12 * iz
+        wz += col20 * ix + col21 * iy + col22 * iz
+        return [lat_dot, lon_dot, h_dot, an, ae, ad, thrust_dot, alpha_dot, bank_dot, alpha_ddot, bank_ddot,
+                c_a * wx - s_a * wz, wy + alpha_dot, s_a * wx + c_a * wz,
+                c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
+
+    def derivatives_reference(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
+        """`derivatives` written on the shared functions (the reference it is tested equal to)."""
+        p = self.p
+        lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
+        speed = math.sqrt(vn * vn + ve * ve + vd * vd)
+        vh = math.hypot(vn, ve)
+
+        rho = atmosphere.density_kg_m3(h)
+        f_along, f_normal = aero.specific_force_wind(p.airframe, thrust, alpha, speed, rho)
+        s_t, c_t = -vd / speed, vh / speed
+        s_p, c_p = ve / vh, vn / vh
+        s_g, c_g = math.sin(bank), math.cos(bank)
+        s_a, c_a = math.sin(alpha), math.cos(alpha)
+        col0 = (c_p * c_t, s_p * c_t, -s_t)
+        col1 = (-s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g)
+        col2 = (s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g)
+        f_n = (f_along * col0[0] - f_normal * col2[0], f_along * col0[1] - f_normal * col2[1],
+               f_along * col0[2] - f_normal * col2[2])
+
+        w_ie = earth.earth_rate_ned(lat)
+        w_en = earth.transport_rate_ned(lat, h, vn, ve)
+        g = earth.normal_gravity_m_s2(lat, h)
+        cx, cy, cz = 2.0 * w_ie[0] + w_en[0], 2.0 * w_ie[1] + w_en[1], 2.0 * w_ie[2] + w_en[2]
+        an = f_n[0] - (cy * vd - cz * ve)
+        ae = f_n[1] - (cz * vn - cx * vd)
+        ad = f_n[2] + g - (cx * ve - cy * vn)
+
+        lat_dot, lon_dot, h_dot = earth.position_rates(lat, h, vn, ve, vd)
+
+        thrust_c = min(max(cmd[0], 0.0), p.thrust_max_N)
+        alpha_c = min(max(cmd[1], p.alpha_min_rad), p.alpha_max_rad)
+        bank_c = min(max(cmd[2], -p.bank_max_rad), p.bank_max_rad)
+        thrust_dot = (thrust_c - thrust) / p.thrust_time_constant_s
+        w_a, w_b = p.alpha_natural_frequency_rad_s, p.bank_natural_frequency_rad_s
+        alpha_ddot = w_a * w_a * (alpha_c - alpha) - 2.0 * p.alpha_damping_ratio * w_a * alpha_dot
+        bank_ddot = w_b * w_b * (bank_c - bank) - 2.0 * p.bank_damping_ratio * w_b * bank_dot
+
+        heading_dot = (vn * ae - ve * an) / (vh * vh)
+        fpa_dot = (-ad * vh + vd * (vn * an + ve * ae) / vh) / (speed * speed)
+
+        wx = -s_t * heading_dot + bank_dot
+        wy = c_g * fpa_dot + s_g * c_t * heading_dot
+        wz = -s_g * fpa_dot + c_g * c_t * heading_dot
         ix, iy, iz = w_ie[0] + w_en[0], w_ie[1] + w_en[1], w_ie[2] + w_en[2]
         wx += col0[0] * ix + col0[1] * iy + col0[2] * iz
         wy += col1[0] * ix + col1[1] * iy + col1[2] * iz
@@ -177,13 +246,15 @@ class AircraftModel:
         x[11:17] = [0.0] * 6
         n = max(1, int(math.ceil(h / p.internal_step_s - 1e-9)))
         dt = h / n
+        half_dt = 0.5 * dt  # x + 0.5 * dt * k  is  x + (0.5 * dt) * k
+        sixth_dt = dt / 6.0
         f = self.derivatives
         for _ in range(n):
             k1 = f(x, cmd)
-            k2 = f([a + 0.5 * dt * b for a, b in zip(x, k1)], cmd)
-            k3 = f([a + 0.5 * dt * b for a, b in zip(x, k2)], cmd)
+            k2 = f([a + half_dt * b for a, b in zip(x, k1)], cmd)
+            k3 = f([a + half_dt * b for a, b in zip(x, k2)], cmd)
             k4 = f([a + dt * b for a, b in zip(x, k3)], cmd)
-            x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            x = [a + sixth_dt * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         self.state = x
         self.increments = tuple(x[11:17])
         self.time_s += h
@@ -205,17 +276,26 @@ class AircraftModel:
     def velocity_ned_m_s(self) -> tuple[float, float, float]:
         return self.state[3], self.state[4], self.state[5]
 
+    def speed_path_angle_heading(self) -> tuple[float, float, float]:
+        """Speed (m/s), flight-path angle and heading (rad) of the velocity (computed once per state)."""
+        cached = self._kinematics_cache
+        if cached is not None and cached[0] is self.state:
+            return cached[1]
+        values = earth.speed_path_angle_heading(*self.velocity_ned_m_s)
+        self._kinematics_cache = (self.state, values)
+        return values
+
     @property
     def speed_m_s(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[0]
+        return self.speed_path_angle_heading()[0]
 
     @property
     def flight_path_angle_rad(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[1]
+        return self.speed_path_angle_heading()[1]
 
     @property
     def heading_rad(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[2]
+        return self.speed_path_angle_heading()[2]
 
     @property
     def actuators(self) -> tuple[float, float, float]:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["A_M", "B_M", "dcm_ecef_to_ned", "distance_m", "E2", "earth_rate_ned", "ecef_to_geodetic", "F",
-           "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV",
+           "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "geodetic_to_ecef_reference", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV", "navigation_terms",
            "normal_gravity_m_s2", "OMEGA_IE_RAD_S", "position_rates", "radii_of_curvature", "speed_path_angle_heading",
            "transport_rate_ned"]
 
@@ -82,8 +82,60 @@ def position_rates(lat_rad: float, height_m: float, v_n: float, v_e: float, v_d:
     return (v_n / (r_n + height_m), v_e / ((r_e + height_m) * math.cos(lat_rad)), -v_d)
 
 
+_PYMAP3D_WGS84 = None  # (a, b, a^2, (b/a)^2, numpy.hypot) of pymap3d's WGS-84, read once
+
+
+_TWO_OVER_A = 2.0 / A_M
+_ONE_F_M = 1.0 + F + M_GRAV
+_TWO_F = 2.0 * F
+_THREE_OVER_A2 = 3.0 / A_M ** 2
+_A_ONE_MINUS_E2 = A_M * (1.0 - E2)
+
+
+def navigation_terms(lat_rad: float, height_m: float, v_n: float, v_e: float, v_d: float) -> tuple:
+    """Everything a NED navigation equation needs at one point, from one sine and cosine:
+    (omega_ie, omega_en, |normal gravity|, (lat', lon', h')) - the values of `earth_rate_ned`,
+    `transport_rate_ned`, `normal_gravity_m_s2` and `position_rates`, bit for bit (the same
+    operations in the same order; tests/unit/navloop_models/test_earth_ecef.py), for the
+    Aircraft's derivatives, which need all four 8 times per communication step."""
+    s = math.sin(lat_rad)
+    c = math.cos(lat_rad)
+    s2 = s ** 2
+    d = 1.0 - E2 * s2
+    sd = math.sqrt(d)
+    r_e = A_M / sd
+    r_n = _A_ONE_MINUS_E2 / (d * sd)
+    re_h = r_e + height_m
+    rn_h = r_n + height_m
+    g0 = GAMMA_E_M_S2 * (1.0 + K_SOMIGLIANA * s2) / math.sqrt(1.0 - E2 * s2)
+    g = g0 * (1.0 - _TWO_OVER_A * (_ONE_F_M - _TWO_F * s2) * height_m + _THREE_OVER_A2 * height_m ** 2)
+    return ((OMEGA_IE_RAD_S * c, 0.0, -OMEGA_IE_RAD_S * s),
+            (v_e / re_h, -v_n / rn_h, -v_e * math.tan(lat_rad) / re_h),
+            g,
+            (v_n / rn_h, v_e / (re_h * c), -v_d))
+
+
 def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[float, float, float]:
-    """Geodetic coordinates to ECEF, m (delegates to pymap3d)."""
+    """Geodetic coordinates to ECEF, m: pymap3d's `geodetic2ecef` (its WGS-84 ellipsoid, its
+    operations in its order, numpy's hypot as pymap3d uses) on plain floats, bit-identical to
+    it (tests/unit/navloop_models/test_earth_ecef.py) at half its cost - the guidance calls it
+    twice per communication step."""
+    global _PYMAP3D_WGS84
+    if _PYMAP3D_WGS84 is None:
+        import numpy
+        import pymap3d
+
+        ell = pymap3d.Ellipsoid.from_name("wgs84")
+        a, b = ell.semimajor_axis, ell.semiminor_axis
+        _PYMAP3D_WGS84 = (a, b, a ** 2, (b / a) ** 2, numpy.hypot)
+    a, b, a2, ba2, hypot = _PYMAP3D_WGS84
+    cl, sl = math.cos(lat_rad), math.sin(lat_rad)
+    n = float(a2 / hypot(a * cl, b * sl))  # radius of curvature of the prime vertical
+    return (n + height_m) * cl * math.cos(lon_rad), (n + height_m) * cl * math.sin(lon_rad), (n * ba2 + height_m) * sl
+
+
+def geodetic_to_ecef_reference(lat_rad: float, lon_rad: float, height_m: float) -> tuple[float, float, float]:
+    """`geodetic_to_ecef` through pymap3d itself (the reference it is tested equal to)."""
     import pymap3d
 
     x, y, z = pymap3d.geodetic2ecef(lat_rad, lon_rad, height_m, deg=False)

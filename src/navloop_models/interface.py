@@ -42,13 +42,37 @@ def register(slave, variables: list[Var], pythonfmu) -> None:
     nothing of an FMI host or exporter."""
     classes = {"Real": pythonfmu.Real, "Integer": pythonfmu.Integer, "Boolean": pythonfmu.Boolean,
                "String": pythonfmu.String}
+    fast: list[tuple[int, str, bool]] = []
     for v in variables:
-        slave.register_variable(classes[v.type](
+        sv = classes[v.type](
             v.name,
             causality=getattr(pythonfmu.Fmi2Causality, v.causality),
             variability=getattr(pythonfmu.Fmi2Variability, v.resolved_variability),
             description=v.description + (f" [seed eq. {v.seed_eq}]" if v.seed_eq else ""),
-        ))
+        )
+        slave.register_variable(sv)
+        if v.type == "Real" and "." not in v.name:
+            fast.append((sv.value_reference, v.name, sv.setter is not None))
+    _list_fast_reals(slave, fast)
+
+
+def _list_fast_reals(slave, fast: list[tuple[int, str, bool]]) -> None:
+    """The attribute of each Real variable by value reference, for NavLoop's FMI runtime
+    (runtime/navloop_fmi_runtime.c, `fast_real`): it then reads and writes these attributes
+    itself instead of calling pythonfmu's get_real/set_real, which do the same (float(getattr),
+    setattr) through two Python lists and a loop.  Only variables declared here are listed:
+    they have pythonfmu's default getter and setter; any other value reference falls back to
+    pythonfmu's methods (with their errors)."""
+    size = len(slave.vars)
+    get = list(getattr(slave, "_navloop_real_get", []))
+    put = list(getattr(slave, "_navloop_real_set", []))
+    get += [None] * (size - len(get))
+    put += [None] * (size - len(put))
+    for vr, name, settable in fast:
+        get[vr] = name
+        if settable:
+            put[vr] = name
+    slave._navloop_real_get, slave._navloop_real_set = get, put
 
 
 def set_defaults(slave, variables: list[Var], defaults: dict[str, object]) -> None:
