@@ -36,8 +36,7 @@ def _coefficients_at(coeff_fn: str, decimal_year: float):
     g, h = pp.read_shc(coeff_fn)
     date = np.array([decimal_year_to_datetime(decimal_year)])
     if np.any(date > g.index[-1]) or np.any(date < g.index[0]):
-        print('Warning: You provided date(s) not covered by coefficient file \n({} to {})'.format(
-              g.index[0].date(), g.index[-1].date()))
+        print(f'Warning: You provided date(s) not covered by coefficient file \n({g.index[0].date()} to {g.index[-1].date()})')
     keys = g.keys()
     n, m = np.array([k for k in g.columns]).T
     n, m = n.reshape((1, -1)), m.reshape((1, -1))

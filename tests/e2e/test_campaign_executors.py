@@ -8,7 +8,7 @@ SHORT = (("PursuitGuidance.duration_s", 30.0),)
 
 
 def _strip(outcomes):
-    return [{k: v for k, v in o.items() if k != "wall_time_s"} for o in outcomes]
+    return [{k: v for k, v in o.items() if k not in ("wall_time_s", "cpu_time_s")} for o in outcomes]
 
 
 def test_dask_matches_the_process_pool(built_ssp, tmp_path):

@@ -61,7 +61,7 @@ def test_campaign_is_bit_identical_between_runs(built_ssp, tmp_path):
     specs = [RunSpec(n, mode=m, seed=3) for n in (4, 11) for m in ("uncompensated", "both")]
     first = run_campaign(specs, built_ssp, tmp_path / "a", workers=2, progress=False)
     second = run_campaign(specs, built_ssp, tmp_path / "b", workers=1, progress=False)
-    strip = lambda o: {k: v for k, v in o.items() if k != "wall_time_s"}
+    strip = lambda o: {k: v for k, v in o.items() if k not in ("wall_time_s", "cpu_time_s")}
     assert [strip(o) for o in first] == [strip(o) for o in second]
 
 

@@ -37,11 +37,12 @@ def _track(spec: RunSpec, outcome: RunOutcome, frame):
     return track_frame(frame, maneuver(spec.maneuver))
 
 
-def _run_job(spec: RunSpec, ssp: str, beacon=None):
-    """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None)."""
+def _run_job(spec: RunSpec, ssp: str, unpacked=None, beacon=None):
+    """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None).
+    `unpacked`: the campaign's shared unpacked FMU set (`shared_fmus`)."""
     from navloop.study.runs import run_in_child
 
-    outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon)
+    outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon, unpacked=unpacked)
     outcome.isolated = True
     return outcome.as_json(), _track(spec, outcome, frame)
 
@@ -137,6 +138,28 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
     return done
 
 
+def shared_fmus(specs: list[RunSpec], ssp: Path | str):
+    """The FMUs of every system variant `specs` use, unpacked once for all the campaign's runs
+    (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with `cleanup()`), or None
+    when the SSP cannot be read here (each run then reports its own problem)."""
+    from navloop.cosim.budget import ResourceBudget
+    from navloop.cosim.fmu_set import UnpackedFmus
+    from navloop.cosim.ssp import SspPackage, read_ssd
+
+    fmus = UnpackedFmus()
+    try:
+        with SspPackage(Path(ssp), ResourceBudget()) as package:
+            variants = sorted({s.variant for s in specs})
+            fmus.add_package(package, [read_ssd(package, None if v == "full" else v) for v in variants])
+    except (InputError, OSError):
+        fmus.cleanup()
+        return None
+    except BaseException:
+        fmus.cleanup()
+        raise
+    return fmus
+
+
 class CampaignOutcomes(list):
     """The outcomes in spec order (a list), with `reused`: how many were finished before."""
 
@@ -147,10 +170,13 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                  executor: str = "processes", scheduler: str | None = None, progress: bool = True,
                  run_timeout_s: float | None = None, wait_for_lock: bool = False) -> list[dict]:
     """Run every spec not already finished in `out_dir`; return all outcomes in spec order
-    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
+    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  A `scheduler`
+    address selects the Dask executor whatever `executor` says.  Each run has a
     wall-clock limit of `run_timeout_s` (default: `navloop.study.runs.default_timeout_s`).
     One campaign at a time writes into `out_dir` (`CampaignLock`): another waits
     (`wait_for_lock`) or is refused."""
+    if scheduler and executor == "processes":  # a scheduler address means its Dask cluster
+        executor = "dask"
     run_dir = Path(out_dir) / "runs"
     run_dir.mkdir(parents=True, exist_ok=True)
     with CampaignLock(run_dir, wait=wait_for_lock):
@@ -239,9 +265,15 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                 else:
                     keep(result.key, outcome_of_job(spec, result).as_json())
 
-            jobs = [Job(k, _run_job, (by_key[k], str(ssp)), run_timeout_s or default_timeout_s(by_key[k]))
-                    for k in todo]
-            run_jobs(jobs, workers, isolated_context(), done)
+            # one unpacked FMU set for every run of this campaign (navloop.cosim.fmu_set)
+            unpacked = shared_fmus([by_key[k] for k in todo], ssp)
+            try:
+                jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked),
+                            run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
+                run_jobs(jobs, workers, isolated_context(), done)
+            finally:
+                if unpacked is not None:
+                    unpacked.cleanup()
     finally:
         bar.close()
     out = CampaignOutcomes(results[k] for k in keys if k in results)

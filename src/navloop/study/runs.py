@@ -93,6 +93,9 @@ class RunOutcome:
     error: dict | None = None
     final_state: dict = field(default_factory=dict)
     isolated: bool = False    # ran in a process of its own (see `run`)
+    #: CPU seconds of the run: its whole process (start-up included) when isolated, else the
+    #: run alone; the robust cost figure on a shared machine, where wall time is not
+    cpu_time_s: float | None = None
 
     def as_json(self) -> dict:
         d = asdict(self)
@@ -306,9 +309,14 @@ def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float =
 
 
 def run_in_child(spec: RunSpec, ssp: str, record_interval_s: float, progress: bool, keep_frame: bool,
-                  extra_record: tuple[str, ...] = (), beacon=None):
-    """`run` in a job's process (navloop.cosim.isolation calls it with a beacon)."""
-    return run_here(spec, ssp, record_interval_s, progress, keep_frame, extra_record, beacon=beacon)
+                  extra_record: tuple[str, ...] = (), beacon=None, unpacked=None):
+    """`run` in a job's process (navloop.cosim.isolation calls it with a beacon); its
+    `cpu_time_s` is the process's whole CPU time since it was forked (start-up included).
+    `unpacked`: a campaign's shared `navloop.cosim.fmu_set.UnpackedFmus` (see `run_here`)."""
+    outcome, frame = run_here(spec, ssp, record_interval_s, progress, keep_frame, extra_record, beacon=beacon,
+                              unpacked=unpacked)
+    outcome.cpu_time_s = time.process_time()
+    return outcome, frame
 
 
 def _progress_bar(spec: RunSpec, duration_s: float):
@@ -327,8 +335,10 @@ def _progress_bar(spec: RunSpec, duration_s: float):
 
 
 def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
-              keep_frame: bool = True, extra_record: tuple[str, ...] = (), beacon=None):
-    """`run` in this process (see there)."""
+              keep_frame: bool = True, extra_record: tuple[str, ...] = (), beacon=None, unpacked=None):
+    """`run` in this process (see there).  `unpacked` (optional): FMUs already unpacked
+    (`navloop.cosim.fmu_set.UnpackedFmus`, a campaign's shared set), used for archives
+    byte-identical to the package's; the results are the same bit for bit."""
     from navloop.study.maneuvers import maneuver
     from navloop_models import earth
 
@@ -337,7 +347,7 @@ def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: fl
     ssp = Path(ssp)
     if not ssp.exists():
         raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     with SspPackage(ssp, ResourceBudget()) as package:  # one budget for every archive of the run
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
         check_override_components(package, spec)
@@ -357,7 +367,8 @@ def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: fl
         elif not progress:
             progress = None
         try:
-            with CoSimulation(package, structure, sets, algorithm=spec.algorithm, beacon=beacon) as sim:
+            with CoSimulation(package, structure, sets, algorithm=spec.algorithm, beacon=beacon,
+                              unpacked=unpacked) as sim:
                 outcome.lead_time_s = float(sim.parameter_value("PursuitGuidance", "lead_time_s"))
                 if "IMUErrors" in names:
                     outcome.seed = int(sim.parameter_value("IMUErrors", "seed"))
@@ -378,4 +389,5 @@ def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: fl
             if bar is not None:
                 bar.close()
     outcome.wall_time_s = time.perf_counter() - wall0
+    outcome.cpu_time_s = time.process_time() - cpu0
     return outcome, frame

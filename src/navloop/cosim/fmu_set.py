@@ -1,0 +1,92 @@
+"""One unpacked set of a package's FMUs, shared read-only by many runs (a campaign's processes).
+
+A fresh process per run keeps runs apart (navloop.cosim.isolation), but unpacking five FMUs,
+validating their model descriptions and deleting the files again cost each run about a quarter
+of a CPU second - a fifth of a short run.  An `UnpackedFmus` is made once, by the campaign's
+parent: each FMU of the package is unpacked through the same safe path as always
+(`navloop.cosim.fmu.unpack_fmu`: zip-slip, XXE, size limits, validated description), keyed
+by the SHA-256 of its archive.  The object (folders and parsed model descriptions) is passed
+to every run, whose `CoSimulation` then loads the binaries from those folders instead of
+unpacking its own copy - only when the run's package holds byte-identical archives (checked
+by hash in the run), else it unpacks as usual.  Nothing writes into the folders: the FMUs'
+binaries and resources are only read, each process loads its own copy of the binaries, so a
+crash of one run cannot touch another's.
+"""
+from __future__ import annotations
+
+import hashlib
+import shutil
+import tempfile
+from pathlib import Path
+
+from navloop.cosim.budget import ResourceBudget
+from navloop.cosim.fmu import unpack_fmu
+
+__all__ = ["UnpackedFmus", "file_sha256"]
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class UnpackedFmus:
+    """FMU archives unpacked once into `directory`, looked up by the SHA-256 of the archive.
+
+    Parameters
+    ----------
+    directory : str or pathlib.Path, optional
+        Where to unpack (a fresh temporary folder by default; `cleanup` removes it).
+
+    Notes
+    -----
+    Picklable: runs in other processes receive the folders and the parsed model descriptions.
+    """
+
+    def __init__(self, directory: str | Path | None = None):
+        self._own = directory is None
+        self.directory = Path(tempfile.mkdtemp(prefix="navloop_fmuset_") if directory is None else directory)
+        self.entries: dict[str, tuple[Path, object]] = {}  # archive sha256 -> (unpacked folder, model description)
+
+    def add(self, fmu_path: Path, where: str, budget: ResourceBudget | None = None) -> None:
+        """Unpack one archive (once per content) through `unpack_fmu`.
+
+        Raises
+        ------
+        navloop.errors.InputError
+            What `unpack_fmu` refuses.
+        """
+        sha = file_sha256(fmu_path)
+        if sha not in self.entries:
+            folder = self.directory / sha[:16]
+            self.entries[sha] = (folder, unpack_fmu(Path(fmu_path), folder, where, budget))
+
+    def add_package(self, package, structures) -> None:
+        """Unpack the FMU of every component of `structures` (SystemStructure objects of `package`)."""
+        for structure in structures:
+            for comp in structure.components:
+                path = package.resource(comp.source)
+                if path.is_file():
+                    self.add(path, f"{package.path}: {comp.source}", package.budget)
+
+    def lookup(self, fmu_path: Path):
+        """The unpacked folder and model description of a byte-identical archive, else None.
+
+        Returns
+        -------
+        (pathlib.Path, fmpy.model_description.ModelDescription) or None
+        """
+        if not self.entries:
+            return None
+        hit = self.entries.get(file_sha256(fmu_path))
+        return hit if hit is not None and hit[0].is_dir() else None
+
+    def cleanup(self) -> None:
+        """Remove the unpacked files (only a folder this object created)."""
+        if self._own:
+            shutil.rmtree(self.directory, ignore_errors=True)
+        self.entries = {}
