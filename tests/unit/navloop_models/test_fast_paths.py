@@ -1,0 +1,75 @@
+"""The hot-path rewrites of issue 14 give the reference functions' results bit for bit.
+
+Each fast path (inlined or cached) is compared, on random inputs over and beyond the flight
+envelope, with the plain composition of the shared functions (or the library) it stands for;
+`==` on floats, not a tolerance: the campaign's terminal errors must not move by one bit.
+"""
+import math
+import random
+
+from navloop_models import aircraft, earth, geomagnetic
+
+
+def _random_points(n, seed):
+    rng = random.Random(seed)
+    for _ in range(n):
+        yield rng.uniform(-1.55, 1.55), rng.uniform(-math.pi, math.pi), rng.uniform(-500.0, 30000.0), rng
+
+
+def test_ecef_on_floats_equals_pymap3d():
+    for lat, lon, h, _ in _random_points(20000, 1):
+        assert earth.geodetic_to_ecef(lat, lon, h) == earth.geodetic_to_ecef_reference(lat, lon, h)
+
+
+def test_navigation_terms_equal_the_four_earth_functions():
+    for lat, _lon, h, rng in _random_points(20000, 2):
+        vn, ve, vd = rng.uniform(-400, 400), rng.uniform(-400, 400), rng.uniform(-80, 80)
+        w_ie, w_en, g, rates = earth.navigation_terms(lat, h, vn, ve, vd)
+        assert w_ie == earth.earth_rate_ned(lat)
+        assert w_en == earth.transport_rate_ned(lat, h, vn, ve)
+        assert g == earth.normal_gravity_m_s2(lat, h)
+        assert rates == earth.position_rates(lat, h, vn, ve, vd)
+
+
+def test_aircraft_derivatives_equal_the_reference_composition():
+    model = aircraft.AircraftModel(aircraft.AircraftParameters().trimmed())
+    rng = random.Random(3)
+    for _ in range(5000):
+        x = [rng.uniform(0.5, 1.2), rng.uniform(0.0, 1.0), rng.uniform(-400, 29000),
+             rng.uniform(-300, 300), rng.uniform(-300, 300), rng.uniform(-60, 60),
+             rng.uniform(0, 6e5), rng.uniform(-0.1, 0.25), rng.uniform(-0.7, 0.7),
+             rng.uniform(-0.1, 0.1), rng.uniform(-0.3, 0.3)] + [0.0] * 6
+        cmd = (rng.uniform(-1e5, 7e5), rng.uniform(-0.2, 0.3), rng.uniform(-1.0, 1.0))
+        assert model.derivatives(x, cmd) == model.derivatives_reference(x, cmd)
+
+
+def test_aircraft_with_a_full_drag_polar_matches_the_reference():
+    # every coefficient non-zero, so the unrolled Horner sum is exercised term by term
+    from dataclasses import replace
+
+    from navloop_models import aero
+
+    airframe = aero.AircraftData(drag_coefficients=(0.021, 0.003, 0.04, -0.002, 0.001, -0.0005))
+    model = aircraft.AircraftModel(replace(aircraft.AircraftParameters(airframe=airframe).trimmed()))
+    rng = random.Random(4)
+    for _ in range(2000):
+        x = list(model.state)
+        x[7] = rng.uniform(-0.1, 0.25)
+        assert model.derivatives(x, (1e5, 0.02, 0.1)) == model.derivatives_reference(x, (1e5, 0.02, 0.1))
+
+
+def test_cached_igrf_equals_ppigrf():
+    rng = random.Random(5)
+    for i in range(30):
+        lat, lon, h = rng.uniform(-1.4, 1.4), rng.uniform(-3.1, 3.1), rng.uniform(-500.0, 30000.0)
+        year = 2026.0 if i % 2 else rng.uniform(2000.0, 2029.0)
+        assert geomagnetic.field_ned_T(lat, lon, h, year) == geomagnetic.field_ned_T_reference(lat, lon, h, year)
+
+
+def test_cached_kinematics_follow_the_state():
+    model = aircraft.AircraftModel(aircraft.AircraftParameters().trimmed())
+    before = model.speed_path_angle_heading()
+    model.step(0.1, 3e5, 0.1, 0.5)  # a new state: the cache must not answer for the old one
+    after = model.speed_path_angle_heading()
+    assert after != before
+    assert after == earth.speed_path_angle_heading(*model.velocity_ned_m_s)
