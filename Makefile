@@ -64,8 +64,11 @@ test-slow: setup
 check-wheel: setup
 	PIP_VERSION=$(PIP_VERSION) PYTHON=$(PYTHON) tests/install/check_wheel.sh
 
+# per-FMU and per-core step costs, one maneuver, the truth campaign; then issue 14's figures
+# (FMI overhead per FMU, macro step, 60-run campaign wall and CPU, Monte Carlo vs workers)
 bench: build
-	$(BIN)/python benchmarks/run_benchmarks.py
+	$(BIN)/python benchmarks/run_benchmarks.py --quick
+	$(BIN)/python benchmarks/speed.py --json benchmarks/speed_results.json
 
 # Refresh the lock: resolve the newest versions pyproject.toml allows, with every extra.
 lock:

@@ -133,19 +133,38 @@ def macro_step(maneuver: int = 10, mode: str = "both") -> dict:
             "wall_us_per_step": round(wall / result.steps * 1e6, 1), "load": _load()}
 
 
+def forkserver_cpu_s() -> float:
+    """CPU seconds of this process's multiprocessing forkserver and of every child it has reaped
+    (the runs' processes), from /proc; 0 when there is none.  Works for any version of the code
+    (the old records carry no cpu_time_s)."""
+    from multiprocessing import forkserver
+
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if not pid:
+        return 0.0
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    utime, stime, cutime, cstime = (int(x) for x in fields[11:15])
+    return (utime + stime + cutime + cstime) / os.sysconf("SC_CLK_TCK")
+
+
 def campaign(specs, out: Path, workers: int, executor: str = "processes") -> dict:
     """Run `specs` into `out`; wall, CPU of every run's process plus this one's, runs per second."""
     from navloop.study.campaign import run_campaign
 
-    cpu0, wall0 = time.process_time(), time.perf_counter()
+    cpu0, wall0, server0 = time.process_time(), time.perf_counter(), forkserver_cpu_s()
     outcomes = run_campaign(specs, SSP, out, workers=workers, executor=executor, progress=False)
     wall = time.perf_counter() - wall0
     parent_cpu = time.process_time() - cpu0
-    fresh = [o for o in outcomes if o.get("cpu_time_s") is not None]
+    server_cpu = forkserver_cpu_s() - server0  # processes executor: the runs, counted by the kernel
+    fresh = [o for o in outcomes if o.get("cpu_time_s") is not None] if outcomes.reused == 0 else []
     run_cpu = sum(o["cpu_time_s"] for o in fresh) if fresh else 0.0
     return {"runs": len(specs), "reused": outcomes.reused, "workers": workers, "executor": executor,
             "wall_s": round(wall, 2), "runs_per_s": round(len(specs) / wall, 3),
             "cpu_s": round(run_cpu + parent_cpu, 2),
+            "cpu_s_kernel": round(server_cpu + parent_cpu, 2) if server_cpu else None,
             "cpu_s_per_run": round(run_cpu / len(fresh), 3) if fresh else None,
             "failed": sum(o["status"] != "ok" for o in outcomes), "load": _load()}
 

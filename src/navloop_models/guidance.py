@@ -159,6 +159,7 @@ class PursuitGuidance:
         self.program = ProgramTrajectory(params.bc, params.duration_s)
         self.alpha_rad = 0.0
         self.leading_point = self.program.r0
+        self._target_ecef = None  # ((lat, lon, h) of the terminal point, its ECEF position)
 
     @property
     def duration_s(self) -> float:
@@ -208,9 +209,14 @@ class PursuitGuidance:
         return thrust, alpha, bank
 
     def target_error_m(self, lat: float, lon: float, h: float) -> float:
-        """Distance from a geodetic point to the terminal point of the maneuver, m."""
+        """Distance from a geodetic point to the terminal point of the maneuver, m: what
+        `earth.distance_m` computes, with the terminal point's ECEF position computed once."""
         bc = self.p.bc
-        return earth.distance_m(lat, lon, h, bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+        target = (bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
+        cached = self._target_ecef
+        if cached is None or cached[0] != target:
+            cached = self._target_ecef = (target, earth.geodetic_to_ecef(*target))
+        return math.dist(earth.geodetic_to_ecef(lat, lon, h), cached[1])
 
 
 # -- flat parameter view (the FMU interface) ---------------------------------------

@@ -19,3 +19,21 @@ def test_dask_matches_the_process_pool(built_ssp, tmp_path):
     assert [o["status"] for o in dask] == ["ok", "ok"]
     assert [o["isolated"] for o in dask] == [True, True]  # local Dask workers are not daemons
     assert _strip(local) == _strip(dask)
+
+
+@pytest.mark.slow
+def test_a_scheduler_address_runs_on_that_cluster_with_the_ssp_shipped(built_ssp, tmp_path):
+    """`--scheduler ADDRESS` alone selects Dask (no --executor needed); the SSP goes to the
+    workers with the tasks; the records equal the process pool's bit for bit."""
+    pytest.importorskip("dask.distributed")
+    import dask
+    from dask.distributed import LocalCluster
+
+    specs = [RunSpec(4, mode="both", seed=2, overrides=SHORT)]
+    local = run_campaign(specs, built_ssp, tmp_path / "local", workers=1, progress=False)
+    with dask.config.set({"distributed.worker.daemon": False}):
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+            remote = run_campaign(specs, built_ssp, tmp_path / "remote", scheduler=cluster.scheduler_address,
+                                  progress=False)
+    assert [o["status"] for o in remote] == ["ok"]
+    assert _strip(local) == _strip(remote)

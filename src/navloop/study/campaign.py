@@ -47,9 +47,31 @@ def _run_job(spec: RunSpec, ssp: str, unpacked=None, beacon=None):
     return outcome.as_json(), _track(spec, outcome, frame)
 
 
-def _run_one_isolated(spec: RunSpec, ssp: str):
-    """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
-    outcome, frame = run(spec, ssp, keep_frame=True, isolate=True)
+def worker_ssp(ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None) -> str:
+    """The SSP a (remote) Dask worker runs: `ssp` where this machine has that very file (same
+    SHA-256), else the campaign's bytes shipped with the task, written once per content into
+    this machine's temporary folder; without bytes, `ssp` as given (the run reports it missing)."""
+    import tempfile
+
+    from navloop.cosim.fmu_set import file_sha256
+
+    path = Path(ssp)
+    if ssp_sha256 is None or (path.is_file() and file_sha256(path) == ssp_sha256):
+        return ssp
+    if ssp_bytes is None:
+        return ssp
+    local = Path(tempfile.gettempdir()) / f"navloop_ssp_{ssp_sha256[:16]}.ssp"
+    if not (local.is_file() and file_sha256(local) == ssp_sha256):
+        with tempfile.NamedTemporaryFile("wb", dir=local.parent, prefix=local.name + ".", delete=False) as f:
+            f.write(ssp_bytes)
+        os.replace(f.name, local)
+    return str(local)
+
+
+def _run_one_isolated(spec: RunSpec, ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None):
+    """One run on a Dask worker: in a fresh child where the worker may fork, else in place;
+    the SSP shipped with the task where the worker does not have the campaign's (`worker_ssp`)."""
+    outcome, frame = run(spec, worker_ssp(ssp, ssp_sha256, ssp_bytes), keep_frame=True, isolate=True)
     return outcome.as_json(), _track(spec, outcome, frame)
 
 
@@ -238,7 +260,16 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                                            dashboard_address=None)
                 client = Client(cluster)
             try:
-                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), pure=False): k for k in todo}
+                # a remote cluster's workers need not share this file system: the SSP travels
+                # once to every worker (scatter), and each uses its own copy unless it has the file
+                ssp_sha256 = ssp_bytes = None
+                if scheduler and Path(ssp).is_file():
+                    from navloop.cosim.fmu_set import file_sha256
+
+                    ssp_sha256 = file_sha256(Path(ssp))
+                    ssp_bytes = client.scatter(Path(ssp).read_bytes(), broadcast=True)
+                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), ssp_sha256, ssp_bytes,
+                                         pure=False): k for k in todo}
                 for fut in as_completed(futures):
                     key = futures[fut]
                     try:

@@ -73,3 +73,13 @@ def test_cached_kinematics_follow_the_state():
     after = model.speed_path_angle_heading()
     assert after != before
     assert after == earth.speed_path_angle_heading(*model.velocity_ned_m_s)
+
+
+def test_guidance_target_error_equals_distance_m():
+    from navloop_models import guidance
+
+    law = guidance.PursuitGuidance(guidance.parameters_from_flat(guidance.flat_defaults()))
+    bc = law.p.bc
+    for lat, lon, h, _ in _random_points(2000, 6):
+        assert law.target_error_m(lat, lon, h) == earth.distance_m(lat, lon, h, bc.latitudeT_rad,
+                                                                   bc.longitudeT_rad, bc.heightT_m)
