@@ -13,6 +13,9 @@ with A = (A^-1)^-1 computed exactly once from the six estimated misalignment ang
         Omega* = Omega_n - (K00 - Omega_ref) - K10 tau_n - K01 dtau_n - K11 tau_n dtau_n,
     followed by Omega* = Omega_n - ... - mu_XX B_X - mu_XY B_Y - mu_XZ B_Z (section 4), B from
     the on-board magnetometer reading.
+  * both: the additive effects of :mod:`navloop_models.effects` (e.g. gyro g-sensitivity),
+    coefficient x regressor added to dX, the regressor taken from the measured increments
+    (after the scale-factor division) and the temperature reading and estimated rate.
 Increments over a step dt: dX enters as dX * dt.
 
 Temperature rate.  The sensor gives only a temperature reading; its rate is estimated with
@@ -43,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, evaluate_regressor, flight_variables
 from navloop_models.rotations import inverse3
 from navloop_models.rotations import mat_vec as _mat_vec
 from navloop_models.sensor_parameters import (  # noqa: F401
@@ -77,6 +81,8 @@ class CompensatorParameters:
     gyro_magnetic_sensitivity_rad_s_per_T: tuple = ((0.0,) * 3,) * 3
     gyro_scale_factor_error: tuple = (0.0, 0.0, 0.0)
     gyro_misalignment_rad: tuple = (0.0,) * 6
+    #: estimated coefficients of the additive effects (effects.ADDITIVE_PARAMETER_NAMES order)
+    additive_coefficients: tuple = (0.0,) * len(ADDITIVE_PARAMETER_NAMES)
     reference_temperature_degC: float = 20.0
     temperature_rate_filter_time_constant_s: float = 60.0
     temperature_jump_limit_degC: float = 1.0
@@ -225,6 +231,9 @@ class CompensatorModel:
         self._gyro_scale = tuple(1.0 / (1.0 + e) for e in p.gyro_scale_factor_error)
         self.rate_estimator = TemperatureRateEstimator(p.temperature_rate_filter_time_constant_s,
                                                        p.temperature_jump_limit_degC)
+        if len(p.additive_coefficients) != len(ADDITIVE_PARAMETER_NAMES):
+            raise ValueError(f"additive_coefficients needs {len(ADDITIVE_PARAMETER_NAMES)} values")
+        self._additive = additive_terms(p.additive_coefficients)
 
     def gyro_drift_rad_s(self, temperature_degC: float, temperature_rate_degC_s: float,
                          field_body_T: Sequence[float]) -> tuple[float, float, float]:
@@ -240,20 +249,43 @@ class CompensatorModel:
                        + mu[0] * field_body_T[0] + mu[1] * field_body_T[1] + mu[2] * field_body_T[2])
         return tuple(out)
 
+    def _with_additive(self, dtheta_meas, dv_meas, temperature_degC, temperature_rate_degC_s, field_body_T, dt_s):
+        """(gyro drift, accel zero offset) with the estimated additive effects added; the
+        regressors from the measured increments divided by (1 + estimated scale error)."""
+        p = self.params
+        g, a = self._gyro_scale, self._accel_scale
+        v = flight_variables((dtheta_meas[0] * g[0], dtheta_meas[1] * g[1], dtheta_meas[2] * g[2]),
+                             (dv_meas[0] * a[0], dv_meas[1] * a[1], dv_meas[2] * a[2]), dt_s,
+                             0.1 * (temperature_degC - p.reference_temperature_degC), 100.0 * temperature_rate_degC_s,
+                             field_body_T)
+        drift = list(self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T))
+        offset = list(p.accel_zero_offset_m_s2)
+        for sensor, i, c, factors in self._additive:
+            if sensor == "gyro":
+                drift[i] += c * evaluate_regressor(factors, v)
+            else:
+                offset[i] += c * evaluate_regressor(factors, v)
+        return drift, offset
+
     def compensate(self, dtheta_meas: Sequence[float], dv_meas: Sequence[float], temperature_degC: float,
                    temperature_rate_degC_s: float, field_body_T: Sequence[float], dt_s: float
                    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """Inverse of eq. (1) for given temperature, temperature rate and field (pure)."""
         p = self.params
+        b = p.accel_zero_offset_m_s2
+        d = None
+        if self._additive:
+            d, b = self._with_additive(dtheta_meas, dv_meas, temperature_degC, temperature_rate_degC_s,
+                                       field_body_T, dt_s)
         if p.gyro_compensation:
-            d = self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T)
+            if d is None:
+                d = self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T)
             s = self._gyro_scale
             dtheta = _mat_vec(self._gyro_a, (dtheta_meas[0] * s[0] - d[0] * dt_s, dtheta_meas[1] * s[1] - d[1] * dt_s,
                                              dtheta_meas[2] * s[2] - d[2] * dt_s))
         else:
             dtheta = (float(dtheta_meas[0]), float(dtheta_meas[1]), float(dtheta_meas[2]))
         if p.accel_compensation:
-            b = p.accel_zero_offset_m_s2
             s = self._accel_scale
             dv = _mat_vec(self._accel_a, (dv_meas[0] * s[0] - b[0] * dt_s, dv_meas[1] * s[1] - b[1] * dt_s,
                                           dv_meas[2] * s[2] - b[2] * dt_s))

@@ -15,7 +15,10 @@ per triad, with
     dtau = 100 dT/dt with all ten K coefficients per axis (models (5)-(9) are subsets, i.e.
     some K zero), plus the magnetic drift mu_i. . B of DIGEST section 4;
   * xi the random part: white noise (velocity / angle random walk) and a first-order
-    Gauss-Markov bias instability.
+    Gauss-Markov bias instability;
+  * the additive effects of :mod:`navloop_models.effects` (e.g. gyro g-sensitivity): each
+    adds coefficient x regressor (of the step's true specific force, rate, tau, dtau, field)
+    to the gyro drift or the accelerometer zero offset of its axis.
 The increments then go through an integrating quantizer (the Entier of seed eq. (2)).
 
 The sensor temperature T follows a first-order thermal model driven by the ambient
@@ -37,6 +40,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, evaluate_regressor, flight_variables
 from navloop_models.rotations import inverse3  # noqa: F401 (inverse3: public)
 from navloop_models.rotations import mat_vec as _mat_vec
 from navloop_models.sensor_parameters import (  # noqa: F401
@@ -190,6 +194,8 @@ class ImuErrorParameters:
     )
     gyro_scale_factor_error: tuple = tuple(s * _GYRO_SCALE_1SIGMA for s in (1, -1, 1))
     gyro_misalignment_rad: tuple = tuple(s * _MISALIGNMENT_1SIGMA_RAD for s in (1, -1, 1, -1, 1, -1))
+    #: coefficients of the additive effects, effects.ADDITIVE_PARAMETER_NAMES order (none by default)
+    additive_coefficients: tuple = (0.0,) * len(ADDITIVE_PARAMETER_NAMES)
     gyro_angle_random_walk_rad_sqrt_s: float = math.radians(0.012) / 60.0   # DSP-1760: 0.012 deg/sqrt(h)
     gyro_bias_instability_rad_s: float = 0.05 * DEG_H_TO_RAD_S              # DSP-1760: 0.05 deg/h
     gyro_bias_correlation_time_s: float = 300.0
@@ -207,7 +213,7 @@ class ImuErrorParameters:
     def __post_init__(self):
         for name, n in (("accel_zero_offset_m_s2", 3), ("accel_scale_factor_error", 3),
                         ("accel_misalignment_rad", 6), ("gyro_scale_factor_error", 3),
-                        ("gyro_misalignment_rad", 6)):
+                        ("gyro_misalignment_rad", 6), ("additive_coefficients", len(ADDITIVE_PARAMETER_NAMES))):
             if len(getattr(self, name)) != n:
                 raise ValueError(f"{name} needs {n} values")
         if len(self.gyro_thermal_coefficients_rad_s) != 3 or any(
@@ -300,6 +306,7 @@ class ImuErrorModel:
         self._accel_residual = [0.0, 0.0, 0.0]
         self._field_T = tuple(float(b) for b in initial_field_body_T)
         self._mag_reading_T = self._field_T
+        self._additive = additive_terms(p.additive_coefficients)
 
     def _set_ambient(self, ambient_temperature_degC: float) -> None:
         if self._await_equilibrium:
@@ -335,6 +342,21 @@ class ImuErrorModel:
                      + magnetic_drift_rad_s(p.gyro_magnetic_sensitivity_rad_s_per_T[i], field_body_T)
                      for i in range(3))
 
+    def _add_additive(self, drift, accel_offset, gyro_axes, accel_axes, dt_s):
+        """drift and accel zero offset with the additive effects of the step added; regressors
+        from the increments along the (misaligned) sensor axes and the true temperature."""
+        p = self.params
+        v = flight_variables(gyro_axes, accel_axes, dt_s,
+                             0.1 * (self.thermal.temperature_degC - p.reference_temperature_degC),
+                             100.0 * self.thermal.temperature_rate_degC_s, self._field_T)
+        drift, accel_offset = list(drift), list(accel_offset)
+        for sensor, i, c, factors in self._additive:
+            if sensor == "gyro":
+                drift[i] += c * evaluate_regressor(factors, v)
+            else:
+                accel_offset[i] += c * evaluate_regressor(factors, v)
+        return drift, accel_offset
+
     def step(self, dtheta_b: Sequence[float], dv_b: Sequence[float], ambient_temperature_degC: float,
              field_body_T: Sequence[float], dt_s: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         p = self.params
@@ -353,6 +375,9 @@ class ImuErrorModel:
                                                     self.thermal.temperature_rate_degC_s, self._field_T)
         gyro_axes = _mat_vec(self._gyro_misalignment, dtheta_b)
         accel_axes = _mat_vec(self._accel_misalignment, dv_b)
+        accel_offset = p.accel_zero_offset_m_s2
+        if self._additive:
+            drift, accel_offset = self._add_additive(drift, accel_offset, gyro_axes, accel_axes, dt_s)
         arw = p.gyro_angle_random_walk_rad_sqrt_s * sqrt_dt
         vrw = p.accel_velocity_random_walk_m_s_sqrt_s * sqrt_dt
         dtheta_out = [0.0, 0.0, 0.0]
@@ -361,7 +386,7 @@ class ImuErrorModel:
             raw_g = self._gyro_scale[i] * (gyro_axes[i] + (drift[i] + self._gyro_gm[i]) * dt_s + arw * z[i])
             dtheta_out[i], self._gyro_residual[i] = quantize_with_residual(raw_g, self._gyro_residual[i],
                                                                            p.gyro_quantum_rad)
-            raw_a = self._accel_scale[i] * (accel_axes[i] + (p.accel_zero_offset_m_s2[i] + self._accel_gm[i]) * dt_s
+            raw_a = self._accel_scale[i] * (accel_axes[i] + (accel_offset[i] + self._accel_gm[i]) * dt_s
                                             + vrw * z[3 + i])
             dv_out[i], self._accel_residual[i] = quantize_with_residual(raw_a, self._accel_residual[i],
                                                                        p.accel_quantum_m_s)

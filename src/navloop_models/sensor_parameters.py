@@ -8,12 +8,11 @@ drift terms, DIGEST §4 magnetic sensitivity mu.
 """
 from __future__ import annotations
 
+from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, AXES, MISALIGNMENT_PAIRS, sensor_effect
+
 __all__ = ["AXES", "error_model_doc", "error_model_fields", "error_model_flat", "misalignment_matrix",
            "MISALIGNMENT_PAIRS", "TERM_NAMES", "thermal_terms"]
 
-AXES = ("x", "y", "z")
-#: off-diagonal misalignment angles, sensitive axis i towards base axis j
-MISALIGNMENT_PAIRS = ("xy", "xz", "yx", "yz", "zx", "zy")
 #: coefficient order of seed eq. (4): K_ij multiplies tau^i dtau^j
 TERM_NAMES = ("K00", "K10", "K20", "K30", "K01", "K02", "K03", "K11", "K21", "K31")
 
@@ -52,6 +51,8 @@ def error_model_flat(p) -> dict[str, float]:
         out[f"gyro_{a}_scale_factor_error"] = p.gyro_scale_factor_error[i]
     for i, ij in enumerate(MISALIGNMENT_PAIRS):
         out[f"gyro_misalignment_{ij}_rad"] = p.gyro_misalignment_rad[i]
+    for name, value in zip(ADDITIVE_PARAMETER_NAMES, p.additive_coefficients):
+        out[name] = value
     return out
 
 
@@ -68,6 +69,7 @@ def error_model_fields(values: dict) -> dict[str, tuple]:
             tuple(float(v[f"gyro_mu_{a}{b}_rad_s_T"]) for b in AXES) for a in AXES),
         gyro_scale_factor_error=tuple(float(v[f"gyro_{a}_scale_factor_error"]) for a in AXES),
         gyro_misalignment_rad=tuple(float(v[f"gyro_misalignment_{ij}_rad"]) for ij in MISALIGNMENT_PAIRS),
+        additive_coefficients=tuple(float(v.get(n, 0.0)) for n in ADDITIVE_PARAMETER_NAMES),
     )
 
 
@@ -75,6 +77,9 @@ def error_model_doc(name: str, estimated: bool = False) -> tuple[str, str, str] 
     """(unit, meaning, seed eq.) of an error-model parameter from its name, or None."""
     parts = name.split("_")
     what = "estimated " if estimated else ""
+    if name in ADDITIVE_PARAMETER_NAMES:
+        e = sensor_effect(name)
+        return e.family.unit, f"{what}{e.meaning}", e.family.seed
     if name.endswith("_zero_offset_m_s2"):
         return "m/s2", f"{what}accelerometer {parts[1]} zero offset d_a", "1, 2"
     if name.endswith("_scale_factor_error"):

@@ -12,7 +12,15 @@ build can import it too.  Each :class:`Effect` has
 * ``seed`` -- where the seed has it;
 * ``compensator`` -- the Compensator parameter(s) its coefficient becomes (``{a}`` the IMU
   axis, ``{c}`` the field component), ``None`` if the Compensator has none, ``"lab"`` if the
-  effect belongs to the laboratory set-up (the table's own angle error), not to the sensor.
+  effect belongs to the laboratory set-up (the table's own angle error), not to the sensor;
+* ``si_per_lab_unit`` -- the factor from the fitted coefficient to that SI parameter.
+
+Effects of the *sensor* are not written here: they come from their one definition in
+:data:`navloop_models.effects.FAMILIES` (meaning, parameter, unit, the lab regressor), which
+also gives the IMUErrors and Compensator FMUs their parameters.  Adding an effect with a
+``LabAppearance`` there makes it a candidate here, with no entry in this file.  What is written
+here belongs to the laboratory set-ups (the table's angle error, series offsets, heading) or
+has no Compensator parameter yet (in-run drift, nonlinearity).
 
 The variables of each kind (:data:`VARIABLES`) are computed from the laboratory files by
 :mod:`navloop.calibration.discover`.
@@ -20,6 +28,8 @@ The variables of each kind (:data:`VARIABLES`) are computed from the laboratory 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from navloop_models import effects as _effects
 
 __all__ = ["CATALOG", "DEFAULT_MODELS", "TARGETS", "VARIABLES", "Effect", "effects", "lookup"]
 
@@ -34,6 +44,7 @@ class Effect:
     unit: str
     seed: str = ""
     compensator: str | None = None
+    si_per_lab_unit: float | None = None
 
 
 #: measured variables per kind: name -> (meaning, unit)
@@ -47,6 +58,8 @@ VARIABLES = {
         "Bz": ("magnetic field along the sensor z axis (column Bz_uT)", "uT"),
         "sin_heading": ("sine of the table heading (column heading_deg)", "1"),
         "cos_heading": ("cosine of the table heading", "1"),
+        "f": ("specific force along the gyro's sensitive axis (column specific_force_m_s2; the fixture's "
+              "orientation in gravity)", "m/s2"),
     },
     "accel": {
         "gs": ("g sin(alpha*): gravity along the set sensitive axis (eq. (3))", "m/s2"),
@@ -70,41 +83,32 @@ TARGETS = {"thermal": "rate_deg_h", "accel": "specific_force_error_m_s2", "magne
 DEFAULT_MODELS = {"thermal": "1 + tau + dtau + tau*dtau", "accel": "bias + scale_factor + table_angle",
                   "magnetic": "1 + Bx + By + Bz"}
 
-_EQ4 = "seed eq. (4)"
-_K = "gyro_{a}_K{ij}_rad_s"
 
-CATALOG = (
+
+def _sensor(kind: str, lab_name: str) -> Effect:
+    """The catalog entry of a sensor effect's laboratory appearance (navloop_models.effects)."""
+    for f in _effects.FAMILIES:
+        for lab in f.lab:
+            if (lab.kind, lab.name) == (kind, lab_name):
+                return Effect(lab.name, kind, lab.expression, f.meaning, lab.label or f.family, lab.lab_unit,
+                              f.seed, f.parameter, lab.si_per_lab_unit)
+    raise KeyError((kind, lab_name))
+
+
+_EQ4_TERMS = ("1", "tau", "tau^2", "tau^3", "dtau", "dtau^2", "dtau^3", "tau*dtau", "tau^2*dtau", "tau^3*dtau")
+_MU = _effects.family("gyro_mag")
+
+_WRITTEN = (
     # -- thermal chamber: the ten terms of eq. (4), time, field, heading ------------------------
-    Effect("1", "thermal", "1", "drift at 20 degC and zero temperature rate (Earth rate included)",
-           "K00", "deg/h", _EQ4, "gyro_{a}_K00_rad_s"),
-    Effect("tau", "thermal", "tau", "drift proportional to the temperature offset from 20 degC",
-           "K10", "deg/h", _EQ4, "gyro_{a}_K10_rad_s"),
-    Effect("tau^2", "thermal", "tau^2", "second-order temperature sensitivity", "K20", "deg/h", _EQ4,
-           "gyro_{a}_K20_rad_s"),
-    Effect("tau^3", "thermal", "tau^3", "third-order temperature sensitivity", "K30", "deg/h", _EQ4,
-           "gyro_{a}_K30_rad_s"),
-    Effect("dtau", "thermal", "dtau", "drift proportional to the temperature rate (thermal gradients "
-           "in the coil, Shupe effect)", "K01", "deg/h", _EQ4, "gyro_{a}_K01_rad_s"),
-    Effect("dtau^2", "thermal", "dtau^2", "second-order temperature-rate sensitivity", "K02", "deg/h", _EQ4,
-           "gyro_{a}_K02_rad_s"),
-    Effect("dtau^3", "thermal", "dtau^3", "third-order temperature-rate sensitivity", "K03", "deg/h", _EQ4,
-           "gyro_{a}_K03_rad_s"),
-    Effect("tau*dtau", "thermal", "tau*dtau", "coupling of temperature and its rate, the term the seed's "
-           "model (8) adds to (9)", "K11", "deg/h", _EQ4, "gyro_{a}_K11_rad_s"),
-    Effect("tau^2*dtau", "thermal", "tau^2*dtau", "rate sensitivity growing with the square of the "
-           "temperature offset", "K21", "deg/h", _EQ4, "gyro_{a}_K21_rad_s"),
-    Effect("tau^3*dtau", "thermal", "tau^3*dtau", "rate sensitivity growing with the cube of the "
-           "temperature offset", "K31", "deg/h", _EQ4, "gyro_{a}_K31_rad_s"),
+    *(_sensor("thermal", name) for name in _EQ4_TERMS),
     Effect("t", "thermal", "t", "in-run drift no temperature term follows (ageing, a slow bias trend)",
            "drift_rate", "deg/h per h"),
-    Effect("field", "thermal", "Bx + By + Bz", "magnetic sensitivity of the gyro (Faraday effect in the "
-           "fibre coil), one row of mu", "mu_{a}x, mu_{a}y, mu_{a}z", "deg/h per uT", "seed §4, eq. (13)",
-           "gyro_mu_{a}{c}_rad_s_T"),
+    Effect("field", "thermal", "Bx + By + Bz", _MU.meaning.split(":")[0] + ", one row of mu",
+           "mu_{a}x, mu_{a}y, mu_{a}z", "deg/h per uT", "seed §4, eq. (13)", "gyro_mu_{a}{c}_rad_s_T"),
     Effect("heading", "thermal", "sin_heading + cos_heading", "a horizontal Earth-rate or field component "
            "that turns with the table", "A_s, A_c", "deg/h", "seed eq. (11)"),
     # -- tilt table: eq. (3) regressors and what a real accelerometer adds ----------------------
-    Effect("bias", "accel", "1", "zero offset d_a of the accelerometer", "d_a", "m/s2", "seed eq. (3)",
-           "accel_{a}_zero_offset_m_s2"),
+    _sensor("accel", "bias"),
     Effect("scale_factor", "accel", "gs", "scale-factor error: output proportional to the gravity "
            "component (coefficient -d_k/k_H)", "-d_k/k_H", "1", "seed eq. (3)", "accel_{a}_scale_factor_error"),
     Effect("table_angle", "accel", "gc", "the tilt table's own angle-setting error d_alpha",
@@ -131,6 +135,11 @@ CATALOG = (
            "mu2", "deg/h per uT^2"),
     Effect("t", "magnetic", "t", "in-run drift (a slow bias trend during the run)", "drift_rate", "deg/h per h"),
 )
+
+#: the written entries, then every other laboratory appearance of a sensor effect
+CATALOG = _WRITTEN + tuple(
+    _sensor(lab.kind, lab.name) for f in _effects.FAMILIES for lab in f.lab
+    if not any((e.kind, e.name) == (lab.kind, lab.name) for e in _WRITTEN))
 
 
 def effects(kind: str) -> tuple:

@@ -4,7 +4,8 @@
 * thermal (seed §3): the calibration's own 60-s windows (:func:`thermal.average_windows`,
   sample and window outliers rejected as ``calibrate thermal`` does); ``tau = 0.1 (T - 20)``
   and ``dtau = 100 dT/dt`` exactly as seed eq. (4) defines them; ``t`` elapsed hours;
-  ``Bx, By, Bz, sin_heading, cos_heading`` when the file has ``Bx_uT...heading_deg``.
+  ``Bx, By, Bz, sin_heading, cos_heading`` when the file has ``Bx_uT...heading_deg``, ``f`` when it has
+  ``specific_force_m_s2``.
 * accel (seed §2): the averaged tilt points of :func:`tilt_table.average_readings`, target the
   left side of seed eq. (3), ``N k - g sin(alpha*)`` in m/s2 (``k`` the nominal scale if
   given, else the mean over series of their up/down k_H, seed step 2; half a count added for the floor of
@@ -43,7 +44,7 @@ def thermal_dataset(frame: pd.DataFrame, name: str = "thermal data", target: str
                                      f"(rate_deg_h, or one of {', '.join(formats.THERMAL_OPTIONAL_COLUMNS)})")
     t_h = (w["t_s"].to_numpy() - float(frame["time_s"].iloc[0])) / 3600.0
     variables = {"tau": w["tau"].to_numpy(), "dtau": w["dtau"].to_numpy(), "t": t_h}
-    for col, var in (("Bx_uT", "Bx"), ("By_uT", "By"), ("Bz_uT", "Bz")):
+    for col, var in (("Bx_uT", "Bx"), ("By_uT", "By"), ("Bz_uT", "Bz"), ("specific_force_m_s2", "f")):
         if col in w.columns:
             variables[var] = w[col].to_numpy()
     if "heading_sin" in w.columns:

@@ -52,6 +52,11 @@ def compensator_values(result, axis: str = "x", latitude_deg: float = 50.0) -> d
         if any(t.name == "field" for t in fit.terms):
             for c in ("x", "y", "z"):
                 out[f"gyro_mu_{a}{c}_rad_s_T"] = estimate[f"B{c}"] * compensator_set.DEG_H_PER_UT_TO_RAD_S_PER_T
+        # any other sensor effect: its one definition gives the parameter and the unit factor
+        for t in fit.terms:
+            e = t.effect
+            if t.name not in _EQ4 and t.name != "field" and e.si_per_lab_unit is not None:
+                out[e.compensator.format(a=a)] = estimate[t.products[0].label] * e.si_per_lab_unit
     elif data.kind == "accel":
         if a not in compensator_set.AXES:
             raise InputError("--axis", f"'{axis}' is not one of x, y, z")

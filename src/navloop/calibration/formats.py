@@ -6,7 +6,7 @@ Every format has one header row and one row per raw sample:
   -- ``position`` is ``horizontal`` or ``vertical`` (the two axis positions of eq. (3)) or
   ``up``/``down`` (the k_H step, angle +-90); ``counts`` the integer output of eq. (2);
 * thermal chamber (fibre-optic gyro, seed eq. (4)-(9)): ``time_s,temperature_C,rate_deg_h``,
-  optionally ``Bx_uT,By_uT,Bz_uT,heading_deg``;
+  optionally ``Bx_uT,By_uT,Bz_uT,heading_deg,specific_force_m_s2``;
 * magnetic turntable (fibre-optic gyro, seed eq. (11)): ``axis,orientation,heading_deg,rate_deg_h``
   -- ``axis`` X or Y, ``orientation`` up or down.
 
@@ -32,7 +32,7 @@ __all__ = ["LabData", "load_thermal", "load_tilt_table", "load_turntable", "LOAD
 TILT_COLUMNS = ("series", "position", "angle_deg", "counts")
 TILT_POSITIONS = ("horizontal", "vertical", "up", "down")
 THERMAL_COLUMNS = ("time_s", "temperature_C", "rate_deg_h")
-THERMAL_OPTIONAL_COLUMNS = ("Bx_uT", "By_uT", "Bz_uT", "heading_deg")
+THERMAL_OPTIONAL_COLUMNS = ("Bx_uT", "By_uT", "Bz_uT", "heading_deg", "specific_force_m_s2")
 TURNTABLE_COLUMNS = ("axis", "orientation", "heading_deg", "rate_deg_h")
 TURNTABLE_AXES = ("X", "Y")
 TURNTABLE_ORIENTATIONS = ("up", "down")

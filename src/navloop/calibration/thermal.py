@@ -47,7 +47,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from navloop.calibration.formats import rows_where
+from navloop.calibration.formats import THERMAL_OPTIONAL_COLUMNS, rows_where
 from navloop.calibration.regression import arma_regression, ols
 from navloop.errors import InputError
 from navloop_models.sensor_parameters import TERM_NAMES  # seed eq. (4): K_ij multiplies tau^i dtau^j
@@ -70,7 +70,8 @@ SEED_MODELS = {
 REFERENCE_TEMPERATURE_C = 20.0
 WINDOW_S = 60.0
 #: optional columns of the chamber data (docs/calibration.md)
-OPTIONAL_COLUMNS = ("Bx_uT", "By_uT", "Bz_uT", "heading_deg")
+#: the optional columns of a chamber record (formats.THERMAL_OPTIONAL_COLUMNS): averaged per window
+OPTIONAL_COLUMNS = THERMAL_OPTIONAL_COLUMNS
 
 
 def term_label(name: str) -> str:

@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 
 from navloop_models import compensator as comp
+from navloop_models import effects
 from navloop_models import imu_errors as imu
 
 from repo_paths import REPO_ROOT as ROOT
@@ -122,7 +123,9 @@ def test_estimate_names_are_imu_error_parameter_names():
     declared = {v.name for v in fmu_adapter("Compensator").VARIABLES if v.causality == "parameter"}
     truth = {v.name for v in fmu_adapter("IMUErrors").VARIABLES if v.causality == "parameter"}
     estimates = set(comp.ESTIMATE_NAMES)
-    assert len(estimates) == 60
+    # one estimate per effect of the one effect table, per axis (60 of seed eq. (1), (4), (13) + additive)
+    assert estimates == {e.parameter for e in effects.sensor_effects()}
+    assert len(estimates) == 60 + len(effects.ADDITIVE_PARAMETER_NAMES)
     assert estimates <= declared, sorted(estimates - declared)
     assert estimates <= truth, sorted(estimates - truth)
     # the only other shared name is the thermal model's reference temperature T0 (a setting)
