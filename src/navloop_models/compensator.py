@@ -15,7 +15,8 @@ with A = (A^-1)^-1 computed exactly once from the six estimated misalignment ang
     the on-board magnetometer reading.
   * both: the additive effects of :mod:`navloop_models.effects` (e.g. gyro g-sensitivity),
     coefficient x regressor added to dX, the regressor taken from the measured increments
-    (after the scale-factor division) and the temperature reading and estimated rate.
+    with the estimated scale factor and zero offset removed, along the sensor axes) and the
+    temperature reading and estimated rate.
 Increments over a step dt: dX enters as dX * dt.
 
 Temperature rate.  The sensor gives only a temperature reading; its rate is estimated with
@@ -250,16 +251,19 @@ class CompensatorModel:
         return tuple(out)
 
     def _with_additive(self, dtheta_meas, dv_meas, temperature_degC, temperature_rate_degC_s, field_body_T, dt_s):
-        """(gyro drift, accel zero offset) with the estimated additive effects added; the
-        regressors from the measured increments divided by (1 + estimated scale error)."""
+        """(gyro drift, accel zero offset) with the estimated additive effects added.  The
+        regressors are taken along the sensor axes, as the IMU applies them: the specific force
+        from the measured increments with the estimated scale factor and zero offset removed,
+        the rate from the measured angle increments with the scale factor removed."""
         p = self.params
-        g, a = self._gyro_scale, self._accel_scale
+        g, a, b = self._gyro_scale, self._accel_scale, p.accel_zero_offset_m_s2
         v = flight_variables((dtheta_meas[0] * g[0], dtheta_meas[1] * g[1], dtheta_meas[2] * g[2]),
-                             (dv_meas[0] * a[0], dv_meas[1] * a[1], dv_meas[2] * a[2]), dt_s,
+                             (dv_meas[0] * a[0] - b[0] * dt_s, dv_meas[1] * a[1] - b[1] * dt_s,
+                              dv_meas[2] * a[2] - b[2] * dt_s), dt_s,
                              0.1 * (temperature_degC - p.reference_temperature_degC), 100.0 * temperature_rate_degC_s,
                              field_body_T)
         drift = list(self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T))
-        offset = list(p.accel_zero_offset_m_s2)
+        offset = list(b)
         for sensor, i, c, factors in self._additive:
             if sensor == "gyro":
                 drift[i] += c * evaluate_regressor(factors, v)

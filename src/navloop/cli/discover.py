@@ -11,7 +11,8 @@ from navloop.errors import InputError
 EPILOG = """\
 Terms: products of variables with integer powers joined by '+', or catalog names:
   thermal   variables tau, dtau (seed eq. (4), from time_s, temperature_C over 60-s windows),
-            t (h), Bx, By, Bz, sin_heading, cos_heading (if the file has Bx_uT..heading_deg)
+            t (h), Bx, By, Bz, sin_heading, cos_heading (if the file has Bx_uT..heading_deg),
+            f (if it has specific_force_m_s2: the gyro on a turned fixture; candidate g_sensitivity)
   accel     bias, scale_factor, table_angle (seed eq. (3)), nonlinearity, cubic, cross_axis,
             series_bias; variables gs = g sin(alpha*), gc = g cos(alpha*), series
   magnetic  1, Bx, By, Bz (site field on the module axes, seed eq. (13)), heading, t, field_quadratic

@@ -60,8 +60,23 @@ def _chamber_profile(rng, n, dt):
     return out[:n]
 
 
+def _fixture_specific_force(seed, n, dt):
+    """Specific force along the gyro axis on a fixture turned between up, sideways and down at
+    random 20-90 min intervals (its own generator: the other scenarios' draws are unchanged)."""
+    rng = _rng(seed + 7919)
+    out = np.empty(n)
+    i = 0
+    while i < n:
+        hold = int(rng.uniform(20, 90) * 60 / dt)
+        out[i:i + hold] = 9.81 * rng.choice((1.0, 0.0, -1.0))
+        i += hold
+    return out
+
+
 def thermal(seed, scenario="none", hours=12.0, rate_hz=1.0, strength=1.0):
-    """``time_s, temperature_C, rate_deg_h``; scenario: none | tau*dtau | t | step | sine."""
+    """``time_s, temperature_C, rate_deg_h``; scenario: none | tau*dtau | t | step | sine, and
+    with a ``specific_force_m_s2`` column (the gyro on a turned fixture): fixture (nothing
+    added) | g_sensitivity (0.2 deg/h/g along the gyro axis)."""
     rng = _rng(seed)
     dt = 1.0 / rate_hz
     n = int(hours * 3600 * rate_hz)
@@ -82,10 +97,16 @@ def thermal(seed, scenario="none", hours=12.0, rate_hz=1.0, strength=1.0):
         drift = drift + 0.3 * strength * (t > at)
     elif scenario == "sine":
         drift = drift + 0.15 * strength * np.sin(2 * np.pi * t / (100 * 60.0) + rng.uniform(0, 2 * np.pi))
-    elif scenario != "none":
+    elif scenario not in ("none", "fixture", "g_sensitivity"):
         raise ValueError(scenario)
     noise = _gm(rng, n, dt, 0.05, 900.0) + 0.3 * rng.standard_normal(n)
-    return pd.DataFrame({"time_s": t, "temperature_C": np.round(sensor, 2), "rate_deg_h": drift + noise})
+    out = pd.DataFrame({"time_s": t, "temperature_C": np.round(sensor, 2), "rate_deg_h": drift + noise})
+    if scenario in ("fixture", "g_sensitivity"):
+        f = _fixture_specific_force(seed, n, dt)
+        if scenario == "g_sensitivity":
+            out["rate_deg_h"] += 0.2 / 9.81 * strength * f
+        out["specific_force_m_s2"] = f
+    return out
 
 
 def accel(seed, scenario="none", rate_hz=5.0, strength=1.0):

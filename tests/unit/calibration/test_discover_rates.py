@@ -32,7 +32,10 @@ SCENARIOS = {
     "thermal": {"none": ("1 + tau + dtau", "adequate"),
                 "tau*dtau": ("1 + tau + dtau", "missing: tau*dtau"),
                 "step": ("1 + tau + dtau", "unexplained"),
-                "sine": ("1 + tau + dtau", "unexplained")},
+                "sine": ("1 + tau + dtau", "unexplained"),
+                # the gyro on a turned fixture: g-sensitivity (navloop_models.effects) is a candidate
+                "fixture": ("1 + tau + dtau", "adequate"),
+                "g_sensitivity": ("1 + tau + dtau", "missing: g_sensitivity")},
     "accel": {"none": ("bias + scale_factor + table_angle", "adequate"),
               "nonlinearity": ("bias + scale_factor + table_angle", "missing: nonlinearity"),
               "table_angle": ("bias + scale_factor", "missing: table_angle"),
