@@ -29,11 +29,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=None, help="campaign folder (kept: a rerun resumes)")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--steps", default=",".join(map(str, STEPS_S)), metavar="H1,H2,...",
+                    help="internal steps, s, coarsest first, each the next one's double (default 0.1,0.05,0.025)")
     args = ap.parse_args()
+    steps_s = tuple(float(x) for x in args.steps.split(","))
     out = args.out or Path(tempfile.mkdtemp(prefix="navloop_rk4_"))
     errors: dict[float, dict] = {}
     cpu: dict[float, float] = {}
-    for h in STEPS_S:
+    for h in steps_s:
         specs = [RunSpec(n, mode=m, overrides=(("Aircraft.internal_step_s", h),))
                  for n in range(1, 13) for m in MODES]
         t0 = time.perf_counter()
@@ -44,7 +47,7 @@ def main() -> None:
         runs = [o["cpu_time_s"] for o in outcomes if o.get("cpu_time_s")]
         cpu[h] = sum(runs) / len(runs) if runs else float("nan")
     rows, worst = [], {}
-    for coarse, fine in zip(STEPS_S, STEPS_S[1:]):
+    for coarse, fine in zip(steps_s, steps_s[1:]):
         ok, worst_rel, worst_abs = True, 0.0, 0.0
         for key, e_coarse in errors[coarse].items():
             e_fine = errors[fine][key]
@@ -59,7 +62,7 @@ def main() -> None:
         worst[f"{coarse}->{fine}"] = {"all_converged": ok, "max_change_m": worst_abs, "max_relative_change": worst_rel}
         print(f"{coarse} s -> {fine} s: every run converged (< 1 % or < 0.1 m): {ok}; "
               f"largest change {worst_abs:.4f} m, largest relative change {100 * worst_rel:.3f} %")
-    for h in STEPS_S:
+    for h in steps_s:
         print(f"CPU per run at {h} s: {cpu[h]:.2f} s")
     if args.json:
         args.json.write_text(json.dumps({"summary": worst, "cpu_s_per_run": {str(h): c for h, c in cpu.items()},
