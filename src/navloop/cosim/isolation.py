@@ -180,7 +180,19 @@ def _finish(r: _Running, timed_out: bool) -> JobResult:
 def run_jobs(jobs: list[Job], workers: int, ctx, on_done: Callable[[JobResult], None]) -> None:
     """Run `jobs` (in order), at most `workers` at a time, each in its own process of `ctx`;
     call `on_done(JobResult)` in this process as each ends.  KeyboardInterrupt kills the
-    running jobs and propagates."""
+    running jobs and propagates.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        Each job's target is called as ``target(*args, beacon=Beacon)`` in its process.
+    workers : int
+        Most processes at a time (at least 1).
+    ctx : multiprocessing context
+        Where the processes come from (e.g. `navloop.cosim.process.isolated_context`).
+    on_done : callable
+        Called with each `JobResult` as its job ends (ok, raised, crashed or timeout).
+    """
     from multiprocessing.connection import wait
 
     pending = deque(jobs)
@@ -216,8 +228,30 @@ def run_jobs(jobs: list[Job], workers: int, ctx, on_done: Callable[[JobResult], 
 
 
 def run_one(target: Callable, args: tuple, timeout_s: float, ctx):
-    """`target(*args, beacon=...)` in a process of its own (see `run_jobs`): its value, its
-    exception re-raised here, or `ChildFailed` when the process crashed or timed out."""
+    """`target(*args, beacon=...)` in a process of its own (see `run_jobs`).
+
+    Parameters
+    ----------
+    target : callable
+        A module-level function (picklable).
+    args : tuple
+        Its positional arguments.
+    timeout_s : float
+        Wall-clock limit, s.
+    ctx : multiprocessing context
+
+    Returns
+    -------
+    object
+        What `target` returned.
+
+    Raises
+    ------
+    Exception
+        The exception `target` raised, re-raised here.
+    ChildFailed
+        The process crashed or timed out.
+    """
     results: list[JobResult] = []
     run_jobs([Job("one", target, args, timeout_s)], 1, ctx, results.append)
     r = results[0]

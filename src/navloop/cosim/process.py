@@ -47,7 +47,18 @@ def hard_exit_at_shutdown() -> None:
 
 def isolated_context(preload: list[str] | tuple[str, ...] = ()):
     """A multiprocessing context whose children start from a clean, single-threaded server
-    process with the modules `preload` imported ("forkserver"): fast to start, safe to fork."""
+    process with the modules `preload` imported ("forkserver"): fast to start, safe to fork.
+
+    Parameters
+    ----------
+    preload : sequence of str
+        Modules the server imports once (a failing import is skipped by multiprocessing).
+        The server is one per process: the first call's list is the one that counts.
+
+    Returns
+    -------
+    multiprocessing.context.ForkServerContext
+    """
     import multiprocessing
 
     _short_socket_dir()
