@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, evaluate_regressor, flight_variables
+from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, apply_additive, flight_variables
 from navloop_models.rotations import inverse3
 from navloop_models.rotations import mat_vec as _mat_vec
 from navloop_models.sensor_parameters import (  # noqa: F401
@@ -262,14 +262,8 @@ class CompensatorModel:
                               dv_meas[2] * a[2] - b[2] * dt_s), dt_s,
                              0.1 * (temperature_degC - p.reference_temperature_degC), 100.0 * temperature_rate_degC_s,
                              field_body_T)
-        drift = list(self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T))
-        offset = list(b)
-        for sensor, i, c, factors in self._additive:
-            if sensor == "gyro":
-                drift[i] += c * evaluate_regressor(factors, v)
-            else:
-                offset[i] += c * evaluate_regressor(factors, v)
-        return drift, offset
+        return apply_additive(self._additive, v,
+                              self.gyro_drift_rad_s(temperature_degC, temperature_rate_degC_s, field_body_T), b)
 
     def compensate(self, dtheta_meas: Sequence[float], dv_meas: Sequence[float], temperature_degC: float,
                    temperature_rate_degC_s: float, field_body_T: Sequence[float], dt_s: float

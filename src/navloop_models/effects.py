@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from navloop_models.units import ARCMIN_RAD, DEG_H_PER_UT_TO_RAD_S_PER_T, DEG_H_TO_RAD_S, STANDARD_GRAVITY_M_S2
 
 __all__ = ["ADDITIVE_FAMILIES", "ADDITIVE_PARAMETER_NAMES", "AXES", "FAMILIES", "FLIGHT_VARIABLES", "EffectFamily",
-           "LabAppearance", "MISALIGNMENT_PAIRS", "SensorEffect", "additive_terms", "evaluate_regressor", "family",
+           "LabAppearance", "MISALIGNMENT_PAIRS", "SensorEffect", "additive_terms", "apply_additive", "evaluate_regressor", "family",
            "flight_variables", "parse_factors", "sensor_effect", "sensor_effects"]
 
 AXES = ("x", "y", "z")
@@ -239,6 +239,18 @@ def additive_terms(coefficients) -> tuple:
                     raise ValueError(f"regressor of {f.family} uses unknown variable(s) {unknown}")
                 out.append((f.sensor, AXES.index(a), c, factors))
     return tuple(out)
+
+
+def apply_additive(terms, variables: dict, gyro_drift_rad_s, accel_offset_m_s2) -> tuple[list, list]:
+    """(gyro drift, accel zero offset) per axis with ``terms`` (from :func:`additive_terms`)
+    added: coefficient x regressor over ``variables`` (:func:`flight_variables`)."""
+    drift, offset = list(gyro_drift_rad_s), list(accel_offset_m_s2)
+    for sensor, i, c, factors in terms:
+        if sensor == "gyro":
+            drift[i] += c * evaluate_regressor(factors, variables)
+        else:
+            offset[i] += c * evaluate_regressor(factors, variables)
+    return drift, offset
 
 
 def flight_variables(dtheta, dv, dt_s: float, tau: float, dtau: float, field_T) -> dict:

@@ -40,7 +40,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, evaluate_regressor, flight_variables
+from navloop_models.effects import ADDITIVE_PARAMETER_NAMES, additive_terms, apply_additive, flight_variables
 from navloop_models.rotations import inverse3  # noqa: F401 (inverse3: public)
 from navloop_models.rotations import mat_vec as _mat_vec
 from navloop_models.sensor_parameters import (  # noqa: F401
@@ -349,13 +349,7 @@ class ImuErrorModel:
         v = flight_variables(gyro_axes, accel_axes, dt_s,
                              0.1 * (self.thermal.temperature_degC - p.reference_temperature_degC),
                              100.0 * self.thermal.temperature_rate_degC_s, self._field_T)
-        drift, accel_offset = list(drift), list(accel_offset)
-        for sensor, i, c, factors in self._additive:
-            if sensor == "gyro":
-                drift[i] += c * evaluate_regressor(factors, v)
-            else:
-                accel_offset[i] += c * evaluate_regressor(factors, v)
-        return drift, accel_offset
+        return apply_additive(self._additive, v, drift, accel_offset)
 
     def step(self, dtheta_b: Sequence[float], dv_b: Sequence[float], ambient_temperature_degC: float,
              field_body_T: Sequence[float], dt_s: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
