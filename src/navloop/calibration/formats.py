@@ -63,7 +63,7 @@ class LabData:
 def _read(path) -> tuple[pd.DataFrame, str]:
     name = printable(os.path.basename(str(path)) or str(path))
     if not os.path.exists(path):
-        raise InputError(name, "file not found")
+        raise InputError(printable(str(path)), "no such file")
     if os.path.isdir(path):
         raise InputError(name, "is a folder, not a CSV file")
     try:

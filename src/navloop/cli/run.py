@@ -79,7 +79,7 @@ def register(sub) -> None:
         description="Co-simulate one maneuver of seed Table 3 through the SSP with fmpy: the aircraft flies "
                     "the program trajectory under leading-point pursuit, fed by the strapdown INS (or the "
                     "truth). Prints the terminal error - metres between the true final position and the "
-                    "target point - and writes a CSV time series and a PNG (ground track, height profile).",
+                    "target point - and writes a CSV time series and a PNG (ground track, zoom on the target point, height profile, INS position error against time).",
         epilog="Examples:\n  navloop run --maneuver 4 --mode uncompensated --out results/m4\n"
                "  navloop run --maneuver 10 --record-step 1 --json     # one CSV row per second")
     p.add_argument("--maneuver", type=int, required=True, metavar="N", help="maneuver number 1-12 (seed Table 3)")

@@ -272,6 +272,8 @@ def read_ssv(path: Path, where: str | None = None) -> list[Parameter]:
     where = where or str(path)
     try:
         data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(where, "no such file") from None
     except OSError as exc:
         raise InputError(where, f"cannot be read ({exc.strerror})") from None
     root = parse_xml(data, where, "SystemStructureParameterValues.xsd")

@@ -63,11 +63,12 @@ def all_maneuvers() -> tuple[Maneuver, ...]:
     return tuple(out)
 
 
-def maneuver(number: int) -> Maneuver:
+def maneuver(number: int, where: str = "--maneuver") -> Maneuver:
+    """The maneuver ``number`` of seed Table 3; InputError naming ``where`` if there is none."""
     for m in all_maneuvers():
         if m.number == number:
             return m
-    raise InputError("--maneuver", f"unknown maneuver {number}: seed Table 3 has maneuvers 1-{len(all_maneuvers())}")
+    raise InputError(where, f"unknown maneuver {number}: seed Table 3 has maneuvers 1-{len(all_maneuvers())}")
 
 
 def parse_selection(text: str) -> list[int]:
@@ -78,8 +79,8 @@ def parse_selection(text: str) -> list[int]:
             part = part.strip()
             if "-" in part:
                 a, b = part.split("-", 1)
-                maneuver(int(a))  # both ends valid before the range is expanded (1-30000000)
-                maneuver(int(b))
+                maneuver(int(a), "--maneuvers")  # both ends valid before the range is expanded (1-30000000)
+                maneuver(int(b), "--maneuvers")
                 numbers.extend(range(int(a), int(b) + 1))
             elif part:
                 numbers.append(int(part))
@@ -88,7 +89,7 @@ def parse_selection(text: str) -> list[int]:
     if not numbers:
         raise InputError("--maneuvers", "no maneuver selected")
     for n in numbers:
-        maneuver(n)
+        maneuver(n, "--maneuvers")
     return list(dict.fromkeys(numbers))
 
 

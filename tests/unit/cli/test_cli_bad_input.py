@@ -10,6 +10,24 @@ def test_bad_cli_argument_types():
     assert_one_line_error(navloop("campaign", "--maneuvers", "1-x"), "--maneuvers")
 
 
+def test_an_unknown_maneuver_in_a_list_names_the_list_option(capsys):
+    assert main(["campaign", "--maneuvers", "0-3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("navloop: error: --maneuvers: unknown maneuver 0") and "\n" not in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["calibrate", "thermal", "{missing}"],
+    ["discover", "{missing}", "--kind", "thermal"],
+    ["replay", "{missing}"],
+    ["campaign", "--calibration", "{missing}"],
+])
+def test_a_missing_file_is_named_with_its_path_the_same_way_everywhere(argv, tmp_path, capsys):
+    missing = str(tmp_path / "no_such_file.csv")
+    assert main([a.format(missing=missing) for a in argv]) == 2
+    assert capsys.readouterr().err.strip() == f"navloop: error: {missing}: no such file"
+
+
 def test_missing_ssp(tmp_path):
     assert_one_line_error(navloop("run", "--maneuver", 1, "--ssp", tmp_path / "none.ssp"), "none.ssp")
 
