@@ -153,7 +153,7 @@ def test_bad_axis_label(tmp_path, capsys):
 
 
 def test_missing_file(tmp_path, capsys):
-    _assert_one_line(*_run(capsys, ["calibrate", "accel", str(tmp_path / "nope.csv")])[:2], "nope.csv", "not found")
+    _assert_one_line(*_run(capsys, ["calibrate", "accel", str(tmp_path / "nope.csv")])[:2], "nope.csv", "no such file")
 
 
 def test_partial_field(tmp_path, capsys):
