@@ -24,7 +24,30 @@ def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget |
     """Extract an (untrusted) FMU safely into `unzip` and return its validated fmpy model
     description; refuses zip-slip, DTDs/XXE, invalid descriptions, descriptions beyond the
     `budget` (size, variable count) and anything that is not FMI 2.0 Co-Simulation, with
-    one line naming `where`."""
+    one line naming `where`.
+
+    Parameters
+    ----------
+    fmu_path : Path
+        The ``.fmu`` file.
+    unzip : Path
+        Folder to extract into.
+    where : str
+        What the error message names.
+    budget : ResourceBudget, optional
+        Archive and model-description limits (default ``ResourceBudget()``).
+
+    Returns
+    -------
+    fmpy.model_description.ModelDescription
+        The validated model description.
+
+    Raises
+    ------
+    InputError
+        Unsafe or over-budget archive, no ``modelDescription.xml``, or an invalid one (see
+        `read_checked_model_description`).
+    """
     budget = budget if budget is not None else ResourceBudget()
     safe_extract(fmu_path, unzip, budget)
     md_file = unzip / "modelDescription.xml"
@@ -35,7 +58,28 @@ def unpack_fmu(fmu_path: Path, unzip: Path, where: str, budget: ResourceBudget |
 
 def read_checked_model_description(md_file: Path, where: str, budget: ResourceBudget | None = None):
     """fmpy's model description of `md_file`, after the budget (size, variable count) and
-    the DTD/XXE refusal, validated by fmpy; InputError naming `where` otherwise."""
+    the DTD/XXE refusal, validated by fmpy; InputError naming `where` otherwise.
+
+    Parameters
+    ----------
+    md_file : Path
+        The ``modelDescription.xml``.
+    where : str
+        What the error message names.
+    budget : ResourceBudget, optional
+        Size and variable-count limits (default ``ResourceBudget()``).
+
+    Returns
+    -------
+    fmpy.model_description.ModelDescription
+        The validated model description.
+
+    Raises
+    ------
+    InputError
+        Over budget, a DTD/entity, fmpy's validation fails, not FMI 2.0 Co-Simulation, or a
+        variable name declared twice.
+    """
     from fmpy import read_model_description
 
     budget = budget if budget is not None else ResourceBudget()
@@ -66,18 +110,64 @@ REQUIRED_FMI_FUNCTIONS = (
 
 
 def first_line(exc) -> str:
+    """The first line of an exception's message (its type name if the message is empty).
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception.
+
+    Returns
+    -------
+    str
+        First non-empty-stripped line of ``str(exc)``, or ``type(exc).__name__``.
+    """
     lines = str(exc).strip().splitlines()
     return lines[0] if lines else type(exc).__name__
 
 
 def binary_path(unzip: Path, md) -> Path:
-    """The shared library of this platform in an unpacked FMU."""
+    """The shared library of this platform in an unpacked FMU.
+
+    Parameters
+    ----------
+    unzip : Path
+        Folder the FMU was unpacked into.
+    md : fmpy.model_description.ModelDescription
+        Its model description (gives the co-simulation model identifier).
+
+    Returns
+    -------
+    Path
+        ``binaries/<platform>/<modelIdentifier><ext>`` under `unzip` (not checked to exist).
+    """
     from fmpy import platform, sharedLibraryExtension
 
     return Path(unzip) / "binaries" / platform / (md.coSimulation.modelIdentifier + sharedLibraryExtension)
 
 
 def check_binary_present(unzip: Path, md, where: str) -> Path:
+    """The shared library of this platform exists in the unpacked FMU.
+
+    Parameters
+    ----------
+    unzip : Path
+        Folder the FMU was unpacked into.
+    md : fmpy.model_description.ModelDescription
+        Its model description.
+    where : str
+        What the error message names.
+
+    Returns
+    -------
+    Path
+        The shared library (see `binary_path`).
+
+    Raises
+    ------
+    InputError
+        The FMU has no binary for this platform.
+    """
     lib = binary_path(unzip, md)
     if not lib.is_file():
         raise InputError(where, f"has no binary for this platform ({lib.relative_to(unzip)})")
@@ -86,7 +176,20 @@ def check_binary_present(unzip: Path, md, where: str) -> Path:
 
 def binary_problems(library: str, beacon=None) -> str | None:
     """Load `library` and look up every REQUIRED_FMI_FUNCTIONS; the problem, or None.  Meant
-    for a child process (navloop.cosim.isolation): a library's initialisers run on loading."""
+    for a child process (navloop.cosim.isolation): a library's initialisers run on loading.
+
+    Parameters
+    ----------
+    library : str
+        Path of the shared library.
+    beacon : optional
+        Unused; accepted so that `navloop.cosim.isolation.run_jobs` can pass its beacon.
+
+    Returns
+    -------
+    str or None
+        One-line problem (not loadable, or the missing FMI functions), None if it loads and exports all.
+    """
     import ctypes
 
     try:
@@ -99,7 +202,24 @@ def binary_problems(library: str, beacon=None) -> str | None:
 
 def check_binary_loads(unzip: Path, md, where: str, ctx) -> None:
     """The FMU's binary exists, loads, and exports the FMI 2.0 functions - checked in a child
-    process of `ctx` (a library that crashes or hangs on loading costs only the child)."""
+    process of `ctx` (a library that crashes or hangs on loading costs only the child).
+
+    Parameters
+    ----------
+    unzip : Path
+        Folder the FMU was unpacked into.
+    md : fmpy.model_description.ModelDescription
+        Its model description.
+    where : str
+        What the error message names (the FMU file or component).
+    ctx : multiprocessing context
+        Context the checking child process is started from.
+
+    Raises
+    ------
+    InputError
+        The binary is missing, does not load, lacks an FMI function, or the child failed.
+    """
     from navloop.cosim.isolation import Job, run_jobs
 
     lib = check_binary_present(unzip, md, where)
@@ -119,7 +239,20 @@ def load_holding_gil(cls, **kwargs):
     runs Python inside every call; holding the GIL across it (ctypes.pydll) keeps any other
     Python thread of the host (progress bars, Dask's client, a GUI) out of the interpreter
     while the FMU's Python code and its C++ wrapper run - one thread at a time, as pythonfmu
-    expects.  Calls into compiled (non-Python) FMUs are not affected beyond that."""
+    expects.  Calls into compiled (non-Python) FMUs are not affected beyond that.
+
+    Parameters
+    ----------
+    cls : type
+        fmpy FMU class (e.g. ``fmpy.fmi2.FMU2Slave``).
+    **kwargs
+        Passed to `cls`.
+
+    Returns
+    -------
+    object
+        The constructed `cls` instance, its library loaded with ``ctypes.pydll``.
+    """
     import ctypes
 
     import fmpy.fmi1 as fmi1
@@ -133,6 +266,18 @@ def load_holding_gil(cls, **kwargs):
 
 
 def fmi_logger_factory(sink: list[str]):
+    """An FMI 2.0 logger callback that appends every message to `sink` and never raises into C.
+
+    Parameters
+    ----------
+    sink : list of str
+        List the decoded messages are appended to.
+
+    Returns
+    -------
+    fmpy.fmi2.fmi2CallbackLoggerTYPE
+        The ctypes callback; keep a reference for as long as the FMU instance lives.
+    """
     from fmpy.fmi2 import fmi2CallbackLoggerTYPE
 
     def logger(component, instance_name, status, category, message):
@@ -147,7 +292,24 @@ def interface_problems(component, variables: dict, fmu_name: str, parameters: bo
     """Every mismatch between an SSD `component` and an FMU's `variables` ({name: fmpy
     ScalarVariable}), one message each, empty if none: a connector the FMU lacks, a connector
     whose causality differs from the FMU's, and (with `parameters`) a parameter that the
-    component-level sets bind but the FMU lacks."""
+    component-level sets bind but the FMU lacks.
+
+    Parameters
+    ----------
+    component : navloop.cosim.ssp.Component
+        The SSD component (connectors, and parameters with their origin).
+    variables : dict
+        {name: fmpy ScalarVariable} of the FMU.
+    fmu_name : str
+        FMU name for messages.
+    parameters : bool, optional
+        Also check the component's bound parameters (default False).
+
+    Returns
+    -------
+    list of str
+        One message per mismatch; empty if the component fits the FMU.
+    """
     problems = []
     for k in component.connectors:
         v = variables.get(k.name)
@@ -166,7 +328,30 @@ def checked_binding(variables: dict, comp: str, p: Parameter, origin: str) -> Pa
     """`p` bound to component `comp` whose fmpy variables are `variables`: the variable exists,
     is a parameter (or input), the type fits (Integer and Real to a Real), an Integer fits
     fmi2Integer, a Real is finite, and the value respects the declared min/max.  Returns the
-    parameter with the FMU's type; InputError naming `origin` otherwise."""
+    parameter with the FMU's type; InputError naming `origin` otherwise.
+
+    Parameters
+    ----------
+    variables : dict
+        {name: fmpy ScalarVariable} of the component's FMU.
+    comp : str
+        Component name (for messages).
+    p : Parameter
+        The parameter as read from an SSV or SSD.
+    origin : str
+        Where `p` was read (file, element), for messages.
+
+    Returns
+    -------
+    Parameter
+        `p` with the FMU's type (an Integer value bound to a Real becomes a float).
+
+    Raises
+    ------
+    InputError
+        No such variable, not a parameter or input, type mismatch, Integer out of 32-bit range,
+        non-finite Real, or value outside the declared min/max.
+    """
     v = variables.get(p.name)
     if v is None:
         raise InputError(f"{origin}: parameter {comp}.{p.name}", f"component {comp!r} has no such variable")
