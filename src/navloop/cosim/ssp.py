@@ -45,7 +45,23 @@ MAX_NAME_BYTES = 1024
 # -- archives -------------------------------------------------------------------------
 def safe_extract(archive: Path, target: Path, budget: ResourceBudget | None = None) -> None:
     """Unpack a zip (an .ssp or an .fmu) into `target`, refusing hostile members; members
-    and declared sizes are charged to `budget` (a fresh default one if None) first."""
+    and declared sizes are charged to `budget` (a fresh default one if None) first.
+
+    Parameters
+    ----------
+    archive : Path
+        The zip file.
+    target : Path
+        Folder to extract into.
+    budget : ResourceBudget, optional
+        Member-count and unpacked-size limits shared across a run's archives.
+
+    Raises
+    ------
+    InputError
+        Not a readable zip, over budget, or a hostile member (empty, absolute, ``..``, too long,
+        control characters, links, duplicates or case clashes).
+    """
     budget = budget if budget is not None else ResourceBudget()
     try:
         zf = zipfile.ZipFile(archive)
@@ -116,7 +132,29 @@ def _printable(text: str) -> str:
 
 
 class SspPackage:
-    """An SSP as a directory: an unpacked .ssp archive or a source directory like `ssp/`."""
+    """An SSP as a directory: an unpacked .ssp archive or a source directory like `ssp/`.
+
+    Parameters
+    ----------
+    path : Path or str
+        An ``.ssp`` archive (unpacked into a temporary folder) or a directory.
+    budget : ResourceBudget, optional
+        Limits for unpacking this package and its FMUs (default ``ResourceBudget()``).
+
+    Attributes
+    ----------
+    path : Path
+        As given.
+    root : Path
+        The folder holding the package's files.
+    budget : ResourceBudget
+        The budget in use.
+
+    Raises
+    ------
+    InputError
+        `path` does not exist, or the archive is refused by `safe_extract`.
+    """
 
     def __init__(self, path: Path | str, budget: ResourceBudget | None = None):
         self.path = Path(path)
@@ -136,6 +174,7 @@ class SspPackage:
                 raise
 
     def close(self) -> None:
+        """Delete the temporary folder of an unpacked archive (nothing for a directory); idempotent."""
         if self._tmp is not None:
             self._tmp.cleanup()
             self._tmp = None
@@ -147,6 +186,23 @@ class SspPackage:
         self.close()
 
     def ssd_path(self, variant: str | None = None) -> Path:
+        """The SSD file of a system variant.
+
+        Parameters
+        ----------
+        variant : str, optional
+            Variant name; ``SystemStructure.ssd`` for None, ``""`` or ``full``.
+
+        Returns
+        -------
+        Path
+            The SSD file.
+
+        Raises
+        ------
+        InputError
+            The package has no such variant (the message lists the variants it has).
+        """
         name = "SystemStructure.ssd" if variant in (None, "", "full") else f"{variant}.ssd"
         p = self.root / name
         if not p.is_file():
@@ -156,7 +212,23 @@ class SspPackage:
 
     def resource(self, source: str) -> Path:
         """A file referenced from the SSD (relative to the package root).  In a source
-        directory like `ssp/`, `resources/x` may also stand at `x`."""
+        directory like `ssp/`, `resources/x` may also stand at `x`.
+
+        Parameters
+        ----------
+        source : str
+            The reference as written in the SSD.
+
+        Returns
+        -------
+        Path
+            The file under the package root (not checked to exist).
+
+        Raises
+        ------
+        InputError
+            The reference is absolute, contains ``..`` or is a URL.
+        """
         if source.startswith(("/", "\\")) or ".." in Path(source).parts or "://" in source:
             raise InputError(f"{self.path}", f"reference {source!r} points outside the package")
         path = self.root / source
@@ -165,6 +237,13 @@ class SspPackage:
         return path
 
     def variants(self) -> list[str]:
+        """The package's system variants: ``full`` and the stem of every other ``.ssd``, sorted.
+
+        Returns
+        -------
+        list of str
+            Variant names.
+        """
         return ["full"] + sorted(q.stem for q in self.root.glob("*.ssd") if q.name != "SystemStructure.ssd")
 
 
@@ -175,7 +254,18 @@ SCHEMAS = ("SystemStructureDescription.xsd", "SystemStructureParameterValues.xsd
 
 @cache
 def load_schema(name: str):
-    """The SSP 1.0 XSD `name` (one of SCHEMAS), loaded once per process."""
+    """The SSP 1.0 XSD `name` (one of SCHEMAS), loaded once per process.
+
+    Parameters
+    ----------
+    name : str
+        Schema file name in fmpy's bundled SSP schema folder.
+
+    Returns
+    -------
+    xmlschema.XMLSchema10
+        The parsed schema.
+    """
     import fmpy
     import xmlschema
 
@@ -198,7 +288,28 @@ def _depth(root: ET.Element) -> int:
 
 
 def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
-    """Parse untrusted XML safely and (optionally) validate it against an SSP 1.0 XSD."""
+    """Parse untrusted XML safely and (optionally) validate it against an SSP 1.0 XSD.
+
+    Parameters
+    ----------
+    data : bytes
+        The XML document.
+    where : str
+        What the error message names.
+    schema : str, optional
+        SSP 1.0 XSD file name to validate against (see `load_schema`); no validation if None.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+        The root element.
+
+    Raises
+    ------
+    InputError
+        A DTD or entity, malformed XML, nesting beyond ``MAX_XML_DEPTH``, or (with `schema`) the
+        first schema violation.
+    """
     import defusedxml.ElementTree as DET
     from defusedxml import DefusedXmlException
 
@@ -229,6 +340,19 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
 # -- parameter sets ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class Parameter:
+    """One SSV parameter value.
+
+    Attributes
+    ----------
+    name : str
+        Parameter (FMU variable) name.
+    type : str
+        ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    value : object
+        The value converted to that type.
+    unit : str or None
+        Its SSV unit attribute, if any.
+    """
     name: str
     type: str  # Real | Integer | Boolean | String
     value: object
@@ -254,6 +378,25 @@ def _convert(type_: str, raw: str, where: str):
 
 
 def parameters_from_element(element: ET.Element, where: str) -> list[Parameter]:
+    """The parameters of an SSV ``ParameterSet`` element (a file's root or one inlined in an SSD).
+
+    Parameters
+    ----------
+    element : xml.etree.ElementTree.Element
+        The ``ssv:ParameterSet`` element.
+    where : str
+        File (and element) for messages.
+
+    Returns
+    -------
+    list of Parameter
+        In document order.
+
+    Raises
+    ------
+    InputError
+        A value of an unsupported type, or one that does not convert to its declared type.
+    """
     out = []
     for p in element.findall("ssv:Parameters/ssv:Parameter", NS):
         name = p.get("name")
@@ -269,6 +412,25 @@ def parameters_from_element(element: ET.Element, where: str) -> list[Parameter]:
 
 
 def read_ssv(path: Path, where: str | None = None) -> list[Parameter]:
+    """Read an SSP 1.0 parameter-value file (``.ssv``), validated against its XSD.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.ssv`` file.
+    where : str, optional
+        What error messages name (default: `path`).
+
+    Returns
+    -------
+    list of Parameter
+        In document order.
+
+    Raises
+    ------
+    InputError
+        Missing or unreadable file, unsafe or invalid XML, or a value of an unsupported type.
+    """
     where = where or str(path)
     try:
         data = Path(path).read_bytes()
@@ -281,7 +443,24 @@ def read_ssv(path: Path, where: str | None = None) -> list[Parameter]:
 
 
 def write_ssv(path: Path, values: dict[str, object], name: str, units: dict[str, str] | None = None) -> Path:
-    """Write an SSP 1.0 parameter set with literal `ssv:` prefixes (readable by libcosim)."""
+    """Write an SSP 1.0 parameter set with literal `ssv:` prefixes (readable by libcosim).
+
+    Parameters
+    ----------
+    path : Path
+        File to write (parent folders are created).
+    values : dict
+        {name: value}; bool, int and str map to Boolean, Integer and String, anything else to Real.
+    name : str
+        The ParameterSet's name.
+    units : dict, optional
+        {name: unit} for Real values.
+
+    Returns
+    -------
+    Path
+        `path`.
+    """
     ET.register_namespace("ssv", NS["ssv"])
     root = ET.Element(f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=name)
     params = ET.SubElement(root, f"{{{NS['ssv']}}}Parameters")
@@ -309,6 +488,17 @@ def write_ssv(path: Path, values: dict[str, object], name: str, units: dict[str,
 # -- system structure ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class Connector:
+    """One SSD connector of a component.
+
+    Attributes
+    ----------
+    name : str
+        Connector (FMU variable) name.
+    kind : str
+        SSP kind: ``input``, ``output``, ``parameter``, ...
+    type : str
+        SSC type: ``Real``, ``Integer``, ``Boolean``, ``String``, ``Enumeration`` or ``Binary``.
+    """
     name: str
     kind: str
     type: str
@@ -316,6 +506,19 @@ class Connector:
 
 @dataclass
 class Component:
+    """One SSD component: an FMU instance with its connectors and component-level parameter bindings.
+
+    Attributes
+    ----------
+    name : str
+        Component name (unique in its system).
+    source : str
+        The FMU it instantiates, relative to the package root.
+    connectors : list of Connector
+        Its connectors, in SSD order.
+    parameters : list of (str, Parameter)
+        (origin, parameter) bindings in binding order; later ones override earlier ones.
+    """
     name: str
     source: str
     connectors: list[Connector] = field(default_factory=list)
@@ -325,6 +528,17 @@ class Component:
 
 @dataclass(frozen=True)
 class Connection:
+    """One SSD connection from an output connector to an input connector.
+
+    Attributes
+    ----------
+    start_element, start_connector : str
+        Source component and connector.
+    end_element, end_connector : str
+        Destination component and connector.
+    factor, offset : float
+        Linear transformation ``end = factor * start + offset`` (SSP LinearTransformation; 1 and 0 by default).
+    """
     start_element: str
     start_connector: str
     end_element: str
@@ -335,6 +549,23 @@ class Connection:
 
 @dataclass
 class SystemStructure:
+    """One system variant of an SSP, as read by `read_ssd`.
+
+    Attributes
+    ----------
+    name : str
+        System name.
+    file : Path
+        The SSD file.
+    components : list of Component
+        In loop order (the SSD's element order).
+    connections : list of Connection
+        All connections.
+    start_time_s : float
+        DefaultExperiment startTime (0 if absent).
+    stop_time_s, step_size_s : float or None
+        DefaultExperiment stopTime and the step size from its annotation, if given.
+    """
     name: str
     file: Path
     components: list[Component]
@@ -344,6 +575,23 @@ class SystemStructure:
     step_size_s: float | None = None
 
     def component(self, name: str) -> Component:
+        """The component called `name`.
+
+        Parameters
+        ----------
+        name : str
+            Component name.
+
+        Returns
+        -------
+        Component
+            The component.
+
+        Raises
+        ------
+        KeyError
+            No component has that name.
+        """
         for c in self.components:
             if c.name == name:
                 return c
@@ -353,7 +601,23 @@ class SystemStructure:
         """The components `names` (kept in this structure's loop order, with their bindings)
         and the connections among them; second, the connections that fed them from the
         components left out - inputs a caller must now supply itself, e.g. from a recording
-        through `CoSimulation.run(inputs=...)`."""
+        through `CoSimulation.run(inputs=...)`.
+
+        Parameters
+        ----------
+        names : iterable of str
+            Component names to keep.
+
+        Returns
+        -------
+        (SystemStructure, list of Connection)
+            The subsystem, and the connections cut from it (their end inside, start outside).
+
+        Raises
+        ------
+        InputError
+            A name that is not a component of this structure.
+        """
         keep = set(names)
         unknown = keep - {c.name for c in self.components}
         if unknown:
@@ -367,7 +631,26 @@ class SystemStructure:
 
 def read_ssd(package: SspPackage, variant: str | None = None) -> SystemStructure:
     """Read one system variant of a package: components in loop order, connections,
-    component-level parameter bindings and the default experiment."""
+    component-level parameter bindings and the default experiment.
+
+    Parameters
+    ----------
+    package : SspPackage
+        The package.
+    variant : str, optional
+        System variant (``<variant>.ssd``); the full system ``SystemStructure.ssd`` if None or ``full``.
+
+    Returns
+    -------
+    SystemStructure
+        The system as read.
+
+    Raises
+    ------
+    InputError
+        Invalid SSD, nested systems, non-FMU components, missing parameter sets, or bad
+        connections or experiment values (one line naming file and element).
+    """
     path = package.ssd_path(variant)
     where = f"{package.path}: {path.name}" if package.path != package.root or package.path.is_file() else str(path)
     root = parse_xml(path.read_bytes(), where, "SystemStructureDescription.xsd")
