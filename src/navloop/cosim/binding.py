@@ -64,6 +64,19 @@ def parameter_value(units: list, index: dict[str, int], bound: dict, component: 
     Returns
     -------
     float, int, bool, str or None
+
+    Parameters
+    ----------
+    units : list
+        The system's units (each with its fmpy ``variables``), in loop order.
+    index : dict of str to int
+        {component name: index into `units`}.
+    bound : dict
+        {(component, parameter): (origin, Parameter)} of the bindings in force.
+    component : str
+        Component name.
+    name : str
+        Parameter name.
     """
     b = bound.get((component, name))
     if b is not None:

@@ -31,6 +31,25 @@ __all__ = ["ResourceBudget"]
 
 @dataclass
 class ResourceBudget:
+    """Limits of one run and what it has used of them so far (see the module docstring).
+
+    Attributes
+    ----------
+    max_unpacked_bytes : int
+        Declared sizes of all members of all archives of the run (1 GiB).
+    max_members : int
+        Members of all archives of the run.
+    max_variables : int
+        ScalarVariables of one modelDescription.
+    max_model_description_bytes : int
+        Size of one modelDescription file (64 MiB).
+    max_steps : int
+        Communication steps of the time loop.
+    max_samples : int
+        Recorded rows x signals of the time loop.
+    unpacked_bytes, members : int
+        Charged so far by `charge_archive`.
+    """
     max_unpacked_bytes: int = 1 << 30
     max_members: int = 10_000
     max_variables: int = 50_000
@@ -41,7 +60,22 @@ class ResourceBudget:
     members: int = 0
 
     def charge_archive(self, where: str, members: int, unpacked_bytes: int) -> None:
-        """Count one archive's members and declared sizes before it is unpacked."""
+        """Count one archive's members and declared sizes before it is unpacked.
+
+        Parameters
+        ----------
+        where : str
+            The archive, for the message.
+        members : int
+            Its member count.
+        unpacked_bytes : int
+            The sum of its members' declared sizes.
+
+        Raises
+        ------
+        InputError
+            The run's member count or unpacked bytes would exceed the budget.
+        """
         if self.members + members > self.max_members:
             raise InputError(where, f"{members} archive members: more than the run's budget of "
                                     f"{self.max_members} ({self.members} used already)")
@@ -54,7 +88,20 @@ class ResourceBudget:
 
     def check_model_description(self, where: str, path) -> None:
         """Variable count and size of a modelDescription file, before it is read and parsed
-        (counted in 4 MiB blocks: the check itself needs no memory)."""
+        (counted in 4 MiB blocks: the check itself needs no memory).
+
+        Parameters
+        ----------
+        where : str
+            The file, for the message.
+        path : path-like
+            The ``modelDescription.xml``.
+
+        Raises
+        ------
+        InputError
+            More than `max_variables` ScalarVariables, or larger than `max_model_description_bytes`.
+        """
         tag = b"<ScalarVariable"
         n, size, tail = 0, 0, b""
         with open(path, "rb") as f:
@@ -70,7 +117,22 @@ class ResourceBudget:
                                     f"{self.max_model_description_bytes / 2**20:g} MiB")
 
     def check_time_grid(self, where: str, steps: float, samples: float) -> None:
-        """Communication steps and recorded rows x signals, before they are allocated."""
+        """Communication steps and recorded rows x signals, before they are allocated.
+
+        Parameters
+        ----------
+        where : str
+            What the message names (the system or run).
+        steps : float
+            Communication steps the loop would take.
+        samples : float
+            Recorded rows x signals it would allocate.
+
+        Raises
+        ------
+        InputError
+            More than `max_steps` steps or `max_samples` samples.
+        """
         if not steps <= self.max_steps:
             raise InputError(where, f"{steps:.3g} communication steps: more than the budget of {self.max_steps:.3g}"
                                     " (a larger step or a shorter run)")

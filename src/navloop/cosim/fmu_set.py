@@ -26,7 +26,18 @@ __all__ = ["UnpackedFmus", "file_sha256"]
 
 
 def file_sha256(path: Path) -> str:
-    """The SHA-256 of a file's bytes, hex."""
+    """The SHA-256 of a file's bytes, hex.
+
+    Parameters
+    ----------
+    path : Path
+        The file (read in 1 MiB chunks).
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -59,6 +70,15 @@ class UnpackedFmus:
         ------
         navloop.errors.InputError
             What `unpack_fmu` refuses.
+
+        Parameters
+        ----------
+        fmu_path : Path
+            The ``.fmu`` file.
+        where : str
+            What error messages name.
+        budget : ResourceBudget, optional
+            Passed to `unpack_fmu`.
         """
         sha = file_sha256(fmu_path)
         if sha not in self.entries:
@@ -66,7 +86,15 @@ class UnpackedFmus:
             self.entries[sha] = (folder, unpack_fmu(Path(fmu_path), folder, where, budget))
 
     def add_package(self, package, structures) -> None:
-        """Unpack the FMU of every component of `structures` (SystemStructure objects of `package`)."""
+        """Unpack the FMU of every component of `structures` (SystemStructure objects of `package`).
+
+        Parameters
+        ----------
+        package : SspPackage
+            The package the components' sources are resolved in.
+        structures : iterable of SystemStructure
+            Its system variants to unpack for; sources that are not files are skipped (the reader reports them).
+        """
         for structure in structures:
             for comp in structure.components:
                 path = package.resource(comp.source)
@@ -79,6 +107,11 @@ class UnpackedFmus:
         Returns
         -------
         (pathlib.Path, fmpy.model_description.ModelDescription) or None
+
+        Parameters
+        ----------
+        fmu_path : Path
+            The ``.fmu`` file, matched by SHA-256 of its bytes.
         """
         if not self.entries:
             return None
