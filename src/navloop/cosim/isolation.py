@@ -36,7 +36,18 @@ _POLL_S = 0.2
 
 class ChildFailed(RuntimeError):
     """A job's process crashed or timed out (`run_one`); the message says which and where.
-    Not a bug of the host: the CLI prints it as one line with exit status 1."""
+    Not a bug of the host: the CLI prints it as one line with exit status 1.
+
+    Parameters
+    ----------
+    result : JobResult
+        The crashed or timed-out job's result.
+
+    Attributes
+    ----------
+    result : JobResult
+        As given.
+    """
 
     def __init__(self, result: JobResult):
         where = " ".join(x for x in (result.component, None if result.time_s is None else
@@ -46,13 +57,33 @@ class ChildFailed(RuntimeError):
 
 
 class Beacon:
-    """The child's side: `announce(names)` once, then `where[0] = unit index; where[1] = t`."""
+    """The child's side: `announce(names)` once, then `where[0] = unit index; where[1] = t`.
+
+    Parameters
+    ----------
+    where : shared array
+        Two slots the parent reads when the child dies: unit index and simulation time, s.
+    conn : multiprocessing.connection.Connection
+        Pipe to the parent, for `announce`.
+
+    Attributes
+    ----------
+    where : shared array
+        As given; the job writes into it.
+    """
 
     def __init__(self, where, conn):
         self.where = where
         self._conn = conn
 
     def announce(self, names: list[str]) -> None:
+        """Tell the parent the component names that `where[0]` indexes; never raises.
+
+        Parameters
+        ----------
+        names : list of str
+            Component names in loop order.
+        """
         try:
             self._conn.send(("components", list(names)))
         except Exception:  # reporting must never break the job
@@ -61,6 +92,19 @@ class Beacon:
 
 @dataclass
 class Job:
+    """One unit of work for a child process.
+
+    Attributes
+    ----------
+    key : str
+        Identifies the job in its `JobResult`.
+    target : callable
+        A module-level function, called as ``target(*args, beacon=Beacon)``.
+    args : tuple
+        Its positional arguments (picklable).
+    timeout_s : float
+        Wall-clock limit, s; the child is killed after it.
+    """
     key: str
     target: Callable  # a module-level function, called as target(*args, beacon=Beacon)
     args: tuple
@@ -70,7 +114,27 @@ class Job:
 @dataclass
 class JobResult:
     """status: "ok" (value = what target returned), "raised" (value = the exception),
-    "crashed" (the process died: `signal` or `exit_code`) or "timeout"."""
+    "crashed" (the process died: `signal` or `exit_code`) or "timeout".
+
+    Attributes
+    ----------
+    key : str
+        The job's key.
+    status : str
+        ``ok``, ``raised``, ``crashed`` or ``timeout``.
+    value : object
+        The return value (``ok``) or the exception (``raised``).
+    signal, exit_code : int or None
+        How a crashed process ended.
+    component : str or None
+        The component the child was in when it crashed or timed out (from its `Beacon`).
+    time_s : float or None
+        The simulation time it had reached, s.
+    wall_time_s : float
+        Wall-clock time of the job, s.
+    message : str
+        One-line description of a crash or timeout.
+    """
 
     key: str
     status: str

@@ -24,6 +24,13 @@ def time_grid(start_time_s: float, stop_time_s: float, step_s: float) -> tuple[l
         whole number of steps.
     n_full : int
         How many full steps.
+
+    Parameters
+    ----------
+    start_time_s, stop_time_s : float
+        Span of the run, s.
+    step_s : float
+        Communication step, s.
     """
     span = stop_time_s - start_time_s
     n_full = int(math.floor(span / step_s + 1e-9))

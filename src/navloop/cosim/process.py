@@ -24,7 +24,13 @@ def exit_process(code: int = 0) -> None:
     finalisation (os._exit after flushing): pythonfmu binaries whose Python objects are torn
     down during finalisation can corrupt the heap at exit ("corrupted double-linked list",
     SIGABRT), turning a finished, successful run into a crash.  Everything worth keeping has
-    been written and flushed by then."""
+    been written and flushed by then.
+
+    Parameters
+    ----------
+    code : int, optional
+        Exit status (default 0).
+    """
     import os
     import sys
 

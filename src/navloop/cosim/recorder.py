@@ -59,7 +59,15 @@ class Recorder:
         self.rows = 0  # rows recorded so far
 
     def take(self, units: list, t: float) -> None:
-        """Record the current outputs at time `t` as the next row."""
+        """Record the current outputs at time `t` as the next row.
+
+        Parameters
+        ----------
+        units : list
+            The system's units; each recorded signal is read from its unit's ``out_buf``.
+        t : float
+            Simulation time of the row, s.
+        """
         row = self.rows
         self.times[row] = t
         data_row = self.data[row]
@@ -81,6 +89,12 @@ class Recorder:
         return pd.DataFrame(self.data[:n], index=pd.Index(self.times[:n], name="time_s"), columns=self.names)
 
     def final(self) -> dict[str, float]:
-        """The last recorded row by name."""
+        """The last recorded row by name.
+
+        Returns
+        -------
+        dict of str to float
+            {signal name: value} of the last row taken.
+        """
         row = self.rows - 1
         return {name: float(self.data[row, col]) for col, name in enumerate(self.names)}

@@ -95,19 +95,63 @@ class Unit:
         self.get_real, self.set_real, self.do_step_fn = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
 
     def message(self, exc) -> str:
-        """The FMU's last logged line, else the text of `exc`."""
+        """The FMU's last logged line, else the text of `exc`.
+
+        Parameters
+        ----------
+        exc : object
+            Fallback when the FMU logged nothing (an exception or a text).
+
+        Returns
+        -------
+        str
+            One line.
+        """
         lines = [line for msg in self.log for line in msg.strip().splitlines() if line.strip()]
         return lines[-1].strip() if lines else str(exc)
 
     def call(self, what: str, t: float, fn, *args):
-        """``fn(*args)`` (an fmpy method); a raised exception becomes a `ComponentError`."""
+        """``fn(*args)`` (an fmpy method); a raised exception becomes a `ComponentError`.
+
+        Parameters
+        ----------
+        what : str
+            The FMI function's name, for the error.
+        t : float
+            Simulation time, s, for the error.
+        fn : callable
+            The fmpy method.
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        object
+            What `fn` returned.
+
+        Raises
+        ------
+        ComponentError
+            `fn` raised (naming the component, `what`, `t` and the FMU's last log line).
+        """
         try:
             return fn(*args)
         except Exception as exc:
             raise ComponentError(self.name, what, t, self.message(exc)) from None
 
     def get_outputs(self, t: float) -> None:
-        """fmi2GetReal of the needed outputs into `out_buf`; non-finite values fail."""
+        """fmi2GetReal of the needed outputs into `out_buf`; non-finite values fail.
+
+        Parameters
+        ----------
+        t : float
+            Simulation time, s, for the error.
+
+        Raises
+        ------
+        ComponentError
+            fmi2GetReal returned worse than fmi2Warning, or an output is NaN or infinite.
+        """
         n = len(self.out_vrs)
         if n:
             if self.get_real(self.component, self.out_vrs, n, self.out_buf) > FMI2_WARNING:
@@ -118,7 +162,20 @@ class Unit:
                         raise ComponentError(self.name, name, t, f"output became {value}")
 
     def set_inputs(self, units: list[Unit], t: float) -> None:
-        """fmi2SetReal of every connected input from its source's `out_buf` (factor, offset)."""
+        """fmi2SetReal of every connected input from its source's `out_buf` (factor, offset).
+
+        Parameters
+        ----------
+        units : list of Unit
+            The system's units, indexed by the sources in ``in_sources``.
+        t : float
+            Simulation time, s, for the error.
+
+        Raises
+        ------
+        ComponentError
+            fmi2SetReal returned worse than fmi2Warning.
+        """
         n = len(self.in_vrs)
         if n:
             self.in_buf[:] = [units[src].out_buf[slot] * factor + offset
@@ -127,7 +184,22 @@ class Unit:
                 raise ComponentError(self.name, "fmi2SetReal", t, self.message("fmi2SetReal failed"))
 
     def set_initial_inputs(self, units: list[Unit], ready: set[int], t: float) -> None:
-        """fmi2SetReal of the inputs whose source component is already initialised (`ready`)."""
+        """fmi2SetReal of the inputs whose source component is already initialised (`ready`).
+
+        Parameters
+        ----------
+        units : list of Unit
+            The system's units.
+        ready : set of int
+            Indices of the units already initialised.
+        t : float
+            Simulation time, s, for the error.
+
+        Raises
+        ------
+        ComponentError
+            fmi2SetReal returned worse than fmi2Warning.
+        """
         pick = [j for j, (src, *_rest) in enumerate(self.in_sources) if src in ready]
         if pick:
             vrs = (ctypes.c_uint * len(pick))(*[self.in_vrs[j] for j in pick])
@@ -138,13 +210,39 @@ class Unit:
                 raise ComponentError(self.name, "fmi2SetReal", t, self.message("fmi2SetReal failed"))
 
     def set_external(self, row: int, t: float) -> None:
-        """fmi2SetReal of the externally fed inputs from row `row` of their table."""
+        """fmi2SetReal of the externally fed inputs from row `row` of their table.
+
+        Parameters
+        ----------
+        row : int
+            Row of the external input table.
+        t : float
+            Simulation time, s, for the error.
+
+        Raises
+        ------
+        ComponentError
+            fmi2SetReal returned worse than fmi2Warning.
+        """
         self.ext_buf[:] = self.ext_columns[row].tolist()
         if self.set_real(self.component, self.ext_vrs, len(self.ext_vrs), self.ext_buf) > FMI2_WARNING:
             raise ComponentError(self.name, "fmi2SetReal", t, self.message("fmi2SetReal failed"))
 
     def do_step(self, t: float, h: float) -> None:
-        """fmi2DoStep from `t` over `h` seconds (noSetFMUStatePriorToCurrentPoint = true)."""
+        """fmi2DoStep from `t` over `h` seconds (noSetFMUStatePriorToCurrentPoint = true).
+
+        Parameters
+        ----------
+        t : float
+            Current communication point, s.
+        h : float
+            Step size, s.
+
+        Raises
+        ------
+        ComponentError
+            fmi2DoStep returned worse than fmi2Warning.
+        """
         if self.do_step_fn(self.component, t, h, 1) > FMI2_WARNING:
             raise ComponentError(self.name, "fmi2DoStep", t, self.message("fmi2DoStep failed"))
 
