@@ -7,3 +7,5 @@ FMU2Slave, ordering the phases that live in `loading`, `binding`, `wiring`, `ini
 many runs), `process` (process isolation and exit), `isolation` (a process per job), `warm`
 (what an isolated run's process starts with), `archive` (deterministic zips, documentation pages).
 """
+
+__all__: list[str] = []  # a namespace: import the modules

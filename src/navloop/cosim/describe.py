@@ -15,8 +15,30 @@ from pathlib import Path
 from navloop.cosim.ssp import SspPackage, parse_xml, read_ssd, read_ssv
 from navloop.errors import InputError
 
+__all__ = ["describe_fmu", "describe_ssp"]
+
 
 def describe_fmu(path: Path | str) -> dict:
+    """The interface table of an FMI 2.0 Co-Simulation FMU, unpacked into a temporary folder.
+
+    Parameters
+    ----------
+    path : Path or str
+        The ``.fmu`` file.
+
+    Returns
+    -------
+    dict
+        ``fmu``, ``model_name``, ``fmi_version``, ``guid``, ``description``, ``generation_tool``,
+        ``model_identifier``, ``needs_execution_tool``, ``default_experiment`` (start, stop, step in
+        s, or None) and ``variables`` (one dict per ScalarVariable: name, causality, variability,
+        type, unit, start, description).
+
+    Raises
+    ------
+    InputError
+        No such file, or `unpack_fmu` refuses it.
+    """
     from navloop.cosim.fmu import unpack_fmu
 
     path = Path(path)
@@ -52,6 +74,25 @@ def _set_name(path: Path, where: str) -> str:
 
 
 def describe_ssp(path: Path | str) -> dict:
+    """Per system variant of an SSP its components, connections and bindings, and every parameter set.
+
+    Parameters
+    ----------
+    path : Path or str
+        An ``.ssp`` archive or an SSP directory.
+
+    Returns
+    -------
+    dict
+        ``ssp``; ``systems`` (per variant: ssd, system name, components with input/output counts
+        and parameter bindings, connections, start/stop/step in s); ``parameter_sets`` (per
+        ``.ssv``: file, name, parameter count, and the components that bind it).
+
+    Raises
+    ------
+    InputError
+        What `SspPackage`, `read_ssd` or `read_ssv` refuses.
+    """
     with SspPackage(path) as package:
         bound: dict[str, list[str]] = {}
         systems = []

@@ -14,16 +14,57 @@ from navloop.cosim.master import CoSimulation, Result
 from navloop.cosim.ssp import SspPackage, read_ssd
 from navloop.errors import InputError
 
+__all__ = ["real_outputs", "simulate"]
+
 
 def real_outputs(sim: CoSimulation) -> list[str]:
-    """"Component.variable" of every Real output, in component then model-description order."""
+    """"Component.variable" of every Real output, in component then model-description order.
+
+    Parameters
+    ----------
+    sim : CoSimulation
+        A loaded co-simulation.
+
+    Returns
+    -------
+    list of str
+        ``"Component.variable"`` names.
+    """
     return [f"{u.name}.{v.name}" for u in sim.units for v in u.variables.values()
             if v.causality == "output" and v.type == "Real"]
 
 
 def simulate(ssp: Path | str, stop_time_s: float | None = None, step_s: float | None = None,
              algorithm: str = "gauss-seidel", variant: str | None = None, progress=None) -> tuple[Result, dict]:
-    """Run `ssp` and return (the master's Result, a summary of what ran)."""
+    """Run `ssp` and return (the master's Result, a summary of what ran).
+
+    Parameters
+    ----------
+    ssp : Path or str
+        An ``.ssp`` archive or an SSP directory.
+    stop_time_s : float, optional
+        Stop time, s (default: the SSD's DefaultExperiment stopTime).
+    step_s : float, optional
+        Communication step, s (default: the SSD's OSP FixedStepAlgorithm baseStepSize).
+    algorithm : str, optional
+        ``gauss-seidel`` (default) or ``jacobi``.
+    variant : str, optional
+        System variant (default: the full system).
+    progress : callable, optional
+        Passed to `CoSimulation.run`.
+
+    Returns
+    -------
+    (Result, dict)
+        The master's result (every Real output at every step) and a summary: ssp, system, ssd,
+        components, connection and bound-parameter counts, algorithm, start/stop/step in s, steps.
+
+    Raises
+    ------
+    InputError
+        The SSD gives no stop time or step and none was passed, or the reader or master refuses
+        the package.
+    """
     with SspPackage(ssp) as package:
         structure = read_ssd(package, variant)
         where = f"{package.path}: {structure.file.name}"

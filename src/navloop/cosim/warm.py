@@ -13,5 +13,7 @@ from fmpy import read_model_description  # noqa: F401
 
 from navloop.cosim.ssp import SCHEMAS, load_schema
 
+__all__: list[str] = []  # imported for its effect: nothing to use
+
 for _name in SCHEMAS:
     load_schema(_name)
