@@ -43,22 +43,66 @@ def _interp(column: list[float], height_m: float) -> float:
 
 
 def density_kg_m3(height_m: float) -> float:
-    """ISA air density at geometric height (clamped to the -1..30 km table)."""
+    """ISA air density at geometric height (clamped to the -1..30 km table).
+
+    Parameters
+    ----------
+    height_m : float
+        Geometric height, m.
+
+    Returns
+    -------
+    float
+        Density, kg/m^3.
+    """
     return _interp(_load()[0], height_m)
 
 
 def temperature_K(height_m: float) -> float:
-    """ISA static air temperature at geometric height, K."""
+    """ISA static air temperature at geometric height, K.
+
+    Parameters
+    ----------
+    height_m : float
+        Geometric height, m (clamped to the -1..30 km table).
+
+    Returns
+    -------
+    float
+        Static air temperature, K.
+    """
     return _interp(_load()[1], height_m)
 
 
 def pressure_Pa(height_m: float) -> float:
-    """ISA static pressure at geometric height, Pa."""
+    """ISA static pressure at geometric height, Pa.
+
+    Parameters
+    ----------
+    height_m : float
+        Geometric height, m (clamped to the -1..30 km table).
+
+    Returns
+    -------
+    float
+        Static pressure, Pa.
+    """
     return _interp(_load()[2], height_m)
 
 
 def pressure_altitude_m(pressure: float) -> float:
-    """Height at which the ISA pressure equals `pressure` (Pa): a barometric altimeter."""
+    """Height at which the ISA pressure equals `pressure` (Pa): a barometric altimeter.
+
+    Parameters
+    ----------
+    pressure : float
+        Static pressure, Pa.
+
+    Returns
+    -------
+    float
+        Height, m, clamped to the table's -1..30 km.
+    """
     p = _load()[2]
     if pressure >= p[0]:
         return _H0_M

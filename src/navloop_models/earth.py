@@ -42,7 +42,18 @@ M_GRAV = OMEGA_IE_RAD_S ** 2 * A_M ** 2 * B_M / GM_M3_S2
 
 
 def radii_of_curvature(lat_rad: float) -> tuple[float, float]:
-    """Meridian radius R_N and prime-vertical radius R_E (m) at geodetic latitude."""
+    """Meridian radius R_N and prime-vertical radius R_E (m) at geodetic latitude.
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+
+    Returns
+    -------
+    tuple of float
+        (R_N, R_E), m.
+    """
     s2 = math.sin(lat_rad) ** 2
     d = 1.0 - E2 * s2
     r_e = A_M / math.sqrt(d)
@@ -57,6 +68,18 @@ def normal_gravity_m_s2(lat_rad: float, height_m: float) -> float:
     NIMA TR8350.2 eq. (4-3).  The vector points along the local "down" of the NED frame
     (the small north component of normal gravity off the ellipsoid, < 1e-4 m/s^2 at
     11 km, is neglected in both truth and INS alike).
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+
+    Returns
+    -------
+    float
+        |g|, m/s^2.
     """
     s2 = math.sin(lat_rad) ** 2
     g0 = GAMMA_E_M_S2 * (1.0 + K_SOMIGLIANA * s2) / math.sqrt(1.0 - E2 * s2)
@@ -65,19 +88,60 @@ def normal_gravity_m_s2(lat_rad: float, height_m: float) -> float:
 
 
 def earth_rate_ned(lat_rad: float) -> tuple[float, float, float]:
-    """Earth rotation rate omega_ie resolved in NED axes, rad/s."""
+    """Earth rotation rate omega_ie resolved in NED axes, rad/s.
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+
+    Returns
+    -------
+    tuple of float
+        (north, east, down) components, rad/s.
+    """
     return (OMEGA_IE_RAD_S * math.cos(lat_rad), 0.0, -OMEGA_IE_RAD_S * math.sin(lat_rad))
 
 
 def transport_rate_ned(lat_rad: float, height_m: float, v_n: float, v_e: float) -> tuple[float, float, float]:
-    """Transport rate omega_en (rotation of NED relative to the Earth) in NED axes, rad/s."""
+    """Transport rate omega_en (rotation of NED relative to the Earth) in NED axes, rad/s.
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+    v_n, v_e : float
+        North and east velocity relative to the Earth, m/s.
+
+    Returns
+    -------
+    tuple of float
+        (north, east, down) components, rad/s.
+    """
     r_n, r_e = radii_of_curvature(lat_rad)
     re_h = r_e + height_m
     return (v_e / re_h, -v_n / (r_n + height_m), -v_e * math.tan(lat_rad) / re_h)
 
 
 def position_rates(lat_rad: float, height_m: float, v_n: float, v_e: float, v_d: float) -> tuple[float, float, float]:
-    """d(latitude)/dt, d(longitude)/dt (rad/s) and d(height)/dt (m/s) from NED velocity."""
+    """d(latitude)/dt, d(longitude)/dt (rad/s) and d(height)/dt (m/s) from NED velocity.
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+    v_n, v_e, v_d : float
+        NED velocity relative to the Earth, m/s.
+
+    Returns
+    -------
+    tuple of float
+        (lat' rad/s, lon' rad/s, h' m/s).
+    """
     r_n, r_e = radii_of_curvature(lat_rad)
     return (v_n / (r_n + height_m), v_e / ((r_e + height_m) * math.cos(lat_rad)), -v_d)
 
@@ -97,7 +161,23 @@ def navigation_terms(lat_rad: float, height_m: float, v_n: float, v_e: float, v_
     (omega_ie, omega_en, |normal gravity|, (lat', lon', h')) - the values of `earth_rate_ned`,
     `transport_rate_ned`, `normal_gravity_m_s2` and `position_rates`, bit for bit (the same
     operations in the same order; tests/unit/navloop_models/test_earth_ecef.py), for the
-    Aircraft's derivatives, which need all four 8 times per communication step."""
+    Aircraft's derivatives, which need all four 8 times per communication step.
+
+    Parameters
+    ----------
+    lat_rad : float
+        Geodetic latitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+    v_n, v_e, v_d : float
+        NED velocity relative to the Earth, m/s.
+
+    Returns
+    -------
+    tuple
+        (omega_ie NED rad/s, omega_en NED rad/s, |normal gravity| m/s^2,
+        (lat' rad/s, lon' rad/s, h' m/s)).
+    """
     s = math.sin(lat_rad)
     c = math.cos(lat_rad)
     s2 = s ** 2
@@ -119,7 +199,20 @@ def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[f
     """Geodetic coordinates to ECEF, m: pymap3d's `geodetic2ecef` (its WGS-84 ellipsoid, its
     operations in its order, numpy's hypot as pymap3d uses) on plain floats, bit-identical to
     it (tests/unit/navloop_models/test_earth_ecef.py) at half its cost - the guidance calls it
-    twice per communication step."""
+    twice per communication step.
+
+    Parameters
+    ----------
+    lat_rad, lon_rad : float
+        Geodetic latitude and longitude, rad.
+    height_m : float
+        Height above the WGS-84 ellipsoid, m.
+
+    Returns
+    -------
+    tuple of float
+        (x, y, z) ECEF, m.
+    """
     global _PYMAP3D_WGS84
     if _PYMAP3D_WGS84 is None:
         import numpy
@@ -135,7 +228,20 @@ def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[f
 
 
 def geodetic_to_ecef_reference(lat_rad: float, lon_rad: float, height_m: float) -> tuple[float, float, float]:
-    """`geodetic_to_ecef` through pymap3d itself (the reference it is tested equal to)."""
+    """`geodetic_to_ecef` through pymap3d itself (the reference it is tested equal to).
+
+    Parameters
+    ----------
+    lat_rad, lon_rad : float
+        Geodetic latitude and longitude, rad.
+    height_m : float
+        Height above the WGS-84 ellipsoid, m.
+
+    Returns
+    -------
+    tuple of float
+        (x, y, z) ECEF, m.
+    """
     import pymap3d
 
     x, y, z = pymap3d.geodetic2ecef(lat_rad, lon_rad, height_m, deg=False)
@@ -143,7 +249,18 @@ def geodetic_to_ecef_reference(lat_rad: float, lon_rad: float, height_m: float) 
 
 
 def ecef_to_geodetic(x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
-    """ECEF to geodetic latitude, longitude (rad) and height (m) (delegates to pymap3d)."""
+    """ECEF to geodetic latitude, longitude (rad) and height (m) (delegates to pymap3d).
+
+    Parameters
+    ----------
+    x_m, y_m, z_m : float
+        ECEF position, m.
+
+    Returns
+    -------
+    tuple of float
+        (latitude rad, longitude rad, height above the WGS-84 ellipsoid m).
+    """
     import pymap3d
 
     lat, lon, h = pymap3d.ecef2geodetic(x_m, y_m, z_m, deg=False)
@@ -151,7 +268,18 @@ def ecef_to_geodetic(x_m: float, y_m: float, z_m: float) -> tuple[float, float, 
 
 
 def dcm_ecef_to_ned(lat_rad: float, lon_rad: float) -> tuple[tuple[float, float, float], ...]:
-    """Rows of the direction-cosine matrix C_ne that resolves an ECEF vector in NED axes."""
+    """Rows of the direction-cosine matrix C_ne that resolves an ECEF vector in NED axes.
+
+    Parameters
+    ----------
+    lat_rad, lon_rad : float
+        Geodetic latitude and longitude, rad.
+
+    Returns
+    -------
+    tuple of 3 tuples of float
+        C_ne, row by row.
+    """
     sl, cl = math.sin(lat_rad), math.cos(lat_rad)
     so, co = math.sin(lon_rad), math.cos(lon_rad)
     return ((-sl * co, -sl * so, cl),
@@ -161,13 +289,41 @@ def dcm_ecef_to_ned(lat_rad: float, lon_rad: float) -> tuple[tuple[float, float,
 
 def distance_m(lat1_rad: float, lon1_rad: float, h1_m: float,
                lat2_rad: float, lon2_rad: float, h2_m: float) -> float:
-    """Straight-line (ECEF) distance between two geodetic points, m."""
+    """Straight-line (ECEF) distance between two geodetic points, m.
+
+    Parameters
+    ----------
+    lat1_rad, lon1_rad : float
+        First point's geodetic latitude and longitude, rad.
+    h1_m : float
+        Its height above the ellipsoid, m.
+    lat2_rad, lon2_rad : float
+        Second point's latitude and longitude, rad.
+    h2_m : float
+        Its height, m.
+
+    Returns
+    -------
+    float
+        Distance, m.
+    """
     p = geodetic_to_ecef(lat1_rad, lon1_rad, h1_m)
     q = geodetic_to_ecef(lat2_rad, lon2_rad, h2_m)
     return math.dist(p, q)
 
 
 def speed_path_angle_heading(v_n: float, v_e: float, v_d: float) -> tuple[float, float, float]:
-    """Speed V (m/s), flight-path angle theta and heading psi (rad) of a NED velocity."""
+    """Speed V (m/s), flight-path angle theta and heading psi (rad) of a NED velocity.
+
+    Parameters
+    ----------
+    v_n, v_e, v_d : float
+        NED velocity, m/s.
+
+    Returns
+    -------
+    tuple of float
+        (V m/s, theta rad, psi rad); psi in (-pi, pi].
+    """
     horizontal = math.hypot(v_n, v_e)
     return math.sqrt(horizontal * horizontal + v_d * v_d), math.atan2(-v_d, horizontal), math.atan2(v_e, v_n)
