@@ -23,34 +23,109 @@ Quat = tuple[float, float, float, float]
 
 
 def rot_x(a: float) -> Mat:
+    """Elementary rotation C_parent_child for a child frame turned by +a about the parent's x axis.
+
+    Parameters
+    ----------
+    a : float
+        Angle, rad.
+
+    Returns
+    -------
+    Mat
+        The DCM.
+    """
     c, s = math.cos(a), math.sin(a)
     return ((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c))
 
 
 def rot_y(a: float) -> Mat:
+    """Elementary rotation C_parent_child for a child frame turned by +a about the parent's y axis.
+
+    Parameters
+    ----------
+    a : float
+        Angle, rad.
+
+    Returns
+    -------
+    Mat
+        The DCM.
+    """
     c, s = math.cos(a), math.sin(a)
     return ((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c))
 
 
 def rot_z(a: float) -> Mat:
+    """Elementary rotation C_parent_child for a child frame turned by +a about the parent's z axis.
+
+    Parameters
+    ----------
+    a : float
+        Angle, rad.
+
+    Returns
+    -------
+    Mat
+        The DCM.
+    """
     c, s = math.cos(a), math.sin(a)
     return ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
 
 
 def mat_vec(m: Mat, v: Vec) -> Vec:
+    """Matrix times vector m v.
+
+    Parameters
+    ----------
+    m : Mat
+        3x3 matrix (row tuples).
+    v : Vec
+        3-vector.
+
+    Returns
+    -------
+    Vec
+        m v.
+    """
     return (m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
             m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
             m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2])
 
 
 def mat_t_vec(m: Mat, v: Vec) -> Vec:
-    """Transpose(m) @ v."""
+    """Transpose(m) @ v.
+
+    Parameters
+    ----------
+    m : Mat
+        3x3 matrix (row tuples).
+    v : Vec
+        3-vector.
+
+    Returns
+    -------
+    Vec
+        m^T v.
+    """
     return (m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
             m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
             m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2])
 
 
 def mat_mul(a: Mat, b: Mat) -> Mat:
+    """Matrix product a b.
+
+    Parameters
+    ----------
+    a, b : Mat
+        3x3 matrices (row tuples).
+
+    Returns
+    -------
+    Mat
+        a b.
+    """
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
     (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = b
     return ((a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21, a00 * b02 + a01 * b12 + a02 * b22),
@@ -59,11 +134,39 @@ def mat_mul(a: Mat, b: Mat) -> Mat:
 
 
 def transpose(m: Mat) -> Mat:
+    """Matrix transpose.
+
+    Parameters
+    ----------
+    m : Mat
+        3x3 matrix (row tuples).
+
+    Returns
+    -------
+    Mat
+        m^T.
+    """
     return ((m[0][0], m[1][0], m[2][0]), (m[0][1], m[1][1], m[2][1]), (m[0][2], m[1][2], m[2][2]))
 
 
 def inverse3(m: Mat) -> Mat:
-    """Exact inverse of a 3x3 matrix (adjugate / determinant)."""
+    """Exact inverse of a 3x3 matrix (adjugate / determinant).
+
+    Parameters
+    ----------
+    m : Mat
+        3x3 matrix (row tuples).
+
+    Returns
+    -------
+    Mat
+        m^-1.
+
+    Raises
+    ------
+    ValueError
+        The determinant is exactly 0.
+    """
     (a, b, c), (d, e, f), (g, h, i) = m
     co_a, co_b, co_c = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * co_a + b * co_b + c * co_c
@@ -76,36 +179,132 @@ def inverse3(m: Mat) -> Mat:
 
 
 def cross(a: Vec, b: Vec) -> Vec:
+    """Cross product a x b.
+
+    Parameters
+    ----------
+    a, b : Vec
+        3-vectors.
+
+    Returns
+    -------
+    Vec
+        a x b.
+    """
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def dot(a: Vec, b: Vec) -> float:
+    """Dot product a . b.
+
+    Parameters
+    ----------
+    a, b : Vec
+        3-vectors.
+
+    Returns
+    -------
+    float
+        a . b.
+    """
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def norm(a: Vec) -> float:
+    """Euclidean norm |a|.
+
+    Parameters
+    ----------
+    a : Vec
+        3-vector.
+
+    Returns
+    -------
+    float
+        |a|.
+    """
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
 def add(a: Vec, b: Vec) -> Vec:
+    """Vector sum a + b.
+
+    Parameters
+    ----------
+    a, b : Vec
+        3-vectors.
+
+    Returns
+    -------
+    Vec
+        a + b.
+    """
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 def sub(a: Vec, b: Vec) -> Vec:
+    """Vector difference a - b.
+
+    Parameters
+    ----------
+    a, b : Vec
+        3-vectors.
+
+    Returns
+    -------
+    Vec
+        a - b.
+    """
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def scale(k: float, a: Vec) -> Vec:
+    """Vector a scaled by k.
+
+    Parameters
+    ----------
+    k : float
+        Factor.
+    a : Vec
+        3-vector.
+
+    Returns
+    -------
+    Vec
+        k a.
+    """
     return (k * a[0], k * a[1], k * a[2])
 
 
 def dcm_from_euler_zyx(yaw: float, pitch: float, roll: float) -> Mat:
-    """C_nb of the 3-2-1 (yaw, pitch, roll) Euler sequence."""
+    """C_nb of the 3-2-1 (yaw, pitch, roll) Euler sequence.
+
+    Parameters
+    ----------
+    yaw, pitch, roll : float
+        Euler angles psi, theta, phi, rad.
+
+    Returns
+    -------
+    Mat
+        C_nb.
+    """
     return mat_mul(mat_mul(rot_z(yaw), rot_y(pitch)), rot_x(roll))
 
 
 def euler_zyx_from_dcm(c: Mat) -> Vec:
-    """(yaw, pitch, roll) of a C_nb, rad."""
+    """(yaw, pitch, roll) of a C_nb, rad.
+
+    Parameters
+    ----------
+    c : Mat
+        C_nb.
+
+    Returns
+    -------
+    Vec
+        (yaw in (-pi, pi], pitch in [-pi/2, pi/2], roll in (-pi, pi]), rad.
+    """
     pitch = -math.asin(max(-1.0, min(1.0, c[2][0])))
     roll = math.atan2(c[2][1], c[2][2])
     yaw = math.atan2(c[1][0], c[0][0])
@@ -113,6 +312,18 @@ def euler_zyx_from_dcm(c: Mat) -> Vec:
 
 
 def quat_mul(p: Quat, q: Quat) -> Quat:
+    """Hamilton product p q (q_ac = q_ab q_bc, as C_ac = C_ab C_bc).
+
+    Parameters
+    ----------
+    p, q : Quat
+        Quaternions (w, x, y, z).
+
+    Returns
+    -------
+    Quat
+        p q.
+    """
     pw, px, py, pz = p
     qw, qx, qy, qz = q
     return (pw * qw - px * qx - py * qy - pz * qz,
@@ -122,16 +333,51 @@ def quat_mul(p: Quat, q: Quat) -> Quat:
 
 
 def quat_conj(q: Quat) -> Quat:
+    """Quaternion conjugate: q_ba of q_ab (the inverse of a unit quaternion).
+
+    Parameters
+    ----------
+    q : Quat
+        Quaternion (w, x, y, z).
+
+    Returns
+    -------
+    Quat
+        (w, -x, -y, -z).
+    """
     return (q[0], -q[1], -q[2], -q[3])
 
 
 def quat_normalize(q: Quat) -> Quat:
+    """q divided by its norm.
+
+    Parameters
+    ----------
+    q : Quat
+        Non-zero quaternion (w, x, y, z).
+
+    Returns
+    -------
+    Quat
+        Unit quaternion.
+    """
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
 def quat_from_rotvec(phi: Vec) -> Quat:
-    """Quaternion of the rotation vector phi (exact, with a series near zero)."""
+    """Quaternion of the rotation vector phi (exact, with a series near zero).
+
+    Parameters
+    ----------
+    phi : Vec
+        Rotation vector (axis times angle), rad.
+
+    Returns
+    -------
+    Quat
+        Unit quaternion (w, x, y, z).
+    """
     a2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
     if a2 < 1e-12:
         # cos(a/2) and sin(a/2)/a to fourth order
@@ -145,6 +391,18 @@ def quat_from_rotvec(phi: Vec) -> Quat:
 
 
 def rotvec_from_quat(q: Quat) -> Vec:
+    """Rotation vector of a unit quaternion (the inverse of `quat_from_rotvec`), angle in [0, pi].
+
+    Parameters
+    ----------
+    q : Quat
+        Unit quaternion (w, x, y, z); q and -q give the same vector.
+
+    Returns
+    -------
+    Vec
+        Rotation vector, rad.
+    """
     w, x, y, z = q
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
@@ -157,6 +415,18 @@ def rotvec_from_quat(q: Quat) -> Vec:
 
 
 def dcm_from_quat(q: Quat) -> Mat:
+    """The DCM C_ab of a unit quaternion q_ab.
+
+    Parameters
+    ----------
+    q : Quat
+        Unit quaternion (w, x, y, z).
+
+    Returns
+    -------
+    Mat
+        C_ab.
+    """
     w, x, y, z = q
     return ((1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
             (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
@@ -164,7 +434,18 @@ def dcm_from_quat(q: Quat) -> Mat:
 
 
 def quat_from_dcm(c: Mat) -> Quat:
-    """Shepperd's method: numerically safe for every rotation."""
+    """Shepperd's method: numerically safe for every rotation.
+
+    Parameters
+    ----------
+    c : Mat
+        C_ab, orthonormal.
+
+    Returns
+    -------
+    Quat
+        Unit q_ab (w, x, y, z).
+    """
     tr = c[0][0] + c[1][1] + c[2][2]
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
@@ -182,5 +463,18 @@ def quat_from_dcm(c: Mat) -> Quat:
 
 
 def quat_rotate(q: Quat, v: Vec) -> Vec:
-    """Resolve v (given in the child frame) in the parent frame: C(q) v."""
+    """Resolve v (given in the child frame) in the parent frame: C(q) v.
+
+    Parameters
+    ----------
+    q : Quat
+        Unit quaternion q_parent_child.
+    v : Vec
+        Vector in the child frame.
+
+    Returns
+    -------
+    Vec
+        v in the parent frame.
+    """
     return mat_vec(dcm_from_quat(q), v)
