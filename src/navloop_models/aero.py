@@ -36,7 +36,25 @@ __all__ = ["aero_forces_N", "AircraftData", "control_law_16", "drag_coefficient"
 
 @dataclass(frozen=True)
 class AircraftData:
-    """Constructive parameters of the seed's heavy transport (tables.json "aircraft")."""
+    """Constructive parameters of the seed's heavy transport (tables.json "aircraft").
+
+    Attributes
+    ----------
+    mass_kg : float
+        Mass m, kg.
+    wing_area_m2 : float
+        Wing area, m^2 (in the lift slope of seed eq. (17)).
+    span_m : float
+        Wing span l, m.
+    wetted_area_m2 : float
+        Reference area S of the dynamic pressure q S, m^2.
+    engine_setting_angle_rad : float
+        Engine setting angle alpha_P, rad.
+    zero_lift_aoa_rad : float
+        Zero-lift angle of attack alpha_0, rad.
+    drag_coefficients : tuple of float
+        C_X polynomial coefficients in C_Y, lowest power first.
+    """
 
     mass_kg: float = 117000.0
     wing_area_m2: float = 350.0
@@ -54,12 +72,38 @@ class AircraftData:
 
 
 def lift_coefficient(data: AircraftData, alpha_rad: float) -> float:
-    """C_Y of seed eq. (17)."""
+    """C_Y of seed eq. (17).
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft.
+    alpha_rad : float
+        Angle of attack, rad.
+
+    Returns
+    -------
+    float
+        C_Y.
+    """
     return data.lift_slope_per_rad * (alpha_rad - data.zero_lift_aoa_rad)
 
 
 def drag_coefficient(data: AircraftData, c_y: float) -> float:
-    """C_X polynomial of seed eq. (17), evaluated by Horner's rule."""
+    """C_X polynomial of seed eq. (17), evaluated by Horner's rule.
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft (its `drag_coefficients`).
+    c_y : float
+        Lift coefficient.
+
+    Returns
+    -------
+    float
+        C_X.
+    """
     c = 0.0
     for a in reversed(data.drag_coefficients):
         c = c * c_y + a
@@ -67,7 +111,24 @@ def drag_coefficient(data: AircraftData, c_y: float) -> float:
 
 
 def aero_forces_N(data: AircraftData, alpha_rad: float, speed_m_s: float, density_kg_m3: float) -> tuple[float, float]:
-    """Drag X and lift Y, N (seed eq. (17))."""
+    """Drag X and lift Y, N (seed eq. (17)).
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft.
+    alpha_rad : float
+        Angle of attack, rad.
+    speed_m_s : float
+        Airspeed, m/s.
+    density_kg_m3 : float
+        Air density, kg/m^3.
+
+    Returns
+    -------
+    tuple of float
+        (X, Y), N.
+    """
     q_s = 0.5 * density_kg_m3 * speed_m_s * speed_m_s * data.wetted_area_m2
     c_y = lift_coefficient(data, alpha_rad)
     return drag_coefficient(data, c_y) * q_s, c_y * q_s
@@ -79,6 +140,24 @@ def specific_force_wind(data: AircraftData, thrust_N: float, alpha_rad: float, s
 
     These are g*n_x and g*n_y of seed eq. (17) (thrust along the engine axis at
     alpha + alpha_P to the velocity; lift normal to it in the symmetry plane).
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft.
+    thrust_N : float
+        Thrust P, N.
+    alpha_rad : float
+        Angle of attack, rad.
+    speed_m_s : float
+        Airspeed, m/s.
+    density_kg_m3 : float
+        Air density, kg/m^3.
+
+    Returns
+    -------
+    tuple of float
+        (g n_x, g n_y), m/s^2.
     """
     drag, lift = aero_forces_N(data, alpha_rad, speed_m_s, density_kg_m3)
     ang = alpha_rad + data.engine_setting_angle_rad
@@ -96,6 +175,26 @@ def control_law_16(data: AircraftData, f_along_m_s2: float, f_normal_m_s2: float
     P(alpha) = (m f_along + X(alpha)) / cos(alpha + alpha_P), i.e. (16)'s two equations.
     alpha is kept inside `alpha_limits_rad`; thrust may come out negative when the wanted
     deceleration exceeds the drag (the Aircraft clips it at zero).
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft.
+    f_along_m_s2, f_normal_m_s2 : float
+        Wanted specific force along the velocity and along the lift direction, m/s^2.
+    speed_m_s : float
+        Airspeed, m/s.
+    density_kg_m3 : float
+        Air density, kg/m^3.
+    alpha_guess_rad : float, optional
+        Starting point of the iteration, rad.
+    alpha_limits_rad : (float, float), optional
+        Range alpha is kept in, rad.
+
+    Returns
+    -------
+    tuple of float
+        (P N, alpha rad).
     """
     m = data.mass_kg
     ap = data.engine_setting_angle_rad
@@ -133,5 +232,22 @@ def control_law_16(data: AircraftData, f_along_m_s2: float, f_normal_m_s2: float
 
 def level_trim(data: AircraftData, speed_m_s: float, density_kg_m3: float,
                gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> tuple[float, float]:
-    """Thrust (N) and alpha (rad) of steady level flight (n_x = 0, n_y = 1)."""
+    """Thrust (N) and alpha (rad) of steady level flight (n_x = 0, n_y = 1).
+
+    Parameters
+    ----------
+    data : AircraftData
+        The aircraft.
+    speed_m_s : float
+        Airspeed, m/s.
+    density_kg_m3 : float
+        Air density, kg/m^3.
+    gravity_m_s2 : float, optional
+        Gravity the lift balances, m/s^2 (default standard gravity).
+
+    Returns
+    -------
+    tuple of float
+        (P N, alpha rad).
+    """
     return control_law_16(data, 0.0, gravity_m_s2, speed_m_s, density_kg_m3)

@@ -20,6 +20,18 @@ __all__ = ["decimal_year_to_datetime", "field_ned_T", "field_ned_T_reference"]
 
 
 def decimal_year_to_datetime(year: float) -> _dt.datetime:
+    """The date and time of a decimal year (2017.5 is mid-2017), as ppigrf takes it.
+
+    Parameters
+    ----------
+    year : float
+        Decimal year.
+
+    Returns
+    -------
+    datetime.datetime
+        The naive datetime that fraction of the way through the year.
+    """
     y = int(math.floor(year))
     start = _dt.datetime(y, 1, 1)
     end = _dt.datetime(y + 1, 1, 1)
@@ -51,7 +63,22 @@ def _coefficients_at(coeff_fn: str, decimal_year: float):
 
 
 def field_ned_T(lat_rad: float, lon_rad: float, height_m: float, decimal_year: float) -> tuple[float, float, float]:
-    """IGRF main field (north, east, down) in tesla at a geodetic point and date (module docstring)."""
+    """IGRF main field (north, east, down) in tesla at a geodetic point and date (module docstring).
+
+    Parameters
+    ----------
+    lat_rad, lon_rad : float
+        Geodetic latitude and longitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+    decimal_year : float
+        Date as a decimal year.
+
+    Returns
+    -------
+    tuple of float
+        (B_north, B_east, B_down), T.
+    """
     import numpy as np
     from ppigrf import ppigrf as pp
 
@@ -79,7 +106,22 @@ def field_ned_T(lat_rad: float, lon_rad: float, height_m: float, decimal_year: f
 
 def field_ned_T_reference(lat_rad: float, lon_rad: float, height_m: float,
                           decimal_year: float) -> tuple[float, float, float]:
-    """`field_ned_T` through `ppigrf.igrf` itself (the reference the cached path is tested equal to)."""
+    """`field_ned_T` through `ppigrf.igrf` itself (the reference the cached path is tested equal to).
+
+    Parameters
+    ----------
+    lat_rad, lon_rad : float
+        Geodetic latitude and longitude, rad.
+    height_m : float
+        Height above the ellipsoid, m.
+    decimal_year : float
+        Date as a decimal year.
+
+    Returns
+    -------
+    tuple of float
+        (B_north, B_east, B_down), T.
+    """
     import ppigrf
 
     b_e, b_n, b_u = ppigrf.igrf(math.degrees(lon_rad), math.degrees(lat_rad), height_m / 1000.0,

@@ -14,6 +14,27 @@ __all__ = ["DEFAULTS_FILE", "parameter_values", "register", "set_defaults", "sta
 
 @dataclass(frozen=True)
 class Var:
+    """One row of an FMU's interface table: a variable the adapter declares to pythonfmu.
+
+    Attributes
+    ----------
+    name : str
+        Variable name (units in the name where it has one).
+    causality : str
+        ``parameter``, ``input`` or ``output``.
+    unit : str
+        Unit, written into the model description.
+    description : str
+        What it is.
+    seed_eq : str
+        The seed equation(s) it belongs to ("" if none); appended to the description.
+    type : str
+        ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    variability : str
+        FMI variability; "" for the default (see `resolved_variability`).
+    min, max : float or None
+        Declared range, written into the model description by the build.
+    """
     name: str
     causality: str  # parameter | input | output
     unit: str
@@ -26,6 +47,7 @@ class Var:
 
     @property
     def resolved_variability(self) -> str:
+        """The FMI variability: `variability` if given, else fixed (parameters), discrete (non-Real) or continuous."""
         if self.variability:
             return self.variability
         if self.causality == "parameter":
@@ -39,7 +61,17 @@ def register(slave, variables: list[Var], pythonfmu) -> None:
     """Declare every row of `variables` on a pythonfmu Fmi2Slave (attributes must exist).
 
     `pythonfmu` is the pythonfmu module, passed in by the adapter: `navloop_models` imports
-    nothing of an FMI host or exporter."""
+    nothing of an FMI host or exporter.
+
+    Parameters
+    ----------
+    slave : pythonfmu.Fmi2Slave
+        The adapter object.
+    variables : list of Var
+        The FMU's interface table, in declaration order.
+    pythonfmu : module
+        The pythonfmu module.
+    """
     classes = {"Real": pythonfmu.Real, "Integer": pythonfmu.Integer, "Boolean": pythonfmu.Boolean,
                "String": pythonfmu.String}
     fast: list[tuple[int, str, bool]] = []
@@ -76,7 +108,17 @@ def _list_fast_reals(slave, fast: list[tuple[int, str, bool]]) -> None:
 
 
 def set_defaults(slave, variables: list[Var], defaults: dict[str, object]) -> None:
-    """Give every declared variable its start value as an attribute (pythonfmu reads it)."""
+    """Give every declared variable its start value as an attribute (pythonfmu reads it).
+
+    Parameters
+    ----------
+    slave : object
+        The adapter object.
+    variables : list of Var
+        The FMU's interface table.
+    defaults : dict
+        {name: start value}; a variable not in it starts at 0, 0.0, False or "" by type.
+    """
     for v in variables:
         value = defaults.get(v.name, 0.0 if v.type == "Real" else (False if v.type == "Boolean" else
                                                                    (0 if v.type == "Integer" else "")))
@@ -84,6 +126,20 @@ def set_defaults(slave, variables: list[Var], defaults: dict[str, object]) -> No
 
 
 def parameter_values(slave, variables: list[Var]) -> dict[str, object]:
+    """The current value of every parameter row of `variables` on an FMU slave.
+
+    Parameters
+    ----------
+    slave : pythonfmu.Fmi2Slave
+        The adapter object (attributes named as the variables).
+    variables : list of Var
+        The FMU's interface table.
+
+    Returns
+    -------
+    dict
+        {parameter name: value}.
+    """
     return {v.name: getattr(slave, v.name) for v in variables if v.causality == "parameter"}
 
 
@@ -102,7 +158,22 @@ def start_values(core_defaults: dict[str, object], resources: str | None,
     commands at the trimmed actuator state: alone, with no inputs set, it flies steadily).
 
     The file is the one `navloop build` copied from the SSP sources into this FMU, not user
-    input, so the standard library's parser is enough here (no defusedxml inside an FMU)."""
+    input, so the standard library's parser is enough here (no defusedxml inside an FMU).
+
+    Parameters
+    ----------
+    core_defaults : dict
+        {name: value} of the physics core.
+    resources : str or None
+        The FMU's resources folder (None: no bundled set).
+    input_starts : dict of str to str, optional
+        {input name: parameter name}.
+
+    Returns
+    -------
+    dict
+        {name: start value}.
+    """
     import os
     from xml.etree import ElementTree as ET
 

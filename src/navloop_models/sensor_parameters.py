@@ -19,21 +19,56 @@ TERM_NAMES = ("K00", "K10", "K20", "K30", "K01", "K02", "K03", "K11", "K21", "K3
 
 def thermal_terms(tau, dtau) -> tuple:
     """The ten regressors of seed eq. (4) in TERM_NAMES order (floats, or numpy arrays
-    element-wise: plain arithmetic)."""
+    element-wise: plain arithmetic).
+
+    Parameters
+    ----------
+    tau : float or numpy.ndarray
+        Scaled temperature tau = 0.1 (T - T0), T in degC, T0 = 20 degC.
+    dtau : float or numpy.ndarray
+        Scaled temperature rate dtau = 100 dT/dt, dT/dt in degC/s.
+
+    Returns
+    -------
+    tuple
+        The ten regressors.
+    """
     t2 = tau * tau
     t3 = t2 * tau
     return (1.0, tau, t2, t3, dtau, dtau * dtau, dtau * dtau * dtau, tau * dtau, t2 * dtau, t3 * dtau)
 
 
 def misalignment_matrix(angles_rad) -> tuple:
-    """A^-1 = I + E of seed eq. (1) from the six angles in MISALIGNMENT_PAIRS order."""
+    """A^-1 = I + E of seed eq. (1) from the six angles in MISALIGNMENT_PAIRS order.
+
+    Parameters
+    ----------
+    angles_rad : sequence of 6 float
+        Misalignment angles xy, xz, yx, yz, zx, zy, rad.
+
+    Returns
+    -------
+    tuple of 3 tuples of float
+        I + E, row by row.
+    """
     xy, xz, yx, yz, zx, zy = angles_rad
     return ((1.0, xy, xz), (yx, 1.0, yz), (zx, zy, 1.0))
 
 
 def error_model_flat(p) -> dict[str, float]:
     """The deterministic error-model fields of `p` (IMUErrors or Compensator parameters) by
-    FMU variable name, in declaration order."""
+    FMU variable name, in declaration order.
+
+    Parameters
+    ----------
+    p : ImuErrorParameters or CompensatorParameters
+        The parameters.
+
+    Returns
+    -------
+    dict of str to float
+        {FMU variable name: value}.
+    """
     out: dict[str, float] = {}
     for i, a in enumerate(AXES):
         out[f"accel_{a}_zero_offset_m_s2"] = p.accel_zero_offset_m_s2[i]
@@ -57,7 +92,18 @@ def error_model_flat(p) -> dict[str, float]:
 
 
 def error_model_fields(values: dict) -> dict[str, tuple]:
-    """The inverse of `error_model_flat`: the tuple-valued fields from FMU variable names."""
+    """The inverse of `error_model_flat`: the tuple-valued fields from FMU variable names.
+
+    Parameters
+    ----------
+    values : dict
+        {FMU variable name: value}; additive coefficients missing from it are 0.
+
+    Returns
+    -------
+    dict of str to tuple
+        {dataclass field name: tuple value}.
+    """
     v = values
     return dict(
         accel_zero_offset_m_s2=tuple(float(v[f"accel_{a}_zero_offset_m_s2"]) for a in AXES),
@@ -74,7 +120,20 @@ def error_model_fields(values: dict) -> dict[str, tuple]:
 
 
 def error_model_doc(name: str, estimated: bool = False) -> tuple[str, str, str] | None:
-    """(unit, meaning, seed eq.) of an error-model parameter from its name, or None."""
+    """(unit, meaning, seed eq.) of an error-model parameter from its name, or None.
+
+    Parameters
+    ----------
+    name : str
+        FMU variable name of an error-model parameter.
+    estimated : bool, optional
+        Describe it as an estimate (the Compensator's copy).
+
+    Returns
+    -------
+    (str, str, str) or None
+        (unit, meaning, seed equation numbers), or None for a name that is not an error-model parameter.
+    """
     parts = name.split("_")
     what = "estimated " if estimated else ""
     if name in ADDITIVE_PARAMETER_NAMES:
