@@ -62,7 +62,23 @@ FLIGHT_VARIABLES = {
 class LabAppearance:
     """Where a family shows in a laboratory experiment (``navloop discover --kind KIND``):
     the candidate's name there, its regressor over that kind's variables, and the factor that
-    turns the fitted coefficient (lab units) into the family's SI parameter."""
+    turns the fitted coefficient (lab units) into the family's SI parameter.
+
+    Attributes
+    ----------
+    kind : str
+        Laboratory experiment kind (``navloop discover --kind``).
+    name : str
+        Candidate name there.
+    expression : str
+        Its regressor over that kind's variables.
+    lab_unit : str
+        Unit of the fitted coefficient.
+    si_per_lab_unit : float
+        Factor from the lab coefficient to the family's SI parameter.
+    label : str
+        The coefficient's name in the seed (K10, d_a), if it has one.
+    """
 
     kind: str
     name: str
@@ -77,7 +93,33 @@ class EffectFamily:
     """One physical effect of an accelerometer or gyro triad, per axis.
 
     ``parameter`` is the FMU parameter name with ``{a}`` the axis (or axis pair); ``axes`` the
-    axes it exists on; ``datasheet_per_si`` multiplies an SI value into ``datasheet_unit``."""
+    axes it exists on; ``datasheet_per_si`` multiplies an SI value into ``datasheet_unit``.
+
+    Attributes
+    ----------
+    family : str
+        Family name (``gyro_scale``).
+    sensor : str
+        ``gyro`` or ``accel``.
+    parameter : str
+        FMU parameter name pattern, ``{a}`` the axis or axis pair.
+    axes : tuple of str
+        Axes (or pairs) the family exists on.
+    unit : str
+        SI unit of the parameter.
+    datasheet_unit : str
+        Unit a datasheet quotes it in.
+    datasheet_per_si : float
+        Factor from SI to `datasheet_unit`.
+    meaning : str
+        The mechanism, one line (``{i}``, ``{j}``: the pair of a misalignment).
+    seed : str
+        Seed equation numbers of the effect ("" for an effect the seed does not model).
+    regressor : str or None
+        For an additive family, its regressor in the term language (`parse_factors`); None otherwise.
+    lab : tuple of LabAppearance
+        Where the family shows in laboratory experiments.
+    """
 
     family: str
     sensor: str           # "gyro" | "accel"
@@ -92,15 +134,49 @@ class EffectFamily:
     lab: tuple = ()
 
     def parameter_name(self, axis: str) -> str:
+        """The FMU parameter name of this family on `axis`.
+
+        Parameters
+        ----------
+        axis : str
+            Axis or axis pair (``z``, ``xy``).
+
+        Returns
+        -------
+        str
+            Parameter name (``gyro_z_scale_factor_error``).
+        """
         return self.parameter.format(a=axis)
 
     def effect_name(self, axis: str) -> str:
+        """The per-axis effect name ``<family>_<axis>``.
+
+        Parameters
+        ----------
+        axis : str
+            Axis or axis pair.
+
+        Returns
+        -------
+        str
+            Effect name (``gyro_scale_z``).
+        """
         return f"{self.family}_{axis}"
 
 
 @dataclass(frozen=True)
 class SensorEffect:
-    """One family on one axis: a candidate effect as the discovery tools name it."""
+    """One family on one axis: a candidate effect as the discovery tools name it.
+
+    Attributes
+    ----------
+    name : str
+        Effect name (``gyro_scale_z``).
+    family : EffectFamily
+        Its family.
+    axis : str
+        Its axis or axis pair.
+    """
 
     name: str
     family: EffectFamily
@@ -108,6 +184,7 @@ class SensorEffect:
 
     @property
     def parameter(self) -> str:
+        """The FMU parameter name of this effect (``gyro_z_scale_factor_error``)."""
         return self.family.parameter_name(self.axis)
 
     @property
@@ -116,6 +193,18 @@ class SensorEffect:
         return f"{self.family.sensor} {self.axis}: " + self.family.meaning.format(i=self.axis[0], j=self.axis[-1])
 
     def to_datasheet(self, value_si: float) -> float:
+        """A value of this effect's parameter in its family's datasheet unit.
+
+        Parameters
+        ----------
+        value_si : float
+            Value in SI.
+
+        Returns
+        -------
+        float
+            Value in ``family.datasheet_unit``.
+        """
         return value_si * self.family.datasheet_per_si
 
 
@@ -175,7 +264,18 @@ ADDITIVE_PARAMETER_NAMES = tuple(f.parameter_name(a) for f in ADDITIVE_FAMILIES 
 
 
 def family(name: str) -> EffectFamily | None:
-    """The family called ``name`` (``gyro_scale``), or None."""
+    """The family called ``name`` (``gyro_scale``), or None.
+
+    Parameters
+    ----------
+    name : str
+        Family name.
+
+    Returns
+    -------
+    EffectFamily or None
+        The family, or None if there is none of that name.
+    """
     for f in FAMILIES:
         if f.family == name:
             return f
@@ -183,13 +283,35 @@ def family(name: str) -> EffectFamily | None:
 
 
 def sensor_effects(sensor: str | None = None) -> tuple[SensorEffect, ...]:
-    """Every family on every axis (``accel_bias_x`` ... ``gyro_gsens_z``), optionally of one sensor."""
+    """Every family on every axis (``accel_bias_x`` ... ``gyro_gsens_z``), optionally of one sensor.
+
+    Parameters
+    ----------
+    sensor : str, optional
+        ``gyro`` or ``accel``; every sensor if None.
+
+    Returns
+    -------
+    tuple of SensorEffect
+        In family, then axis order.
+    """
     return tuple(SensorEffect(f.effect_name(a), f, a) for f in FAMILIES if sensor in (None, f.sensor) for a in f.axes)
 
 
 def sensor_effect(name: str) -> SensorEffect | None:
     """The per-axis effect called ``name`` (``gyro_scale_z``) or whose parameter is ``name``
-    (``gyro_z_scale_factor_error``), or None."""
+    (``gyro_z_scale_factor_error``), or None.
+
+    Parameters
+    ----------
+    name : str
+        Effect name or FMU parameter name.
+
+    Returns
+    -------
+    SensorEffect or None
+        The effect, or None.
+    """
     for e in sensor_effects():
         if name in (e.name, e.parameter):
             return e
@@ -198,7 +320,23 @@ def sensor_effect(name: str) -> SensorEffect | None:
 
 def parse_factors(term: str) -> tuple[tuple[str, int], ...]:
     """``"f_x^2*w_z"`` -> ``(("f_x", 2), ("w_z", 1))``; ``"1"`` -> ``()``.  ValueError names the
-    offending factor.  (The same grammar as the discovery's term language.)"""
+    offending factor.  (The same grammar as the discovery's term language.)
+
+    Parameters
+    ----------
+    term : str
+        A product of ``NAME`` or ``NAME^k`` factors, or ``"1"``.
+
+    Returns
+    -------
+    tuple of (str, int)
+        (name, power) per distinct name, powers of repeated names added.
+
+    Raises
+    ------
+    ValueError
+        A factor that is not ``NAME`` or ``NAME^k`` with k a positive integer.
+    """
     text = str(term).replace("**", "^").replace(" ", "")
     if text == "1":
         return ()
@@ -212,7 +350,20 @@ def parse_factors(term: str) -> tuple[tuple[str, int], ...]:
 
 
 def evaluate_regressor(factors, variables: dict) -> float:
-    """The product of ``factors`` (from :func:`parse_factors`) over ``variables`` (name -> float)."""
+    """The product of ``factors`` (from :func:`parse_factors`) over ``variables`` (name -> float).
+
+    Parameters
+    ----------
+    factors : tuple of (str, int)
+        (variable, power) pairs.
+    variables : dict of str to float
+        Variable values.
+
+    Returns
+    -------
+    float
+        The product (1 for no factors).
+    """
     value = 1.0
     for name, power in factors:
         value *= variables[name] ** power
@@ -223,7 +374,23 @@ def additive_terms(coefficients) -> tuple:
     """``[(sensor, axis index, coefficient, factors)]`` for the non-zero additive coefficients
     (``coefficients`` in :data:`ADDITIVE_PARAMETER_NAMES` order): what a model applies each
     step.  Zero coefficients are left out, so a model without additive effects runs exactly the
-    arithmetic it runs without this table."""
+    arithmetic it runs without this table.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        One per name of ``ADDITIVE_PARAMETER_NAMES``, SI.
+
+    Returns
+    -------
+    tuple of (str, int, float, tuple)
+        (sensor, axis index, coefficient, factors) per non-zero coefficient.
+
+    Raises
+    ------
+    ValueError
+        A non-finite coefficient, or a regressor using a variable not in ``FLIGHT_VARIABLES``.
+    """
     out = []
     k = 0
     for f in ADDITIVE_FAMILIES:
@@ -243,7 +410,24 @@ def additive_terms(coefficients) -> tuple:
 
 def apply_additive(terms, variables: dict, gyro_drift_rad_s, accel_offset_m_s2) -> tuple[list, list]:
     """(gyro drift, accel zero offset) per axis with ``terms`` (from :func:`additive_terms`)
-    added: coefficient x regressor over ``variables`` (:func:`flight_variables`)."""
+    added: coefficient x regressor over ``variables`` (:func:`flight_variables`).
+
+    Parameters
+    ----------
+    terms : tuple
+        From `additive_terms`.
+    variables : dict of str to float
+        The step's flight variables (`flight_variables`).
+    gyro_drift_rad_s : sequence of 3 float
+        Gyro drift per axis before the additive terms, rad/s.
+    accel_offset_m_s2 : sequence of 3 float
+        Accelerometer zero offset per axis before them, m/s^2.
+
+    Returns
+    -------
+    (list of float, list of float)
+        Gyro drift, rad/s, and accelerometer offset, m/s^2, per axis.
+    """
     drift, offset = list(gyro_drift_rad_s), list(accel_offset_m_s2)
     for sensor, i, c, factors in terms:
         if sensor == "gyro":
@@ -254,7 +438,26 @@ def apply_additive(terms, variables: dict, gyro_drift_rad_s, accel_offset_m_s2) 
 
 
 def flight_variables(dtheta, dv, dt_s: float, tau: float, dtau: float, field_T) -> dict:
-    """The in-flight variables (:data:`FLIGHT_VARIABLES`) of one step from its increments."""
+    """The in-flight variables (:data:`FLIGHT_VARIABLES`) of one step from its increments.
+
+    Parameters
+    ----------
+    dtheta : sequence of 3 float
+        Angle increments of the step, rad.
+    dv : sequence of 3 float
+        Velocity increments of the step, m/s.
+    dt_s : float
+        Step length, s.
+    tau, dtau : float
+        Scaled temperature and temperature rate of seed eq. (4).
+    field_T : sequence of 3 float
+        Magnetic field along the sensor axes, T.
+
+    Returns
+    -------
+    dict of str to float
+        {variable name: value}.
+    """
     inv = 1.0 / dt_s
     return {"f_x": dv[0] * inv, "f_y": dv[1] * inv, "f_z": dv[2] * inv,
             "w_x": dtheta[0] * inv, "w_y": dtheta[1] * inv, "w_z": dtheta[2] * inv,

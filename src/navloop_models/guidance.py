@@ -52,7 +52,27 @@ def _gauss_legendre_01(n: int) -> list[tuple[float, float]]:
 
 @dataclass(frozen=True)
 class BoundaryConditions:
-    """Seed eq. (14)-(15): one maneuver of Table 3 (SI, angles in rad)."""
+    """Seed eq. (14)-(15): one maneuver of Table 3 (SI, angles in rad).
+
+    Attributes
+    ----------
+    latitude0_rad, longitude0_rad : float
+        Initial geodetic latitude and longitude, rad.
+    height0_m : float
+        Initial height, m.
+    speed0_m_s : float
+        Initial speed V0, m/s.
+    flight_path_angle0_rad, heading0_rad : float
+        Initial flight-path angle theta0 and heading psi0, rad.
+    latitudeT_rad, longitudeT_rad : float
+        Terminal latitude and longitude, rad.
+    heightT_m : float
+        Terminal height, m.
+    speedT_m_s : float
+        Terminal speed VT, m/s.
+    flight_path_angleT_rad, headingT_rad : float
+        Terminal flight-path angle and heading, rad.
+    """
 
     latitude0_rad: float
     longitude0_rad: float
@@ -70,6 +90,25 @@ class BoundaryConditions:
 
 @dataclass(frozen=True)
 class GuidanceParameters:
+    """Parameters of the PursuitGuidance model.
+
+    Attributes
+    ----------
+    bc : BoundaryConditions
+        The maneuver, seed eq. (14)-(15).
+    duration_s : float
+        Program duration T, s; <= 0 for the mean-speed rule of the module docstring.
+    lead_time_s : float
+        Lead time tau of the leading point, s.
+    min_horizon_s : float
+        Shortest horizon tau_h near the end, s.
+    airframe : aero.AircraftData
+        The aircraft the control law (16) inverts.
+    alpha_min_rad, alpha_max_rad : float
+        Range of the commanded angle of attack, rad.
+    bank_max_rad : float
+        Bank-angle limit, rad.
+    """
     bc: BoundaryConditions
     duration_s: float = 0.0  # <= 0: the mean-speed rule of the module docstring
     lead_time_s: float = 20.0
@@ -81,12 +120,49 @@ class GuidanceParameters:
 
 
 def velocity_ned(speed: float, fpa: float, heading: float) -> tuple[float, float, float]:
+    """NED velocity of speed, flight-path angle and heading (the inverse of `earth.speed_path_angle_heading`).
+
+    Parameters
+    ----------
+    speed : float
+        Speed V, m/s.
+    fpa, heading : float
+        Flight-path angle theta and heading psi, rad.
+
+    Returns
+    -------
+    tuple of float
+        (v_n, v_e, v_d), m/s.
+    """
     c = math.cos(fpa)
     return (speed * c * math.cos(heading), speed * c * math.sin(heading), -speed * math.sin(fpa))
 
 
 class ProgramTrajectory:
-    """The cubic Hermite program trajectory r*(t) in the program frame (see module doc)."""
+    """The cubic Hermite program trajectory r*(t) in the program frame (see module doc).
+
+    Parameters
+    ----------
+    bc : BoundaryConditions
+        The maneuver.
+    duration_s : float, optional
+        Duration T, s; <= 0 (default) for the mean-speed rule.
+
+    Attributes
+    ----------
+    bc : BoundaryConditions
+        As given.
+    origin_ecef : tuple of float
+        ECEF origin of the program frame (the initial point), m.
+    c_pe : tuple
+        DCM from ECEF to the program frame.
+    r0, rT : tuple of float
+        Initial and terminal positions in the program frame, m.
+    v0, vT : tuple of float
+        Initial and terminal velocities in the program frame, m/s.
+    duration_s : float
+        T, s.
+    """
 
     def __init__(self, bc: BoundaryConditions, duration_s: float = 0.0):
         self.bc = bc
@@ -102,15 +178,54 @@ class ProgramTrajectory:
 
     # frames
     def position_in_frame(self, lat: float, lon: float, h: float) -> tuple[float, float, float]:
+        """A geodetic point in the program frame, m.
+
+        Parameters
+        ----------
+        lat, lon : float
+            Geodetic latitude and longitude, rad.
+        h : float
+            Height, m.
+
+        Returns
+        -------
+        tuple of float
+            Position in the program frame, m.
+        """
         x = earth.geodetic_to_ecef(lat, lon, h)
         o = self.origin_ecef
         return mat_vec(self.c_pe, (x[0] - o[0], x[1] - o[1], x[2] - o[2]))
 
     def c_pn(self, lat: float, lon: float):
-        """DCM from the local NED at (lat, lon) to the program frame."""
+        """DCM from the local NED at (lat, lon) to the program frame.
+
+        Parameters
+        ----------
+        lat, lon : float
+            Geodetic latitude and longitude, rad.
+
+        Returns
+        -------
+        tuple
+            C_pn, row by row.
+        """
         return mat_mul(self.c_pe, transpose(earth.dcm_ecef_to_ned(lat, lon)))
 
     def vector_in_frame(self, lat: float, lon: float, v_ned) -> tuple[float, float, float]:
+        """A vector given in the local NED at (lat, lon), resolved in the program frame.
+
+        Parameters
+        ----------
+        lat, lon : float
+            Geodetic latitude and longitude, rad.
+        v_ned : sequence of 3 float
+            The vector in local NED axes.
+
+        Returns
+        -------
+        tuple of float
+            The vector in program-frame axes.
+        """
         return mat_vec(self.c_pn(lat, lon), v_ned)
 
     # the curve
@@ -143,7 +258,18 @@ class ProgramTrajectory:
         return float(math.ceil(T_new - 1e-6))
 
     def state(self, t: float):
-        """Position, velocity, acceleration of the program at time t (straight beyond T)."""
+        """Position, velocity, acceleration of the program at time t (straight beyond T).
+
+        Parameters
+        ----------
+        t : float
+            Time since the start, s (clamped at 0).
+
+        Returns
+        -------
+        tuple
+            (position m, velocity m/s, acceleration m/s^2), each a 3-tuple in the program frame.
+        """
         T = self.duration_s
         if t <= T:
             return self._hermite(max(t, 0.0) / T, T)
@@ -152,7 +278,24 @@ class ProgramTrajectory:
 
 
 class PursuitGuidance:
-    """Leading-point pursuit with the control law (16); `command(t, state)` -> (P, alpha, gamma)."""
+    """Leading-point pursuit with the control law (16); `command(t, state)` -> (P, alpha, gamma).
+
+    Parameters
+    ----------
+    params : GuidanceParameters
+        The maneuver and guidance parameters.
+
+    Attributes
+    ----------
+    p : GuidanceParameters
+        As given.
+    program : ProgramTrajectory
+        The program trajectory.
+    alpha_rad : float
+        Last commanded angle of attack, rad (the next Newton start).
+    leading_point : tuple of float
+        Last leading point in the program frame, m.
+    """
 
     def __init__(self, params: GuidanceParameters):
         self.p = params
@@ -163,10 +306,31 @@ class PursuitGuidance:
 
     @property
     def duration_s(self) -> float:
+        """The program's duration T, s."""
         return self.program.duration_s
 
     def command(self, t: float, lat: float, lon: float, h: float, speed: float, fpa: float,
                 heading: float) -> tuple[float, float, float]:
+        """The commands that steer the estimated state towards the leading point (module docstring).
+
+        Parameters
+        ----------
+        t : float
+            Time since the start, s.
+        lat, lon : float
+            Estimated geodetic latitude and longitude, rad.
+        h : float
+            Estimated height, m.
+        speed : float
+            Estimated speed V, m/s.
+        fpa, heading : float
+            Estimated flight-path angle theta and heading psi, rad.
+
+        Returns
+        -------
+        tuple of float
+            (thrust P N, angle of attack alpha rad, bank gamma rad), from the control law (16).
+        """
         p, prog = self.p, self.program
         T = prog.duration_s
         c_pn = prog.c_pn(lat, lon)
@@ -210,7 +374,20 @@ class PursuitGuidance:
 
     def target_error_m(self, lat: float, lon: float, h: float) -> float:
         """Distance from a geodetic point to the terminal point of the maneuver, m: what
-        `earth.distance_m` computes, with the terminal point's ECEF position computed once."""
+        `earth.distance_m` computes, with the terminal point's ECEF position computed once.
+
+        Parameters
+        ----------
+        lat, lon : float
+            Geodetic latitude and longitude, rad.
+        h : float
+            Height, m.
+
+        Returns
+        -------
+        float
+            Distance, m.
+        """
         bc = self.p.bc
         target = (bc.latitudeT_rad, bc.longitudeT_rad, bc.heightT_m)
         cached = self._target_ecef
@@ -228,12 +405,25 @@ _SCALARS = ("duration_s", "lead_time_s", "min_horizon_s", "alpha_min_rad", "alph
 
 
 def default_boundary_conditions() -> BoundaryConditions:
-    """Seed Table 3, maneuver 1 (cruise)."""
+    """Seed Table 3, maneuver 1 (cruise).
+
+    Returns
+    -------
+    BoundaryConditions
+        Maneuver 1.
+    """
     d = math.radians
     return BoundaryConditions(d(50.0), d(36.0), 11000.0, 241.7, 0.0, 0.0, d(51.3), d(36.0), 11000.0, 241.7, 0.0, 0.0)
 
 
 def flat_defaults() -> dict[str, float]:
+    """The PursuitGuidance FMU's parameters by variable name, at their defaults (maneuver 1).
+
+    Returns
+    -------
+    dict of str to float
+        Boundary conditions, guidance scalars, airframe fields and drag coefficients.
+    """
     p = GuidanceParameters(bc=default_boundary_conditions())
     out = {name: getattr(p.bc, name) for name in _BC_NAMES}
     out.update({name: getattr(p, name) for name in _SCALARS})
@@ -243,6 +433,18 @@ def flat_defaults() -> dict[str, float]:
 
 
 def parameters_from_flat(values: dict[str, float]) -> GuidanceParameters:
+    """The inverse of `flat_defaults`: parameters from values by FMU variable name.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        Every name `flat_defaults` has.
+
+    Returns
+    -------
+    GuidanceParameters
+        The parameters.
+    """
     bc = BoundaryConditions(**{name: float(values[name]) for name in _BC_NAMES})
     airframe = aero.AircraftData(**{name: float(values[name]) for name in _AIRFRAME_FIELDS},
                                  drag_coefficients=tuple(float(values[n]) for n in DRAG_NAMES))
