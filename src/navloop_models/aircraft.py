@@ -41,7 +41,47 @@ _IDX_INCREMENTS = 11  # state[11:14] = dtheta_b, state[14:17] = dv_b
 
 @dataclass(frozen=True)
 class AircraftParameters:
-    """Declared parameters of the Aircraft FMU (SI; angles in rad)."""
+    """Declared parameters of the Aircraft FMU (SI; angles in rad).
+
+    Attributes
+    ----------
+    airframe : aero.AircraftData
+        Constructive parameters (seed eq. (16)-(17)).
+    thrust_max_N : float
+        Thrust limit, N.
+    alpha_min_rad, alpha_max_rad : float
+        Angle-of-attack limits, rad.
+    bank_max_rad : float
+        Bank limit, rad.
+    thrust_time_constant_s : float
+        First-order lag of the thrust, s.
+    alpha_natural_frequency_rad_s, alpha_damping_ratio : float
+        Second-order response of the angle of attack.
+    bank_natural_frequency_rad_s, bank_damping_ratio : float
+        Second-order response of the bank angle.
+    internal_step_s : float
+        Longest RK4 sub-step, s.
+    bay_setpoint_degC : float
+        Avionics-bay temperature set point, degC.
+    bay_outside_coupling : float
+        Fraction of the outside-air deviation the bay follows.
+    magnetic_date_year : float
+        Date of the IGRF field, decimal year.
+    field_update_interval_s : float
+        Flight time between re-evaluations of the field, s.
+    latitude0_rad, longitude0_rad : float
+        Initial geodetic latitude and longitude, rad.
+    height0_m : float
+        Initial height, m.
+    speed0_m_s : float
+        Initial speed, m/s.
+    flight_path_angle0_rad, heading0_rad : float
+        Initial flight-path angle and heading, rad.
+    thrust0_N : float
+        Initial thrust, N.
+    alpha0_rad, bank0_rad : float
+        Initial angle of attack and bank, rad.
+    """
 
     airframe: aero.AircraftData = field(default_factory=aero.AircraftData)
     thrust_max_N: float = 600000.0
@@ -73,7 +113,13 @@ class AircraftParameters:
 
     def trimmed(self) -> AircraftParameters:
         """The same parameters with thrust0/alpha0/bank0 of steady flight at the initial
-        speed, height and flight-path angle (n_x = sin theta0, n_y = cos theta0, seed eq. (16))."""
+        speed, height and flight-path angle (n_x = sin theta0, n_y = cos theta0, seed eq. (16)).
+
+        Returns
+        -------
+        AircraftParameters
+            A copy with the trimmed initial actuator state.
+        """
         g = earth.normal_gravity_m_s2(self.latitude0_rad, self.height0_m)
         rho = atmosphere.density_kg_m3(self.height0_m)
         thrust, alpha = aero.control_law_16(self.airframe, g * math.sin(self.flight_path_angle0_rad),
@@ -92,6 +138,28 @@ class AircraftModel:
 
     `step(h, thrust_cmd, alpha_cmd, bank_cmd)` advances by h seconds with the commands
     held; afterwards `increments` holds (dtheta_b, dv_b) over that step.
+
+    Parameters
+    ----------
+    params : AircraftParameters
+        The aircraft, its actuator dynamics and its initial state.
+
+    Attributes
+    ----------
+    p : AircraftParameters
+        As given.
+    time_s : float
+        Time since the start, s.
+    state : list of float
+        lat, lon (rad), h (m), v_n, v_e, v_d (m/s), thrust (N), alpha, bank (rad), their
+        rates (rad/s), and the six IMU quadratures (dtheta_b rad, dv_b m/s) of the current step.
+    increments : tuple of float
+        (dtheta_b rad, dv_b m/s) over the last step.
+
+    Raises
+    ------
+    ValueError
+        The airframe's drag polar does not have the 6 coefficients of seed eq. (17).
     """
 
     def __init__(self, params: AircraftParameters):
@@ -124,7 +192,20 @@ class AircraftModel:
         This runs 4x per RK4 sub-step, so the shared physics is inlined with the very
         operations of the functions it stands for (`aero.specific_force_wind`,
         `earth.navigation_terms`): results are bit-identical to calling them
-        (`derivatives_reference`, tests/unit/navloop_models/test_aircraft_fast.py)."""
+        (`derivatives_reference`, tests/unit/navloop_models/test_aircraft_fast.py).
+
+        Parameters
+        ----------
+        x : list of float
+            State, laid out as `state`.
+        cmd : (float, float, float)
+            Commanded thrust (N), angle of attack and bank (rad).
+
+        Returns
+        -------
+        list of float
+            d/dt of each state element.
+        """
         p = self.p
         af = p.airframe
         lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
@@ -188,7 +269,20 @@ class AircraftModel:
                 c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
 
     def derivatives_reference(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
-        """`derivatives` written on the shared functions (the reference it is tested equal to)."""
+        """`derivatives` written on the shared functions (the reference it is tested equal to).
+
+        Parameters
+        ----------
+        x : list of float
+            State, laid out as `state`.
+        cmd : (float, float, float)
+            Commanded thrust (N), angle of attack and bank (rad).
+
+        Returns
+        -------
+        list of float
+            d/dt of each state element.
+        """
         p = self.p
         lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
         speed = math.sqrt(vn * vn + ve * ve + vd * vd)
@@ -239,7 +333,17 @@ class AircraftModel:
                 c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
 
     def step(self, h: float, thrust_cmd: float, alpha_cmd: float, bank_cmd: float) -> None:
-        """Advance by h seconds with the commands held (RK4, sub-steps <= internal_step_s)."""
+        """Advance by h seconds with the commands held (RK4, sub-steps <= internal_step_s).
+
+        Parameters
+        ----------
+        h : float
+            Step length, s.
+        thrust_cmd : float
+            Commanded thrust, N (clipped to 0..thrust_max_N).
+        alpha_cmd, bank_cmd : float
+            Commanded angle of attack and bank, rad (clipped to their limits).
+        """
         p = self.p
         cmd = (thrust_cmd, alpha_cmd, bank_cmd)
         x = self.state
@@ -262,22 +366,32 @@ class AircraftModel:
     # -- outputs ---------------------------------------------------------------------
     @property
     def latitude_rad(self) -> float:
+        """True geodetic latitude, rad."""
         return self.state[0]
 
     @property
     def longitude_rad(self) -> float:
+        """True longitude, rad."""
         return self.state[1]
 
     @property
     def height_m(self) -> float:
+        """True height above the WGS-84 ellipsoid, m."""
         return self.state[2]
 
     @property
     def velocity_ned_m_s(self) -> tuple[float, float, float]:
+        """True velocity relative to the Earth in NED axes, m/s."""
         return self.state[3], self.state[4], self.state[5]
 
     def speed_path_angle_heading(self) -> tuple[float, float, float]:
-        """Speed (m/s), flight-path angle and heading (rad) of the velocity (computed once per state)."""
+        """Speed (m/s), flight-path angle and heading (rad) of the velocity (computed once per state).
+
+        Returns
+        -------
+        tuple of float
+            (V m/s, theta rad, psi rad).
+        """
         cached = self._kinematics_cache
         if cached is not None and cached[0] is self.state:
             return cached[1]
@@ -287,14 +401,17 @@ class AircraftModel:
 
     @property
     def speed_m_s(self) -> float:
+        """True speed V, m/s."""
         return self.speed_path_angle_heading()[0]
 
     @property
     def flight_path_angle_rad(self) -> float:
+        """True flight-path angle theta, rad."""
         return self.speed_path_angle_heading()[1]
 
     @property
     def heading_rad(self) -> float:
+        """True heading psi of the velocity, rad."""
         return self.speed_path_angle_heading()[2]
 
     @property
@@ -303,7 +420,13 @@ class AircraftModel:
         return self.state[6], self.state[7], self.state[8]
 
     def body_dcm(self) -> tuple:
-        """C_nb, body to NED (computed once per state)."""
+        """C_nb, body to NED (computed once per state).
+
+        Returns
+        -------
+        tuple
+            C_nb, row by row.
+        """
         cached = self._dcm_cache
         if cached is not None and cached[0] is self.state:
             return cached[1]
@@ -313,31 +436,77 @@ class AircraftModel:
         return dcm
 
     def attitude_euler_rad(self) -> tuple[float, float, float]:
-        """Body yaw, pitch, roll (3-2-1) relative to NED, rad."""
+        """Body yaw, pitch, roll (3-2-1) relative to NED, rad.
+
+        Returns
+        -------
+        tuple of float
+            (yaw, pitch, roll), rad.
+        """
         return euler_zyx_from_dcm(self.body_dcm())
 
     def attitude_quaternion(self) -> tuple[float, float, float, float]:
+        """q_nb of the true attitude, (w, x, y, z).
+
+        Returns
+        -------
+        tuple of float
+            Unit quaternion.
+        """
         return quat_from_dcm(self.body_dcm())
 
     def outside_air_temperature_degC(self) -> float:
+        """ISA outside air temperature at the true height, degC.
+
+        Returns
+        -------
+        float
+            Temperature, degC.
+        """
         return atmosphere.temperature_K(self.height_m) - 273.15
 
     def ambient_temperature_degC(self) -> float:
         """Air temperature around the IMU: the avionics bay, held at `bay_setpoint_degC` and
         pulled toward the outside air by `bay_outside_coupling` (a modelling choice: the seed
-        is silent; it makes the sensor temperature vary with height, as in flight)."""
+        is silent; it makes the sensor temperature vary with height, as in flight).
+
+        Returns
+        -------
+        float
+            Bay temperature, degC.
+        """
         p = self.p
         return p.bay_setpoint_degC + p.bay_outside_coupling * (self.outside_air_temperature_degC() - p.bay_setpoint_degC)
 
     def static_pressure_Pa(self) -> float:
+        """ISA static pressure at the true height, Pa.
+
+        Returns
+        -------
+        float
+            Pressure, Pa.
+        """
         return atmosphere.pressure_Pa(self.height_m)
 
     def barometric_height_m(self) -> float:
+        """Height a barometric altimeter reads from the static pressure, m.
+
+        Returns
+        -------
+        float
+            ISA pressure altitude, m.
+        """
         return atmosphere.pressure_altitude_m(self.static_pressure_Pa())
 
     def magnetic_field_body_T(self) -> tuple[float, float, float]:
         """IGRF field at the true position resolved in body axes (re-evaluated every
-        `field_update_interval_s` of flight; the body rotation is applied every call)."""
+        `field_update_interval_s` of flight; the body rotation is applied every call).
+
+        Returns
+        -------
+        tuple of float
+            Field along the body axes, T.
+        """
         if self.time_s - self._field_time_s >= self.p.field_update_interval_s:
             self._field_ned_T = geomagnetic.field_ned_T(self.latitude_rad, self.longitude_rad, self.height_m,
                                                         self.p.magnetic_date_year)
@@ -357,7 +526,13 @@ DRAG_NAMES = tuple(f"drag_a{i}" for i in range(6))
 
 def flat_defaults() -> dict[str, float]:
     """Every declared parameter of the FMU with its default, by FMU variable name
-    (the initial actuator state trimmed for the default initial state)."""
+    (the initial actuator state trimmed for the default initial state).
+
+    Returns
+    -------
+    dict of str to float
+        {FMU variable name: default}.
+    """
     p = AircraftParameters().trimmed()
     out = {name: getattr(p.airframe, name) for name in _AIRFRAME_FIELDS}
     out.update(zip(DRAG_NAMES, p.airframe.drag_coefficients))
@@ -366,6 +541,18 @@ def flat_defaults() -> dict[str, float]:
 
 
 def parameters_from_flat(values: dict[str, float]) -> AircraftParameters:
+    """The inverse of `flat_defaults`: parameters from values by FMU variable name.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        Every name `flat_defaults` has.
+
+    Returns
+    -------
+    AircraftParameters
+        The parameters (not trimmed: the values are taken as they are).
+    """
     airframe = aero.AircraftData(**{name: float(values[name]) for name in _AIRFRAME_FIELDS},
                                  drag_coefficients=tuple(float(values[n]) for n in DRAG_NAMES))
     rest = {k: float(values[k]) for k in vars(AircraftParameters()) if k != "airframe"}

@@ -87,7 +87,18 @@ VERTICAL_TIME_CONSTANT_S = 30.0
 
 def vertical_loop_gains(time_constant_s: float = VERTICAL_TIME_CONSTANT_S) -> tuple[float, float, float]:
     """Gains (k1 1/s, k2 1/s^2, k3 1/s^3) of the third-order baro-inertial loop with a triple
-    pole at -1/time_constant_s (see the module docstring)."""
+    pole at -1/time_constant_s (see the module docstring).
+
+    Parameters
+    ----------
+    time_constant_s : float, optional
+        Time constant of the triple pole, s.
+
+    Returns
+    -------
+    tuple of float
+        (k1 1/s, k2 1/s^2, k3 1/s^3).
+    """
     tau = time_constant_s
     return 3.0 / tau, 3.0 / tau ** 2 + 2.0 * SCHULER_OMEGA2_1_S2, 1.0 / tau ** 3
 
@@ -102,6 +113,21 @@ class INSParameters:
     The initial attitude is the 3-2-1 (yaw, pitch, roll) Euler sequence of the body axes
     (x forward, y right, z down) relative to NED; for the Aircraft starting trimmed and
     wings level, yaw0 = heading0, pitch0 = flight_path_angle0 + alpha0, roll0 = 0.
+
+    Attributes
+    ----------
+    latitude0_rad, longitude0_rad : float
+        Initial geodetic latitude and longitude, rad.
+    height0_m : float
+        Initial height, m.
+    speed0_m_s : float
+        Initial speed, m/s.
+    flight_path_angle0_rad, heading0_rad : float
+        Initial flight-path angle and heading of the velocity, rad.
+    yaw0_rad, pitch0_rad, roll0_rad : float
+        Initial attitude, rad.
+    vertical_gain_k1_1_s, vertical_gain_k2_1_s2, vertical_gain_k3_1_s3 : float
+        Gains of the baro-inertial vertical loop (`vertical_loop_gains`).
     """
 
     latitude0_rad: float = math.radians(50.0)
@@ -123,6 +149,28 @@ class StrapdownINS:
 
     `step(dt, dtheta_b, dv_b, barometric_height_m)` advances from t_{m-1} to t_m = t_{m-1} + dt
     with the increments over that interval and the baro height at t_m.
+
+    Parameters
+    ----------
+    params : INSParameters
+        Initial state and vertical-loop gains.
+
+    Attributes
+    ----------
+    p : INSParameters
+        As given.
+    time_s : float
+        Time since the start, s.
+    latitude_rad, longitude_rad : float
+        Estimated geodetic latitude and longitude, rad.
+    height_m : float
+        Estimated height, m.
+    velocity_ned_m_s : tuple of float
+        Estimated velocity relative to the Earth in NED axes, m/s.
+    q_nb : tuple of float
+        Estimated attitude quaternion, body to NED, (w, x, y, z).
+    vertical_accel_correction_m_s2 : float
+        Acceleration correction b of the baro loop, m/s^2.
     """
 
     def __init__(self, params: INSParameters):
@@ -143,7 +191,19 @@ class StrapdownINS:
 
     # -- the update -----------------------------------------------------------------
     def step(self, dt: float, dtheta_b, dv_b, barometric_height_m: float) -> None:
-        """One update over dt seconds (see the module docstring for the equations)."""
+        """One update over dt seconds (see the module docstring for the equations).
+
+        Parameters
+        ----------
+        dt : float
+            Interval length, s.
+        dtheta_b : sequence of 3 float
+            Angle increments over the interval, body axes, rad.
+        dv_b : sequence of 3 float
+            Velocity increments over the interval, body axes, m/s.
+        barometric_height_m : float
+            Barometric height at the end of the interval, m.
+        """
         lat0, h0 = self.latitude_rad, self.height_m
         vn0, ve0, vd0 = self.velocity_ned_m_s
         tx, ty, tz = dtheta_b
@@ -247,30 +307,63 @@ class StrapdownINS:
     # -- outputs --------------------------------------------------------------------
     @property
     def speed_m_s(self) -> float:
+        """Estimated speed V, m/s."""
         return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[0]
 
     @property
     def flight_path_angle_rad(self) -> float:
+        """Estimated flight-path angle theta, rad."""
         return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[1]
 
     @property
     def heading_rad(self) -> float:
+        """Estimated heading psi of the velocity, rad."""
         return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[2]
 
     def body_dcm(self) -> tuple:
-        """C_nb, body to NED."""
+        """C_nb, body to NED.
+
+        Returns
+        -------
+        tuple
+            C_nb of the estimated attitude, row by row.
+        """
         return dcm_from_quat(self.q_nb)
 
     def attitude_euler_rad(self) -> tuple[float, float, float]:
-        """Body yaw, pitch, roll (3-2-1) relative to NED, rad."""
+        """Body yaw, pitch, roll (3-2-1) relative to NED, rad.
+
+        Returns
+        -------
+        tuple of float
+            (yaw, pitch, roll) of the estimated attitude, rad.
+        """
         return euler_zyx_from_dcm(dcm_from_quat(self.q_nb))
 
 
 # -- flat parameter view (the FMU interface) ---------------------------------------
 def flat_defaults() -> dict[str, float]:
-    """Every declared parameter of the FMU with its default, by FMU variable name."""
+    """Every declared parameter of the FMU with its default, by FMU variable name.
+
+    Returns
+    -------
+    dict of str to float
+        {FMU variable name: default}.
+    """
     return dict(vars(INSParameters()))
 
 
 def parameters_from_flat(values: dict[str, float]) -> INSParameters:
+    """The inverse of `flat_defaults`: parameters from values by FMU variable name.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        Every name `flat_defaults` has.
+
+    Returns
+    -------
+    INSParameters
+        The parameters.
+    """
     return INSParameters(**{k: float(values[k]) for k in vars(INSParameters())})
