@@ -71,7 +71,40 @@ class CompensatorParameters:
     """Declared parameters of the Compensator FMU: switches and calibration estimates (SI).
 
     Defaults are zero errors (no correction beyond identity); the campaign sets the
-    estimates, e.g. from `estimates_from_truth`."""
+    estimates, e.g. from `estimates_from_truth`.
+
+    Attributes
+    ----------
+    gyro_compensation, accel_compensation : bool
+        Compensate the gyro / accelerometer triad (seed Table 4 modes).
+    accel_zero_offset_m_s2 : tuple of 3 float
+        Estimated zero offsets d_a, m/s^2.
+    accel_scale_factor_error : tuple of 3 float
+        Estimated scale-factor errors dM.
+    accel_misalignment_rad : tuple of 6 float
+        Estimated misalignment angles, MISALIGNMENT_PAIRS order, rad.
+    gyro_thermal_coefficients_rad_s : tuple of 3 tuples of 10 float
+        Estimated K of seed eq. (4) per axis, TERM_NAMES order, rad/s.
+    gyro_magnetic_sensitivity_rad_s_per_T : tuple of 3 tuples of 3 float
+        Estimated mu rows, rad/(s T).
+    gyro_scale_factor_error : tuple of 3 float
+        Estimated gyro scale-factor errors.
+    gyro_misalignment_rad : tuple of 6 float
+        Estimated gyro misalignment angles, rad.
+    additive_coefficients : tuple of float
+        Estimated additive-effect coefficients, ``ADDITIVE_PARAMETER_NAMES`` order, SI.
+    reference_temperature_degC : float
+        T0 of seed eq. (4), degC.
+    temperature_rate_filter_time_constant_s : float
+        Time constant of the temperature-rate filter, s.
+    temperature_jump_limit_degC : float
+        A reading jump beyond this restarts the rate filter, degC.
+
+    Raises
+    ------
+    ValueError
+        A non-positive filter time constant or jump limit, or a scale-factor estimate <= -1.
+    """
 
     gyro_compensation: bool = True
     accel_compensation: bool = True
@@ -101,6 +134,18 @@ class CompensatorParameters:
 # -- flat parameter view (the FMU interface; names match the IMUErrors parameters) ----------
 
 def flat_from_parameters(p: CompensatorParameters) -> dict[str, object]:
+    """Every declared parameter of the Compensator FMU by FMU variable name.
+
+    Parameters
+    ----------
+    p : CompensatorParameters
+        The parameters.
+
+    Returns
+    -------
+    dict
+        Switches, estimates and the rate filter's settings.
+    """
     out: dict[str, object] = {"gyro_compensation": bool(p.gyro_compensation),
                               "accel_compensation": bool(p.accel_compensation)}
     out.update(estimate_flat(p))
@@ -111,7 +156,18 @@ def flat_from_parameters(p: CompensatorParameters) -> dict[str, object]:
 
 
 def estimate_flat(p: CompensatorParameters) -> dict[str, float]:
-    """The calibration-estimate parameters only (those `estimates_from_truth` produces)."""
+    """The calibration-estimate parameters only (those `estimates_from_truth` produces).
+
+    Parameters
+    ----------
+    p : CompensatorParameters
+        The parameters.
+
+    Returns
+    -------
+    dict of str to float
+        {FMU variable name: estimate}.
+    """
     return error_model_flat(p)
 
 
@@ -119,10 +175,29 @@ ESTIMATE_NAMES = tuple(estimate_flat(CompensatorParameters()))
 
 
 def flat_defaults() -> dict[str, object]:
+    """Every declared parameter of the Compensator FMU with its default, by FMU variable name.
+
+    Returns
+    -------
+    dict
+        {name: default}.
+    """
     return flat_from_parameters(CompensatorParameters())
 
 
 def parameters_from_flat(values: dict[str, object]) -> CompensatorParameters:
+    """The inverse of `flat_from_parameters`; names missing from `values` take their defaults.
+
+    Parameters
+    ----------
+    values : dict
+        {FMU variable name: value}.
+
+    Returns
+    -------
+    CompensatorParameters
+        The parameters.
+    """
     v = {**flat_defaults(), **values}
     return CompensatorParameters(
         gyro_compensation=bool(v["gyro_compensation"]), accel_compensation=bool(v["accel_compensation"]),
@@ -177,7 +252,27 @@ def estimates_from_truth(true_params_flat: dict, uncertainty: dict, seed: int) -
     DEFAULT_CALIBRATION_UNCERTAINTY is the documented default).  Returns every
     Compensator estimate parameter (ESTIMATE_NAMES).  One standard normal is drawn per name
     in ESTIMATE_NAMES order from PCG64(seed), whether or not its sigma is zero, so adding an
-    uncertainty to one parameter never changes the errors of the others."""
+    uncertainty to one parameter never changes the errors of the others.
+
+    Parameters
+    ----------
+    true_params_flat : dict
+        True IMUErrors parameters by FMU name.
+    uncertainty : dict
+        {estimate name: 1-sigma, SI}.
+    seed : int
+        Seed of the PCG64 generator.
+
+    Returns
+    -------
+    dict of str to float
+        {estimate name: value} for every ESTIMATE_NAMES.
+
+    Raises
+    ------
+    KeyError
+        An uncertainty for an unknown estimate name, or a true value missing.
+    """
     unknown = set(uncertainty) - set(ESTIMATE_NAMES)
     if unknown:
         raise KeyError(f"uncertainty for unknown estimate parameter(s): {sorted(unknown)}")
@@ -193,7 +288,24 @@ def estimates_from_truth(true_params_flat: dict, uncertainty: dict, seed: int) -
 
 class TemperatureRateEstimator:
     """First-order filtered derivative of the temperature reading, with the plausibility gate
-    of the module docstring (`restarts` counts the readings it treated as restarts)."""
+    of the module docstring (`restarts` counts the readings it treated as restarts).
+
+    Parameters
+    ----------
+    time_constant_s : float
+        Filter time constant, s.
+    jump_limit_degC : float, optional
+        A reading that jumps by more than this restarts the filter, degC (default: never).
+
+    Attributes
+    ----------
+    time_constant_s, jump_limit_degC : float
+        As given.
+    rate_degC_s : float
+        Last estimated rate, degC/s.
+    restarts : int
+        Readings treated as restarts.
+    """
 
     def __init__(self, time_constant_s: float, jump_limit_degC: float = math.inf):
         self.time_constant_s = float(time_constant_s)
@@ -204,11 +316,31 @@ class TemperatureRateEstimator:
         self.restarts = 0
 
     def reset(self, temperature_degC: float) -> None:
-        """Start the filter at `temperature_degC` with a zero rate."""
+        """Start the filter at `temperature_degC` with a zero rate.
+
+        Parameters
+        ----------
+        temperature_degC : float
+            The reading to start from, degC.
+        """
         self._filtered = self._last = float(temperature_degC)
         self.rate_degC_s = 0.0
 
     def update(self, temperature_degC: float, dt_s: float) -> float:
+        """Advance the filter by one reading: the estimated dT/dt (0 at a start or restart).
+
+        Parameters
+        ----------
+        temperature_degC : float
+            Temperature reading, degC.
+        dt_s : float
+            Time since the previous reading, s.
+
+        Returns
+        -------
+        float
+            Estimated rate, degC/s.
+        """
         if self._filtered is None or abs(temperature_degC - self._last) > self.jump_limit_degC:
             if self._filtered is not None:
                 self.restarts += 1
@@ -222,7 +354,26 @@ class TemperatureRateEstimator:
 
 
 class CompensatorModel:
-    """Compensated increments from measured ones; `step` per communication step."""
+    """Compensated increments from measured ones; `step` per communication step.
+
+    Parameters
+    ----------
+    params : CompensatorParameters
+        Switches and calibration estimates.
+
+    Attributes
+    ----------
+    params : CompensatorParameters
+        As given.
+    rate_estimator : TemperatureRateEstimator
+        Estimates dT/dt from the temperature reading.
+
+    Raises
+    ------
+    ValueError
+        `additive_coefficients` does not have one value per ``ADDITIVE_PARAMETER_NAMES``, or one
+        of them is not finite.
+    """
 
     def __init__(self, params: CompensatorParameters):
         self.params = p = params
@@ -238,7 +389,22 @@ class CompensatorModel:
 
     def gyro_drift_rad_s(self, temperature_degC: float, temperature_rate_degC_s: float,
                          field_body_T: Sequence[float]) -> tuple[float, float, float]:
-        """Estimated eq. (4) + mu . B drift per gyro axis."""
+        """Estimated eq. (4) + mu . B drift per gyro axis.
+
+        Parameters
+        ----------
+        temperature_degC : float
+            Sensor temperature T, degC.
+        temperature_rate_degC_s : float
+            Its rate dT/dt, degC/s.
+        field_body_T : sequence of 3 float
+            Magnetic field along the sensor axes, T.
+
+        Returns
+        -------
+        tuple of float
+            Estimated drift per gyro axis, rad/s.
+        """
         p = self.params
         terms = thermal_terms(0.1 * (temperature_degC - p.reference_temperature_degC), 100.0 * temperature_rate_degC_s)
         out = []
@@ -268,7 +434,29 @@ class CompensatorModel:
     def compensate(self, dtheta_meas: Sequence[float], dv_meas: Sequence[float], temperature_degC: float,
                    temperature_rate_degC_s: float, field_body_T: Sequence[float], dt_s: float
                    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-        """Inverse of eq. (1) for given temperature, temperature rate and field (pure)."""
+        """Inverse of eq. (1) for given temperature, temperature rate and field (pure).
+
+        Parameters
+        ----------
+        dtheta_meas : sequence of 3 float
+            Measured angle increments, rad.
+        dv_meas : sequence of 3 float
+            Measured velocity increments, m/s.
+        temperature_degC : float
+            Sensor temperature, degC.
+        temperature_rate_degC_s : float
+            Its rate, degC/s.
+        field_body_T : sequence of 3 float
+            Magnetic field along the sensor axes, T.
+        dt_s : float
+            Step length, s.
+
+        Returns
+        -------
+        (tuple of float, tuple of float)
+            Compensated angle increments (rad) and velocity increments (m/s); a triad whose
+            compensation is switched off passes unchanged.
+        """
         p = self.params
         b = p.accel_zero_offset_m_s2
         d = None
@@ -293,6 +481,25 @@ class CompensatorModel:
 
     def step(self, dtheta_meas: Sequence[float], dv_meas: Sequence[float], temperature_reading_degC: float,
              field_reading_T: Sequence[float], dt_s: float):
-        """Update the temperature-rate estimate from the reading, then compensate."""
+        """Update the temperature-rate estimate from the reading, then compensate.
+
+        Parameters
+        ----------
+        dtheta_meas : sequence of 3 float
+            Measured angle increments, rad.
+        dv_meas : sequence of 3 float
+            Measured velocity increments, m/s.
+        temperature_reading_degC : float
+            Temperature reading at the end of the step, degC.
+        field_reading_T : sequence of 3 float
+            Magnetometer reading, T.
+        dt_s : float
+            Step length, s.
+
+        Returns
+        -------
+        (tuple of float, tuple of float)
+            As `compensate`.
+        """
         rate = self.rate_estimator.update(temperature_reading_degC, dt_s)
         return self.compensate(dtheta_meas, dv_meas, temperature_reading_degC, rate, field_reading_T, dt_s)

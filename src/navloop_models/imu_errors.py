@@ -71,7 +71,26 @@ def accelerometer_counts(specific_force_m_s2: float, zero_offset_m_s2: float,
     """Output counts of one accelerometer, seed eq. (2):
     N* = Entier[(f + d_a + xi) / (k_H + d_k)].
 
-    On the tilt table the caller passes f = g sin(alpha* + d_alpha)."""
+    On the tilt table the caller passes f = g sin(alpha* + d_alpha).
+
+    Parameters
+    ----------
+    specific_force_m_s2 : float
+        Specific force f along the sensitive axis, m/s^2.
+    zero_offset_m_s2 : float
+        Zero offset d_a, m/s^2.
+    nominal_scale_m_s2_per_count : float
+        Nominal scale factor k_H, m/s^2 per count.
+    scale_error_m_s2_per_count : float
+        Scale-factor error d_k, m/s^2 per count.
+    noise_m_s2 : float, optional
+        Noise xi, m/s^2.
+
+    Returns
+    -------
+    int
+        N*.
+    """
     return math.floor((specific_force_m_s2 + zero_offset_m_s2 + noise_m_s2)
                       / (nominal_scale_m_s2_per_count + scale_error_m_s2_per_count))
 
@@ -81,13 +100,43 @@ def thermal_drift_rad_s(coefficients_rad_s: Sequence[float], temperature_degC: f
     """Gyro drift of seed eq. (4), rad/s, with tau = 0.1 (T - T0) and dtau = 100 dT/dt.
 
     `coefficients_rad_s` in TERM_NAMES order (K00, K10, K20, K30, K01, K02, K03, K11, K21, K31);
-    tau and dtau are dimensionless, so every K is in rad/s."""
+    tau and dtau are dimensionless, so every K is in rad/s.
+
+    Parameters
+    ----------
+    coefficients_rad_s : sequence of 10 float
+        K, rad/s.
+    temperature_degC : float
+        Sensor temperature T, degC.
+    temperature_rate_degC_s : float
+        Its rate dT/dt, degC/s.
+    reference_temperature_degC : float, optional
+        T0, degC.
+
+    Returns
+    -------
+    float
+        Drift, rad/s.
+    """
     terms = thermal_terms(0.1 * (temperature_degC - reference_temperature_degC), 100.0 * temperature_rate_degC_s)
     return sum(k * r for k, r in zip(coefficients_rad_s, terms))
 
 
 def magnetic_drift_rad_s(mu_row_rad_s_per_T: Sequence[float], field_body_T: Sequence[float]) -> float:
-    """Magnetic drift of one gyro, mu_X. . B (DIGEST section 4): mu_XX B_X + mu_XY B_Y + mu_XZ B_Z."""
+    """Magnetic drift of one gyro, mu_X. . B (DIGEST section 4): mu_XX B_X + mu_XY B_Y + mu_XZ B_Z.
+
+    Parameters
+    ----------
+    mu_row_rad_s_per_T : sequence of 3 float
+        (mu_XX, mu_XY, mu_XZ), rad/(s T).
+    field_body_T : sequence of 3 float
+        Field along the sensor axes, T.
+
+    Returns
+    -------
+    float
+        Drift, rad/s.
+    """
     return (mu_row_rad_s_per_T[0] * field_body_T[0] + mu_row_rad_s_per_T[1] * field_body_T[1]
             + mu_row_rad_s_per_T[2] * field_body_T[2])
 
@@ -101,7 +150,22 @@ def quantize_with_residual(value: float, residual: float, quantum: float) -> tup
     of the accumulated velocity / angle stays below one quantum instead of growing (a plain
     floor per step would add a mean bias of quantum/2 per step, i.e. a rate bias of
     quantum / (2 dt), plus a random walk).  This is how a pulse-counting sensor behaves:
-    fractional pulses are never lost.  quantum <= 0 means no quantization."""
+    fractional pulses are never lost.  quantum <= 0 means no quantization.
+
+    Parameters
+    ----------
+    value : float
+        This step's increment.
+    residual : float
+        Remainder carried from the previous step.
+    quantum : float
+        Quantum (<= 0: none).
+
+    Returns
+    -------
+    (float, float)
+        Quantized increment and the new residual.
+    """
     if quantum <= 0.0:
         return value, 0.0
     total = value + residual
@@ -115,7 +179,29 @@ class SensorThermalModel:
     """First-order sensor temperature: dT/dt = (T_ambient + self_heating_K - T) / time_constant_s.
 
     Advanced with the exact solution for an ambient temperature held over the step
-    (zero-order hold): T(t+h) = T_eq + (T(t) - T_eq) exp(-h / time_constant)."""
+    (zero-order hold): T(t+h) = T_eq + (T(t) - T_eq) exp(-h / time_constant).
+
+    Parameters
+    ----------
+    initial_temperature_degC : float
+        Start temperature, degC.
+    self_heating_K : float
+        Equilibrium excess over the ambient, K.
+    time_constant_s : float
+        Time constant, s.
+
+    Attributes
+    ----------
+    temperature_degC : float
+        Current temperature, degC.
+    self_heating_K, time_constant_s : float
+        As given.
+
+    Raises
+    ------
+    ValueError
+        `time_constant_s` is not positive.
+    """
 
     def __init__(self, initial_temperature_degC: float, self_heating_K: float, time_constant_s: float):
         if not time_constant_s > 0.0:
@@ -126,13 +212,33 @@ class SensorThermalModel:
         self._equilibrium_degC = self.temperature_degC
 
     def step(self, ambient_temperature_degC: float, dt_s: float) -> float:
+        """Advance by `dt_s` with the ambient held (exact zero-order-hold solution).
+
+        Parameters
+        ----------
+        ambient_temperature_degC : float
+            Ambient temperature over the step, degC.
+        dt_s : float
+            Step length, s.
+
+        Returns
+        -------
+        float
+            Temperature at the end of the step, degC.
+        """
         self._equilibrium_degC = ambient_temperature_degC + self.self_heating_K
         decay = math.exp(-dt_s / self.time_constant_s)
         self.temperature_degC = self._equilibrium_degC + (self.temperature_degC - self._equilibrium_degC) * decay
         return self.temperature_degC
 
     def set_ambient(self, ambient_temperature_degC: float) -> None:
-        """Set the driving ambient temperature without advancing time (initialisation)."""
+        """Set the driving ambient temperature without advancing time (initialisation).
+
+        Parameters
+        ----------
+        ambient_temperature_degC : float
+            Ambient temperature, degC.
+        """
         self._equilibrium_degC = ambient_temperature_degC + self.self_heating_K
 
     @property
@@ -169,7 +275,66 @@ _SEED_TABLE1_SCALE_PERCENT = (11.9, 22.7, 8.7)
 
 @dataclass(frozen=True)
 class ImuErrorParameters:
-    """Declared (true) error parameters of the IMUErrors FMU, SI."""
+    """Declared (true) error parameters of the IMUErrors FMU, SI.
+
+    Attributes
+    ----------
+    enabled : bool
+        Apply the errors at all.
+    seed : int
+        Seed of the noise generator (PCG64).
+    accel_zero_offset_m_s2 : tuple of 3 float
+        Zero offsets d_a, m/s^2 (seed eq. (1), (2)).
+    accel_scale_factor_error : tuple of 3 float
+        Scale-factor errors dM.
+    accel_misalignment_rad : tuple of 6 float
+        Misalignment angles, MISALIGNMENT_PAIRS order, rad.
+    accel_velocity_random_walk_m_s_sqrt_s : float
+        Velocity random walk, m/s/sqrt(s).
+    accel_bias_instability_m_s2 : float
+        1-sigma of the Gauss-Markov bias, m/s^2.
+    accel_bias_correlation_time_s : float
+        Its correlation time, s.
+    accel_quantum_m_s : float
+        Velocity-increment quantum, m/s (<= 0: none).
+    gyro_thermal_coefficients_rad_s : tuple of 3 tuples of 10 float
+        K of seed eq. (4) per axis, TERM_NAMES order, rad/s.
+    gyro_magnetic_sensitivity_rad_s_per_T : tuple of 3 tuples of 3 float
+        mu rows (section 4), rad/(s T).
+    gyro_scale_factor_error : tuple of 3 float
+        Gyro scale-factor errors.
+    gyro_misalignment_rad : tuple of 6 float
+        Gyro misalignment angles, rad.
+    additive_coefficients : tuple of float
+        Additive-effect coefficients, ``ADDITIVE_PARAMETER_NAMES`` order, SI.
+    gyro_angle_random_walk_rad_sqrt_s : float
+        Angle random walk, rad/sqrt(s).
+    gyro_bias_instability_rad_s : float
+        1-sigma of the Gauss-Markov bias, rad/s.
+    gyro_bias_correlation_time_s : float
+        Its correlation time, s.
+    gyro_quantum_rad : float
+        Angle-increment quantum, rad (<= 0: none).
+    reference_temperature_degC : float
+        T0 of seed eq. (4), degC.
+    start_in_thermal_equilibrium : bool
+        Start at the first ambient temperature plus self-heating.
+    initial_sensor_temperature_degC : float
+        Start temperature otherwise, degC.
+    sensor_self_heating_K : float
+        Equilibrium excess over the ambient, K.
+    sensor_thermal_time_constant_s : float
+        Time constant of the sensor temperature, s.
+    temperature_resolution_degC : float
+        Resolution of the temperature reading, degC (0: exact).
+    magnetometer_noise_T : float
+        1-sigma white noise of the magnetometer reading, T.
+
+    Raises
+    ------
+    ValueError
+        A tuple of the wrong length, a non-positive time constant, or a negative noise or quantum.
+    """
 
     enabled: bool = True
     seed: int = 1
@@ -233,11 +398,29 @@ class ImuErrorParameters:
 # -- flat parameter view (the FMU interface) ------------------------------------------------
 
 def flat_names() -> tuple[str, ...]:
+    """The IMUErrors FMU's parameter names, in declaration order.
+
+    Returns
+    -------
+    tuple of str
+        Names.
+    """
     return tuple(flat_from_parameters(ImuErrorParameters()))
 
 
 def flat_from_parameters(p: ImuErrorParameters) -> dict[str, object]:
-    """Every declared parameter by FMU variable name."""
+    """Every declared parameter by FMU variable name.
+
+    Parameters
+    ----------
+    p : ImuErrorParameters
+        The parameters.
+
+    Returns
+    -------
+    dict
+        {FMU variable name: value}.
+    """
     out: dict[str, object] = {"enabled": bool(p.enabled), "seed": int(p.seed),
                               "start_in_thermal_equilibrium": bool(p.start_in_thermal_equilibrium)}
     out.update(error_model_flat(p))
@@ -251,10 +434,29 @@ def flat_from_parameters(p: ImuErrorParameters) -> dict[str, object]:
 
 
 def flat_defaults() -> dict[str, object]:
+    """Every declared parameter of the IMUErrors FMU with its default, by FMU variable name.
+
+    Returns
+    -------
+    dict
+        {name: default}.
+    """
     return flat_from_parameters(ImuErrorParameters())
 
 
 def parameters_from_flat(values: dict[str, object]) -> ImuErrorParameters:
+    """The inverse of `flat_from_parameters`; names missing from `values` take their defaults.
+
+    Parameters
+    ----------
+    values : dict
+        {FMU variable name: value}.
+
+    Returns
+    -------
+    ImuErrorParameters
+        The parameters.
+    """
     v = {**flat_defaults(), **values}
     scalars = {f.name: float(v[f.name]) for f in fields(ImuErrorParameters) if isinstance(f.default, float)}
     return ImuErrorParameters(
@@ -280,7 +482,26 @@ class ImuErrorModel:
     `step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)` returns
     (dtheta_meas, dv_meas); afterwards `temperature_reading_degC`,
     `temperature_rate_degC_s` (true dT/dt of the sensor) and `magnetometer_reading_T`
-    refer to the end of the step.  With `enabled` False the increments pass unchanged."""
+    refer to the end of the step.  With `enabled` False the increments pass unchanged.
+
+    Parameters
+    ----------
+    params : ImuErrorParameters
+        The true error parameters.
+    initial_ambient_temperature_degC : float, optional
+        Ambient temperature at the start, degC (otherwise taken from the first step).
+    initial_field_body_T : sequence of 3 float, optional
+        Magnetic field along the sensor axes at the start, T.
+
+    Attributes
+    ----------
+    params : ImuErrorParameters
+        As given.
+    enabled : bool
+        False: increments pass unchanged.
+    thermal : SensorThermalModel
+        The sensor temperature.
+    """
 
     def __init__(self, params: ImuErrorParameters, initial_ambient_temperature_degC: float | None = None,
                  initial_field_body_T: Sequence[float] = (0.0, 0.0, 0.0)):
@@ -316,25 +537,44 @@ class ImuErrorModel:
     # -- readings --
     @property
     def sensor_temperature_degC(self) -> float:
+        """True sensor temperature T, degC."""
         return self.thermal.temperature_degC
 
     @property
     def temperature_rate_degC_s(self) -> float:
+        """True dT/dt of the sensor, degC/s."""
         return self.thermal.temperature_rate_degC_s
 
     @property
     def temperature_reading_degC(self) -> float:
+        """Sensor temperature as read: rounded to `temperature_resolution_degC`, degC."""
         q = self.params.temperature_resolution_degC
         t = self.thermal.temperature_degC
         return round(t / q) * q if q > 0.0 else t
 
     @property
     def magnetometer_reading_T(self) -> tuple[float, float, float]:
+        """Magnetometer reading along the sensor axes at the end of the step, T (with noise when enabled)."""
         return self._mag_reading_T
 
     def gyro_deterministic_drift_rad_s(self, temperature_degC: float, temperature_rate_degC_s: float,
                                        field_body_T: Sequence[float]) -> tuple[float, float, float]:
-        """Eq. (4) plus the magnetic drift, per gyro axis (the dX of eq. (1) for the gyros)."""
+        """Eq. (4) plus the magnetic drift, per gyro axis (the dX of eq. (1) for the gyros).
+
+        Parameters
+        ----------
+        temperature_degC : float
+            Sensor temperature, degC.
+        temperature_rate_degC_s : float
+            Its rate, degC/s.
+        field_body_T : sequence of 3 float
+            Magnetic field along the sensor axes, T.
+
+        Returns
+        -------
+        tuple of float
+            Drift per gyro axis, rad/s.
+        """
         p = self.params
         terms = thermal_terms(0.1 * (temperature_degC - p.reference_temperature_degC),
                               100.0 * temperature_rate_degC_s)
@@ -353,6 +593,27 @@ class ImuErrorModel:
 
     def step(self, dtheta_b: Sequence[float], dv_b: Sequence[float], ambient_temperature_degC: float,
              field_body_T: Sequence[float], dt_s: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Measured increments over one step, seed eq. (1) with the drift of eq. (4) and section 4,
+        noise, Gauss-Markov biases and integrating quantization.
+
+        Parameters
+        ----------
+        dtheta_b : sequence of 3 float
+            Ideal angle increments along the body axes, rad.
+        dv_b : sequence of 3 float
+            Ideal velocity increments along the body axes, m/s.
+        ambient_temperature_degC : float
+            Ambient temperature around the IMU over the step, degC.
+        field_body_T : sequence of 3 float
+            Magnetic field along the body axes, T.
+        dt_s : float
+            Step length, s.
+
+        Returns
+        -------
+        (tuple of float, tuple of float)
+            Measured angle increments (rad) and velocity increments (m/s).
+        """
         p = self.params
         if self._await_equilibrium:
             self._set_ambient(ambient_temperature_degC)
