@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from navloop.analysis import tau_sweep as ts
+from navloop.analysis.tau_sweep_plots import write_sweep
 
 # ------------------------------------------------------------------------------- fast
 
@@ -28,7 +29,11 @@ def test_small_sweep_through_the_fmus_agrees_with_the_clamped_linear_loop(built_
       estimated miss is < 1 m and |e(T)| is closer to the clamped prediction than to the fixed one.
     """
     taus = [5.0, 80.0]
-    frame = ts.sweep_lead_time([4], ["uncompensated", "both"], taus, built_ssp, tmp_path, workers=2)
+    sweep = ts.sweep_lead_time([4], ["uncompensated", "both"], taus, built_ssp, workers=2)
+    assert not list(tmp_path.iterdir())  # computing writes nothing
+    written = write_sweep(sweep, tmp_path)
+    frame = sweep.frame
+    assert sorted(sweep.histories) == [(4, "both"), (4, "uncompensated")]
     assert len(frame) == 4
     assert list(zip(frame["mode"], frame["lead_time_s"])) == [("both", 5.0), ("both", 80.0),
                                                               ("uncompensated", 5.0), ("uncompensated", 80.0)]
@@ -58,6 +63,7 @@ def test_small_sweep_through_the_fmus_agrees_with_the_clamped_linear_loop(built_
     assert (abs(at80["terminal_error_m"] - at80["history_clamped_terminal_error_m"])
             < abs(at80["terminal_error_m"] - at80["history_fixed_terminal_error_m"]) / 5.0)
 
+    assert written == [tmp_path / n for n in ("tau_sweep.csv", "tau_sweep.png", "tau_sweep_ins_error.png")]
     table = pd.read_csv(tmp_path / "tau_sweep.csv")
     assert len(table) == 4
     for name in ("tau_sweep.png", "tau_sweep_ins_error.png"):

@@ -1,7 +1,7 @@
 """Lead-time sweep through the full nonlinear co-simulation, beside the linear loop (issue 4, item 4).
 
-For every (maneuver, mode, tau) the whole SSP is run (`navloop.study.tau_sweep.run_sweep`, one
-`navloop.study.runs.run` each) and the recorded frame is reduced, in the worker process, by
+For every (maneuver, mode, tau) the whole SSP is run (`navloop.study.tau_sweep.run_sweep`: a
+process per run, as in a campaign) and the recorded frame is reduced, in the run's process, by
 `reduce_run` to what the linear model needs:
 
 * the INS position error history dr(t) = r^ - r (StrapdownINS.* minus Aircraft.*), and the true
@@ -19,7 +19,7 @@ The fit's residual (relative to max |dr|) and a second fit dr = da t^2/2 + j t^3
 the INS error is from a constant acceleration (a gyro bias tilts the platform, so the horizontal
 error grows like t^3 and the Schuler loop bends it further).
 
-**Predictions** per run (columns of `sweep_lead_time`'s frame):
+**Predictions** per run (columns of the frame of `sweep_lead_time`, made by `sweep_frame`):
 
 * `linear_terminal_error_m`, `linear_clamped_terminal_error_m`: the linear model with the fitted
   constant da (`terminal_error.compare_simulated_with_linear`): fixed tau, and the horizon
@@ -32,12 +32,15 @@ error grows like t^3 and the Schuler loop bends it further).
   simulated `estimated_terminal_error_m` against `linear_estimated_terminal_error_m` (fixed tau,
   |da| G(tau)) and `linear_clamped_estimated_terminal_error_m` -- the part of the terminal error
   that the lead time controls; the rest is the INS error dr(T), which no guidance can see.
+
+Everything here computes and returns (`LeadTimeSweep`: the frame and the INS error histories);
+`navloop.analysis.tau_sweep_plots` draws and writes it.
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -54,8 +57,8 @@ THRUST_MAX_N = 600000.0
 _AXES = ("north", "east", "down")
 
 __all__ = ["ALPHA_LIMITS_RAD", "BANK_MAX_RAD", "DEFAULT_MANEUVERS", "DEFAULT_MODES", "DEFAULT_TAUS", "SWEEP_COLUMNS",
-           "THRUST_MAX_N", "fit_delta_a", "implied_disturbance", "linear_response_to_history", "ned_of", "reduce_run",
-           "run_histories", "saturation", "sweep_lead_time", "sweep_records"]
+           "THRUST_MAX_N", "LeadTimeSweep", "fit_delta_a", "implied_disturbance", "linear_response_to_history", "ned_of",
+           "reduce_run", "run_histories", "saturation", "sweep_frame", "sweep_lead_time", "sweep_records"]
 
 #: the columns every sweep frame has (besides saturation, seed, wall time and error)
 SWEEP_COLUMNS = (
@@ -234,25 +237,32 @@ def reduce_run(frame: pd.DataFrame, maneuver_number: int, tau_s: float, duration
 
 
 # ----------------------------------------------------------------------------- the sweep
-def sweep_lead_time(maneuvers: Sequence[int] = DEFAULT_MANEUVERS, modes: Sequence[str] = DEFAULT_MODES,
-                    taus: Sequence[float] = DEFAULT_TAUS, ssp=None, out_dir=None, workers: int = 2, *,
-                    step_s: float = 0.1, min_horizon_s: float = 2.0, progress: bool = False) -> pd.DataFrame:
-    """Run every (maneuver, mode, tau) through the co-simulation and compare with the linear loop.
+@dataclass
+class LeadTimeSweep:
+    """What a lead-time sweep computed (`sweep_lead_time`, `sweep_frame`); nothing is written.
 
-    One row per run (sorted by maneuver, mode, tau) with the simulated `terminal_error_m`
-    (|r(T) - r_T|, the RunOutcome's), the fitted da (`delta_a_m_s2`, components, fit residuals:
-    see the module docstring), the predictions, `ins_terminal_error_m` = |dr(T)|, the estimated
-    miss, the command saturation and the status.  If `out_dir` is given, writes
-    `tau_sweep.csv`, `tau_sweep.png` (terminal error versus tau beside the predictions) and
-    `tau_sweep_ins_error.png` (the INS error histories against their constant-da fits).
-    Runs go to `workers` spawned processes (Python FMUs hold the GIL); a failed run keeps
-    its row with status "failed" and NaN predictions.
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        One row per run, sorted by maneuver, mode, tau: `SWEEP_COLUMNS` and the rest
+        (module docstring).
+    histories : dict
+        {(maneuver, mode): {"t": (N,) s, "dr": (N, 3) m}}: the INS position error history of
+        one finished run per (maneuver, mode) (the last in job order; the INS error does not
+        depend on tau until the paths part), what `tau_sweep_plots.plot_ins_error_fits` draws.
     """
-    from navloop.analysis import pursuit_linear as pl
-    from navloop.analysis.terminal_error import compare_simulated_with_linear
+
+    frame: pd.DataFrame
+    histories: dict = field(default_factory=dict)
+
+    def records(self) -> list[dict]:
+        """The frame as JSON-ready records (`sweep_records`)."""
+        return sweep_records(self.frame)
+
+
+def _check_plan(maneuvers, modes, taus) -> list[float]:
     from navloop.study.maneuvers import maneuver
-    from navloop.study.runs import DEFAULT_SSP, MODES
-    from navloop.study.tau_sweep import run_sweep
+    from navloop.study.runs import MODES
 
     for m in maneuvers:
         maneuver(int(m))
@@ -262,12 +272,87 @@ def sweep_lead_time(maneuvers: Sequence[int] = DEFAULT_MANEUVERS, modes: Sequenc
     taus = [float(tau) for tau in taus]
     if not taus or any(not (0.0 < tau < 1e4) for tau in taus):
         raise ValueError(f"lead times must be in (0, 1e4) s, got {taus!r}")
+    return taus
+
+
+def sweep_lead_time(maneuvers: Sequence[int] = DEFAULT_MANEUVERS, modes: Sequence[str] = DEFAULT_MODES,
+                    taus: Sequence[float] = DEFAULT_TAUS, ssp=None, workers: int = 2, *,
+                    step_s: float = 0.1, min_horizon_s: float = 2.0, progress: bool = False,
+                    run_timeout_s: float | None = None) -> LeadTimeSweep:
+    """Run every (maneuver, mode, tau) through the co-simulation and compare with the linear loop.
+
+    The runs go through `navloop.study.tau_sweep.run_sweep` (a process per run, as in a
+    campaign), each reduced there by `reduce_run`; `sweep_frame` makes the frame.  Nothing is
+    written: `navloop.analysis.tau_sweep_plots.write_sweep` writes the table and the figures.
+
+    Parameters
+    ----------
+    maneuvers : sequence of int
+        Maneuvers of seed Table 3.
+    modes : sequence of str
+        Compensation modes (`navloop.study.runs.MODES`).
+    taus : sequence of float
+        Lead times, s, each in (0, 1e4).
+    ssp : path-like, optional
+        The SSP (default `navloop.study.runs.DEFAULT_SSP`, ``build/NavLoop.ssp``).
+    workers : int
+        Runs at a time.
+    step_s : float
+        Communication step, s.
+    min_horizon_s : float
+        The guidance's smallest horizon, s (the clamped predictions).
+    progress : bool
+        A progress bar on stderr.
+    run_timeout_s : float, optional
+        Wall-clock limit per run, s (default: `navloop.study.runs.default_timeout_s`).
+
+    Returns
+    -------
+    LeadTimeSweep
+        One row per run with the simulated `terminal_error_m` (|r(T) - r_T|), the fitted da
+        (`delta_a_m_s2`, components, fit residuals), the predictions,
+        `ins_terminal_error_m` = |dr(T)|, the estimated miss, the command saturation and the
+        status; a failed run keeps its row with its status and NaN predictions.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown maneuver.
+    ValueError
+        An unknown mode, or a lead time outside (0, 1e4) s.
+    """
+    from navloop.study.runs import DEFAULT_SSP
+    from navloop.study.tau_sweep import run_sweep
+
+    taus = _check_plan(maneuvers, modes, taus)
     ssp = str(ssp or DEFAULT_SSP)
     jobs = [(int(m), str(mode), tau, ssp, float(step_s)) for m in maneuvers for mode in modes for tau in taus]
-    raw = run_sweep(jobs, reduce_run, workers, progress)
+    return sweep_frame(run_sweep(jobs, reduce_run, workers, progress, run_timeout_s), min_horizon_s=min_horizon_s)
 
-    rows = []
-    for r in raw:
+
+def sweep_frame(rows: Sequence[dict], *, min_horizon_s: float = 2.0) -> LeadTimeSweep:
+    """The sweep's frame from its runs' rows: the fits and the linear predictions (no I/O).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        One per run, as `navloop.study.tau_sweep.sweep_one` returns them with `reduce_run`:
+        maneuver, mode, lead_time_s, status, duration_s, terminal_error_m and, for a finished
+        run, `reduce_run`'s keys (the histories ``_t``, ``_dr``, ``_e``, ``_estimated_miss``).
+    min_horizon_s : float
+        The guidance's smallest horizon, s.
+
+    Returns
+    -------
+    LeadTimeSweep
+        The frame (sorted by maneuver, mode, tau; every column of `SWEEP_COLUMNS`, NaN where a
+        run failed) and the INS error histories.
+    """
+    from navloop.analysis import pursuit_linear as pl
+    from navloop.analysis.terminal_error import compare_simulated_with_linear
+
+    out_rows = []
+    for r in rows:
         row = {k: v for k, v in r.items() if not k.startswith("_")}
         if "_dr" in r:
             t, dr, T, tau = r["_t"], r["_dr"], row["duration_s"], row["lead_time_s"]
@@ -290,8 +375,8 @@ def sweep_lead_time(maneuvers: Sequence[int] = DEFAULT_MANEUVERS, modes: Sequenc
                 [pl.terminal_error_clamped_m(tau, T, a, 0.0, min_horizon_s) + 0.5 * a * T**2 for a in da]))
             row["simulated_terminal_error_north_m"], row["simulated_terminal_error_east_m"], \
                 row["simulated_terminal_error_down_m"] = (float(v) for v in r["_e"][-1])
-        rows.append(row)
-    frame = pd.DataFrame(rows)
+        out_rows.append(row)
+    frame = pd.DataFrame(out_rows)
     for c in SWEEP_COLUMNS:  # a sweep whose runs all failed still has every column
         if c not in frame.columns:
             frame[c] = math.nan
@@ -318,16 +403,8 @@ def sweep_lead_time(maneuvers: Sequence[int] = DEFAULT_MANEUVERS, modes: Sequenc
     frame["ratio_simulated_to_linear_clamped"] = frame["terminal_error_m"] / frame["linear_clamped_terminal_error_m"]
     frame["ratio_simulated_to_history_clamped"] = frame["terminal_error_m"] / frame["history_clamped_terminal_error_m"]
     frame = frame.sort_values(["maneuver", "mode", "lead_time_s"]).reset_index(drop=True)
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        from navloop.analysis.tau_sweep_plots import plot_ins_error_fits, plot_sweep
-
-        frame.to_csv(out / "tau_sweep.csv", index=False)
-        plot_sweep(frame, out / "tau_sweep.png")
-        histories = {(r["maneuver"], r["mode"]): r for r in raw if "_dr" in r}
-        plot_ins_error_fits(histories, out / "tau_sweep_ins_error.png")
-    return frame
+    histories = {(r["maneuver"], r["mode"]): {"t": r["_t"], "dr": r["_dr"]} for r in rows if "_dr" in r}
+    return LeadTimeSweep(frame, histories)
 
 
 def sweep_records(frame: pd.DataFrame) -> list[dict]:

@@ -1,5 +1,6 @@
-"""Figures of the lead-time sweep (`navloop.analysis.tau_sweep`): terminal error versus tau
-beside the linear predictions, and the INS error histories against their constant-da fits."""
+"""Figures and files of the lead-time sweep (`navloop.analysis.tau_sweep`): terminal error versus
+tau beside the linear predictions, the INS error histories against their constant-da fits, and
+`write_sweep`, which writes the table and both figures of a computed sweep."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from navloop.analysis.tau_sweep import fit_delta_a
+from navloop.analysis.tau_sweep import LeadTimeSweep, fit_delta_a
 from navloop.study.plots import save_figure as _save
 
-__all__ = ["plot_ins_error_fits", "plot_sweep"]
+__all__ = ["plot_ins_error_fits", "plot_sweep", "write_sweep"]
 
 
 def plot_sweep(frame: pd.DataFrame, out_path) -> Path:
@@ -79,7 +80,7 @@ def plot_ins_error_fits(histories: dict, out_path) -> Path:
     maneuvers = sorted({m for m, _ in histories})
     markers = ("", "o", "s", "^", "v", "D")           # the mode sets the colour, the maneuver the marker
     for (m, mode), r in sorted(histories.items()):
-        t, dr = r["_t"], r["_dr"]
+        t, dr = r["t"], r["dr"]
         fit = fit_delta_a(t, dr)
         line, = ax.plot(t, np.linalg.norm(dr, axis=1), color=mode_colour(mode),
                         marker=markers[maneuvers.index(m) % len(markers)], markevery=max(1, len(t) // 12), ms=4,
@@ -94,3 +95,26 @@ def plot_ins_error_fits(histories: dict, out_path) -> Path:
     fig.tight_layout()
     return _save(fig, out_path)
 
+
+def write_sweep(sweep: LeadTimeSweep, out_dir) -> list[Path]:
+    """Write a computed sweep: ``tau_sweep.csv`` (the frame), ``tau_sweep.png`` (`plot_sweep`)
+    and ``tau_sweep_ins_error.png`` (`plot_ins_error_fits`) into `out_dir` (created).
+
+    Parameters
+    ----------
+    sweep : LeadTimeSweep
+        What `navloop.analysis.tau_sweep.sweep_lead_time` returned.
+    out_dir : path-like
+        The output folder.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The table, then the two figures.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / "tau_sweep.csv"
+    sweep.frame.to_csv(table, index=False)
+    return [table, plot_sweep(sweep.frame, out / "tau_sweep.png"),
+            plot_ins_error_fits(sweep.histories, out / "tau_sweep_ins_error.png")]

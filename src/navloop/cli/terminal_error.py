@@ -149,12 +149,13 @@ def run(args) -> int:
     sweep = None
     if plan is not None:
         from navloop.analysis import tau_sweep
+        from navloop.analysis.tau_sweep_plots import write_sweep
 
         maneuvers, modes, taus = plan
-        frame = tau_sweep.sweep_lead_time(maneuvers, modes, taus, args.ssp, out, workers=args.workers,
-                                          progress=not args.json)
-        sweep = tau_sweep.sweep_records(frame)
-        figures += [out / "tau_sweep.png", out / "tau_sweep_ins_error.png"]
+        computed = tau_sweep.sweep_lead_time(maneuvers, modes, taus, args.ssp, workers=args.workers,
+                                             progress=not args.json)
+        sweep = computed.records()
+        figures += write_sweep(computed, out)[1:]  # the table, then the two figures
         if any(r["status"] != "ok" for r in sweep):
             passed = False
     result = {
