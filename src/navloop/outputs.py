@@ -30,7 +30,25 @@ def _writable_dir(path: Path, flag: str) -> None:
 
 
 def check_output_dir(path, flag: str = "--out") -> Path:
-    """Create the output folder `path` if needed and check that it can be written."""
+    """Create the output folder `path` if needed and check that it can be written.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    flag : str
+        The option that named it, for the error message.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`, existing and writable.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        `path` is a file, or cannot be created or written.
+    """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise InputError(f"{flag} {path}", "is a file, not a folder")
@@ -44,7 +62,25 @@ def check_output_dir(path, flag: str = "--out") -> Path:
 
 def check_output_file(path, flag: str = "--out") -> Path:
     """Check that the file `path` can be written: its folder exists and is writable, and it
-    is not a folder itself (nothing is created)."""
+    is not a folder itself (nothing is created).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    flag : str
+        The option that named it, for the error message.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        `path` is a folder, its folder does not exist, or it cannot be written.
+    """
     path = Path(path)
     if path.is_dir():
         raise InputError(f"{flag} {path}", "is a folder, not a file")
@@ -58,7 +94,19 @@ def check_output_file(path, flag: str = "--out") -> Path:
 
 
 def json_safe(obj):
-    """`obj` with every non-finite float replaced by None (recursively; numpy scalars too)."""
+    """`obj` with every non-finite float replaced by None (recursively; numpy scalars too).
+
+    Parameters
+    ----------
+    obj : object
+        Plain data: dicts, lists, tuples, numbers, strings, numpy scalars or arrays.
+
+    Returns
+    -------
+    object
+        The same data with lists for tuples and arrays, Python numbers for numpy scalars, and
+        None for NaN and infinities.
+    """
     if isinstance(obj, bool) or obj is None or isinstance(obj, (int, str)):
         return obj
     if isinstance(obj, float):
@@ -75,11 +123,35 @@ def json_safe(obj):
 
 
 def dumps(obj, **kwargs) -> str:
-    """`json.dumps` of `json_safe(obj)` with allow_nan=False: never bare NaN or Infinity."""
+    """`json.dumps` of `json_safe(obj)` with allow_nan=False: never bare NaN or Infinity.
+
+    Parameters
+    ----------
+    obj : object
+        What to encode (see `json_safe`).
+    **kwargs
+        Passed to `json.dumps` (``indent``, ``sort_keys``...).
+
+    Returns
+    -------
+    str
+        The JSON text.
+    """
     kwargs.setdefault("allow_nan", False)
     return json.dumps(json_safe(obj), **kwargs)
 
 
 def printable(text) -> str:
-    """`text` with control characters (newlines, escapes, NUL...) written as escapes."""
+    """`text` with control characters (newlines, escapes, NUL...) written as escapes.
+
+    Parameters
+    ----------
+    text : object
+        Untrusted text (``str(text)`` is used).
+
+    Returns
+    -------
+    str
+        One printable line.
+    """
     return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))

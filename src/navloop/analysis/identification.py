@@ -31,6 +31,24 @@ TRIM_COLUMNS = ("speed_m_s", "height_m", "mass_kg", "thrust_N", "alpha_rad")
 
 @dataclass
 class AeroIdentification:
+    """The constructive parameters identified from trim points (`identify_constructive_parameters`).
+
+    Attributes
+    ----------
+    wetted_area_m2 : float
+        Washed surface S_op, m^2.
+    engine_setting_angle_rad : float
+        Engine setting angle alpha_P, rad.
+    zero_lift_aoa_rad : float
+        Zero-lift angle of attack alpha0, rad.
+    standard_errors : dict of str to float
+        Standard error of each, same keys and units.
+    residual_rms : float
+        RMS of the force-balance residuals relative to m g.
+    points : int
+        Trim points used.
+    """
+
     wetted_area_m2: float
     engine_setting_angle_rad: float
     zero_lift_aoa_rad: float
@@ -39,6 +57,13 @@ class AeroIdentification:
     points: int
 
     def as_json(self) -> dict:
+        """The result as JSON data (angles in degrees, each with its standard error and unit).
+
+        Returns
+        -------
+        dict
+            {parameters: {name: {estimate, se, unit}}, residual_rms_rel, points}.
+        """
         return {
             "parameters": {
                 "wetted_area_m2": {"estimate": self.wetted_area_m2, "se": self.standard_errors["wetted_area_m2"],
@@ -55,7 +80,25 @@ class AeroIdentification:
 
 
 def trim_points(airframe: aero.AircraftData, speeds_m_s, heights_m, latitude_rad: float = math.radians(50.0)) -> pd.DataFrame:
-    """Steady level-flight points of the Aircraft model (control law (16) with n_x = 0, n_y = 1)."""
+    """Steady level-flight points of the Aircraft model (control law (16) with n_x = 0, n_y = 1).
+
+    Parameters
+    ----------
+    airframe : navloop_models.aero.AircraftData
+        The airframe.
+    speeds_m_s : iterable of float
+        True airspeeds, m/s.
+    heights_m : iterable of float
+        Heights, m (ISA density, normal gravity there).
+    latitude_rad : float
+        Latitude of the points, rad (normal gravity).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (height, speed): speed_m_s, height_m, mass_kg, thrust_N, alpha_rad,
+        latitude_rad.
+    """
     rows = []
     for h in heights_m:
         for v in speeds_m_s:
@@ -67,6 +110,27 @@ def trim_points(airframe: aero.AircraftData, speeds_m_s, heights_m, latitude_rad
 
 
 def validate_trim_frame(df: pd.DataFrame, where: str) -> pd.DataFrame:
+    """Check a frame of trim points: the columns `TRIM_COLUMNS`, finite numbers in range, and at
+    least two distinct points.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The points (converted to numbers in place).
+    where : str
+        The file they came from, for the error message (rows are counted as in the CSV).
+
+    Returns
+    -------
+    pandas.DataFrame
+        `df`, numeric.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing column, a value that is not a finite number or is out of range, or fewer
+        than two distinct points.
+    """
     missing = [c for c in TRIM_COLUMNS if c not in df.columns]
     if missing:
         raise InputError(where, f"missing column(s) {', '.join(missing)} (need {', '.join(TRIM_COLUMNS)})")
@@ -101,7 +165,28 @@ def validate_trim_frame(df: pd.DataFrame, where: str) -> pd.DataFrame:
 
 def identify_constructive_parameters(points: pd.DataFrame, airframe: aero.AircraftData = aero.AircraftData(),  # noqa: B008 (frozen)
                                      where: str = "trim points") -> AeroIdentification:
-    """Least squares for S_op, alpha_P, alpha0 (module docstring); other airframe data known."""
+    """Least squares for S_op, alpha_P, alpha0 (module docstring); other airframe data known.
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        Trim points with `TRIM_COLUMNS` (and optionally latitude_rad), SI.
+    airframe : navloop_models.aero.AircraftData
+        The airframe data taken as known (the three unknowns are replaced).
+    where : str
+        Where the points came from, for error messages.
+
+    Returns
+    -------
+    AeroIdentification
+        The estimates with their standard errors.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Bad points (`validate_trim_frame`), or points that determine fewer than the three
+        parameters.
+    """
     from scipy.optimize import least_squares
 
     df = validate_trim_frame(points.copy(), where)

@@ -70,6 +70,16 @@ def pursuit_loop(tau_s: float) -> control.StateSpace:
 
     Eigenvalues: (-2 +- i sqrt2)/tau (the pursuit loop) and a double 0 (the INS error
     integrator, which no feedback on the estimate can see).
+
+    Parameters
+    ----------
+    tau_s : float
+        Lead time tau, s (> 0).
+
+    Returns
+    -------
+    control.StateSpace
+        Four states, two inputs, four outputs, named as above.
     """
     tau = float(_check_tau(tau_s))
     k_p, k_d = 6.0 / tau**2, 4.0 / tau
@@ -93,14 +103,36 @@ def pursuit_loop(tau_s: float) -> control.StateSpace:
 
 
 def pursuit_poles(tau_s: float) -> np.ndarray:
-    """Roots of s^2 + 4 s/tau + 6/tau^2, i.e. (-2 +- i sqrt2)/tau, sorted by imaginary part."""
+    """Roots of s^2 + 4 s/tau + 6/tau^2, i.e. (-2 +- i sqrt2)/tau, sorted by imaginary part.
+
+    Parameters
+    ----------
+    tau_s : float
+        Lead time tau, s (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        The two complex poles, 1/s.
+    """
     tau = float(_check_tau(tau_s))
     return np.sort_complex(np.roots([1.0, 4.0 / tau, 6.0 / tau**2]))
 
 
 # ------------------------------------------------------------------------ the closed form
 def free_response(x) -> np.ndarray:
-    """h(x) = e^(-2x)(cos sqrt2 x + sqrt2 sin sqrt2 x): loop response from e=1, e'=0, x = t/tau."""
+    """h(x) = e^(-2x)(cos sqrt2 x + sqrt2 sin sqrt2 x): loop response from e=1, e'=0, x = t/tau.
+
+    Parameters
+    ----------
+    x : float or array_like
+        Dimensionless time t/tau.
+
+    Returns
+    -------
+    numpy.ndarray
+        h(x), dimensionless (h(0) = 1).
+    """
     x = np.asarray(x, dtype=float)
     return np.exp(-2.0 * x) * (np.cos(SQRT2 * x) + SQRT2 * np.sin(SQRT2 * x))
 
@@ -109,6 +141,23 @@ def disturbance_gain_m_per_m_s2(t_s, tau_s) -> np.ndarray:
     """G(t, tau) = (tau^2/6)(1 - h(t/tau)): the error per unit constant acceleration input.
 
     The f part of the error is f G; the da part is -da (t^2/2 - G).
+
+    Parameters
+    ----------
+    t_s : float or array_like
+        Time t, s.
+    tau_s : float or array_like
+        Lead time tau, s (> 0); broadcast against `t_s`.
+
+    Returns
+    -------
+    numpy.ndarray
+        G, m per m/s^2.
+
+    Raises
+    ------
+    ValueError
+        A lead time that is not finite and positive.
     """
     tau = _check_tau(tau_s)
     return tau**2 / 6.0 * (1.0 - free_response(np.asarray(t_s, dtype=float) / tau))
@@ -122,6 +171,22 @@ def closed_form_error(t_s, tau_s: float, delta_a: float, f: float = 0.0) -> np.n
                - e^(-2t/tau)(da/3) tau^2 (1/2 cos(sqrt2 t/tau) + (1/sqrt2) sin(sqrt2 t/tau))
                + dr^f(t),   dr^f(t) = f (tau^2/6)(1 - h(t/tau)).
     t_s in s (scalar or array), tau_s in s, delta_a and f in m/s^2; returns metres.
+
+    Parameters
+    ----------
+    t_s : float or array_like
+        Time since the start of the loop, s.
+    tau_s : float
+        Lead time tau, s (> 0).
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration on the true plant, m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        e(t), m, shaped like `t_s`.
     """
     t = np.asarray(t_s, dtype=float)
     return -0.5 * delta_a * t**2 + (delta_a + f) * disturbance_gain_m_per_m_s2(t, tau_s)
@@ -133,6 +198,22 @@ def closed_form_derivatives(t_s, tau_s: float, delta_a: float, f: float = 0.0):
     With h'(x) = -3 sqrt2 e^(-2x) sin sqrt2 x and h''(x) = 6 e^(-2x)(sqrt2 sin sqrt2 x - cos sqrt2 x):
         e'  = -da t + (da + f)(tau/sqrt2) e^(-2x) sin sqrt2 x
         e'' = -da   + (da + f) e^(-2x)(cos sqrt2 x - sqrt2 sin sqrt2 x).
+
+    Parameters
+    ----------
+    t_s : float or array_like
+        Time, s.
+    tau_s : float
+        Lead time tau, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration, m/s^2.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (e in m, e' in m/s, e'' in m/s^2), each shaped like `t_s`.
     """
     t = np.asarray(t_s, dtype=float)
     tau = float(_check_tau(tau_s))
@@ -145,7 +226,24 @@ def closed_form_derivatives(t_s, tau_s: float, delta_a: float, f: float = 0.0):
 
 
 def ode_residual(t_s, tau_s: float, delta_a: float, f: float = 0.0) -> np.ndarray:
-    """e'' + 4e'/tau + 6e/tau^2 - (-(6/tau^2) da t^2/2 - (4/tau) da t + f) for the closed form (0 if exact)."""
+    """e'' + 4e'/tau + 6e/tau^2 - (-(6/tau^2) da t^2/2 - (4/tau) da t + f) for the closed form (0 if exact).
+
+    Parameters
+    ----------
+    t_s : float or array_like
+        Time, s.
+    tau_s : float
+        Lead time tau, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration, m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The residual, m/s^2 (rounding only when the closed form solves the ODE).
+    """
     t = np.asarray(t_s, dtype=float)
     tau = float(_check_tau(tau_s))
     e, e_dot, e_ddot = closed_form_derivatives(t, tau, delta_a, f)
@@ -160,6 +258,22 @@ def printed_formula_error(t_s, tau_s: float, delta_a: float, disturbance_error_m
                 - e^(-2t/tau) (da/3) tau^2 (1/2 cos(sqrt2 t/tau) + (1/sqrt2) sin(sqrt2 t/tau))
                 + dr^f(t)
     `disturbance_error_m` is dr^f(t), added as given (scalar or an array like t_s).
+
+    Parameters
+    ----------
+    t_s : float or array_like
+        Time, s.
+    tau_s : float
+        Lead time tau, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    disturbance_error_m : float or array_like
+        dr^f(t), m.
+
+    Returns
+    -------
+    numpy.ndarray
+        dr(t) as printed, m.
     """
     t = np.asarray(t_s, dtype=float)
     tau = float(_check_tau(tau_s))
@@ -179,6 +293,11 @@ def derive_coefficients() -> dict[str, float]:
     e^(sigma x)(K_c cos omega x + K_s sin omega x) from the roots sigma +- i omega of s^2 + 4s + 6.
     Returns the dimensionless coefficients (of da t^2, da tau t, da tau^2, and the decay rate
     -sigma and frequency omega in units of 1/tau).
+
+    Returns
+    -------
+    dict of str to float
+        quadratic, linear, constant, decay_rate, frequency, cosine, sine.
     """
     # (2A) + 4(2A x + B) + 6(A x^2 + B x + C) = -3x^2 - 4x, matched power by power
     M = np.array([[6.0, 0.0, 0.0], [8.0, 6.0, 0.0], [2.0, 4.0, 6.0]])
@@ -219,6 +338,16 @@ def formula_corrections(tolerance: float = 1e-12) -> list[dict]:
 
     Returns a list of {term, printed, corrected, why}; empty when every term checks out
     (which is what the derivation finds: see `formula_notes` for what the formula leaves implicit).
+
+    Parameters
+    ----------
+    tolerance : float
+        Largest difference of a coefficient from the derived one that counts as agreement.
+
+    Returns
+    -------
+    list of dict
+        As above.
     """
     derived = derive_coefficients()
     out = []
@@ -230,7 +359,13 @@ def formula_corrections(tolerance: float = 1e-12) -> list[dict]:
 
 
 def formula_notes() -> list[dict]:
-    """What the printed formula assumes without saying; not errors, but they decide its use."""
+    """What the printed formula assumes without saying; not errors, but they decide its use.
+
+    Returns
+    -------
+    list of dict
+        {topic, note} per assumption.
+    """
     return [
         {"topic": "sign convention",
          "note": "the signs hold for r^ = r + dr with dr'' = +da (INS estimate minus truth); "
@@ -267,6 +402,27 @@ def formula_check(taus: Sequence[float] = (2.0, 5.0, 20.0, 60.0),
     only chooses where the two are compared.  Errors are relative to max |e| over the window.
     Returns {max_rel_error, max_abs_error, cases (the count), printed_max_rel_error (the
     printed formula with dr^f = f G against the same responses), details (per case)}.
+
+    Parameters
+    ----------
+    taus : sequence of float
+        Lead times, s.
+    delta_as : sequence of float
+        INS acceleration errors da, m/s^2.
+    n_points : int
+        Samples of each response (>= 2).
+    f_ratios : sequence of float
+        Disturbances f as multiples of da.
+
+    Returns
+    -------
+    dict
+        As above.
+
+    Raises
+    ------
+    ValueError
+        `n_points` < 2.
     """
     if n_points < 2:
         raise ValueError(f"n_points must be >= 2, got {n_points}")
@@ -296,7 +452,24 @@ def formula_check(taus: Sequence[float] = (2.0, 5.0, 20.0, 60.0),
 
 # -------------------------------------------------------------- terminal error versus tau
 def terminal_error_m(tau_s, duration_s: float, delta_a: float, f: float = 0.0) -> np.ndarray:
-    """Signed e(T) of the fixed-lead-time loop, vectorised over tau (m)."""
+    """Signed e(T) of the fixed-lead-time loop, vectorised over tau (m).
+
+    Parameters
+    ----------
+    tau_s : float or array_like
+        Lead time(s) tau, s (> 0).
+    duration_s : float
+        Time T of the terminal error, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration, m/s^2.
+
+    Returns
+    -------
+    numpy.ndarray
+        e(T), m, shaped like `tau_s`.
+    """
     return closed_form_error(duration_s, _check_tau(tau_s), delta_a, f)
 
 
@@ -304,6 +477,22 @@ def worst_case_terminal_error_m(tau_s, duration_s: float, delta_a: float, f_star
     """max over the sign of f (|f| = |f*|) of |e(T)|: |da| (T^2/2 - G) + |f*| G (m).
 
     Uses T^2/2 - G >= 0, which holds because (1 - h(x))/(3 x^2) < 1 for x > 0.
+
+    Parameters
+    ----------
+    tau_s : float or array_like
+        Lead time(s) tau, s (> 0).
+    duration_s : float
+        Time T of the terminal error, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f_star : float
+        Magnitude of the disturbance acceleration, m/s^2 (its sign is ignored).
+
+    Returns
+    -------
+    numpy.ndarray
+        max |e(T)|, m, shaped like `tau_s`.
     """
     tau = _check_tau(tau_s)
     G = disturbance_gain_m_per_m_s2(duration_s, tau)
@@ -320,6 +509,29 @@ def terminal_error_clamped_m(tau_s: float, duration_s: float, delta_a: float, f:
     obeys the same ODE with tau replaced by tau_h(t); integrated with scipy (rtol 1e-10).
     The program's straight extension past T is taken as feed-forward-exact (an approximation
     for the last min_horizon_s).
+
+    Parameters
+    ----------
+    tau_s : float
+        Lead time tau, s (> 0).
+    duration_s : float
+        Time T of the terminal error, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration, m/s^2, with its sign.
+    min_horizon_s : float
+        The guidance's smallest horizon, s (> 0).
+
+    Returns
+    -------
+    float
+        e(T), m.
+
+    Raises
+    ------
+    ValueError
+        `min_horizon_s` <= 0, or a lead time that is not finite and positive.
     """
     from scipy.integrate import solve_ivp
 
@@ -379,6 +591,32 @@ def recommend_lead_time(delta_a: float, f_star: float, T: float,
     no disturbance or da dominates -> the largest tau; f* dominates -> the smallest.
     Optima: `worst_case_optimum` minimises |da|(T^2/2 - G) + |f*| G (sign of f unknown,
     the rule's setting); `signed_optimum` minimises |e(T)| for f = f_star with its sign.
+
+    Parameters
+    ----------
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f_star : float
+        Disturbance acceleration f*, m/s^2.
+    T : float
+        Time of the terminal error, s.
+    tau_range : (float, float)
+        Admissible lead times (min, max), s.
+    n_grid : int
+        Points of the logarithmic grid searched before refining.
+
+    Returns
+    -------
+    dict
+        delta_a_m_s2, f_star_m_s2, duration_s, tau_range_s, regime, seed_rule,
+        seed_rule_as_printed, worst_case_optimum, signed_optimum (each {lead_time_s,
+        terminal_error_m}), whether the rules agree with the worst-case optimum, and
+        terminal_error_range_m (worst case at the two ends of `tau_range`).
+
+    Raises
+    ------
+    ValueError
+        A bad `tau_range`, a `T` that is not finite and positive, or non-finite accelerations.
     """
     tau_min, tau_max = (float(v) for v in tau_range)
     if not (math.isfinite(tau_min) and math.isfinite(tau_max)) or tau_min <= 0.0 or tau_max <= tau_min:

@@ -75,7 +75,22 @@ SWEEP_COLUMNS = (
 
 # ------------------------------------------------------------------ reducing one run's frame
 def ned_of(frame: pd.DataFrame, prefix: str, origin: tuple[float, float, float]) -> np.ndarray:
-    """Positions `prefix`.latitude_rad/longitude_rad/height_m as (N, 3) NED metres from `origin`."""
+    """Positions `prefix`.latitude_rad/longitude_rad/height_m as (N, 3) NED metres from `origin`.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's recorded frame.
+    prefix : str
+        The component whose position is read (``Aircraft``, ``StrapdownINS``).
+    origin : (float, float, float)
+        Latitude, longitude (rad) and height (m) of the NED origin.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 3) north, east, down, m.
+    """
     import pymap3d
 
     lat0, lon0, h0 = origin
@@ -86,7 +101,20 @@ def ned_of(frame: pd.DataFrame, prefix: str, origin: tuple[float, float, float])
 
 
 def run_histories(frame: pd.DataFrame, maneuver_number: int) -> dict:
-    """t, dr (INS minus truth), e (truth minus program) and the INS-indicated position, program frame."""
+    """t, dr (INS minus truth), e (truth minus program) and the INS-indicated position, program frame.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's recorded frame (index: time, s).
+    maneuver_number : int
+        Its maneuver (seed Table 3): the origin and the target.
+
+    Returns
+    -------
+    dict
+        t (N,) s; dr, e, ins (N, 3) m in the NED frame of the initial point; target (3,) m.
+    """
     from navloop.study.maneuvers import maneuver
 
     bc = maneuver(maneuver_number).boundary_conditions()
@@ -108,6 +136,18 @@ def fit_delta_a(t, dr) -> dict:
     t: (N,) s from alignment; dr: (N, 3) m.  Returns {delta_a (3,), delta_a_norm, residual_rel
     (rms residual / max |dr|), delta_a_end (2 dr(T)/T^2), cubic_delta_a (3,), cubic_jerk (3,),
     cubic_residual_rel}.
+
+    Parameters
+    ----------
+    t : array_like
+        (N,) time from alignment, s.
+    dr : array_like
+        (N, 3) INS position error, m.
+
+    Returns
+    -------
+    dict
+        As above (accelerations in m/s^2, jerks in m/s^3).
     """
     t = np.asarray(t, dtype=float)
     dr = np.asarray(dr, dtype=float).reshape(len(t), -1)
@@ -136,6 +176,28 @@ def linear_response_to_history(t, dr, tau_s: float, duration_s: float, *, clampe
     Returns e(T) (shape (k,)), or (t, e(t)) on the samples when `full`.
     For dr = da t^2/2 this is `pursuit_linear.closed_form_error` (fixed) or
     `terminal_error_clamped_m` (clamped).
+
+    Parameters
+    ----------
+    t : array_like
+        (N,) sample times, s.
+    dr : array_like
+        (N,) or (N, k) recorded INS position error, m.
+    tau_s : float
+        Lead time tau, s.
+    duration_s : float
+        Time T of the terminal error, s.
+    clamped : bool
+        Clamp the horizon as the guidance does.
+    min_horizon_s : float
+        The guidance's smallest horizon, s.
+    full : bool
+        Return the whole history rather than e(T).
+
+    Returns
+    -------
+    numpy.ndarray or (numpy.ndarray, numpy.ndarray)
+        e(T), m, shape (k,); or (t in s, e(t) in m) on the samples within [t0, T].
     """
     from scipy.integrate import solve_ivp
     from scipy.interpolate import CubicSpline
@@ -188,6 +250,26 @@ def implied_disturbance(t, dr, e, tau_s: float, duration_s: float, skip_s: float
     fed with the INS speed (lift ~ V^2, so an INS speed error dV acts like f ~ 2 g dV/V in the
     vertical), the guidance's aerodynamic model, actuator lags, the held command.  Returns
     {rms (of |f|), max, rms per axis (3,)}, m/s^2; NaN when the window is empty.
+
+    Parameters
+    ----------
+    t : array_like
+        (N,) sample times, s.
+    dr : array_like
+        (N, 3) INS position error, m.
+    e : array_like
+        (N, 3) true tracking error r - r*, m.
+    tau_s : float
+        Lead time tau, s.
+    duration_s : float
+        Time T of the terminal error, s.
+    skip_s : float
+        Start of the window, s.
+
+    Returns
+    -------
+    dict
+        As above.
     """
     from scipy.interpolate import CubicSpline
 
@@ -205,7 +287,18 @@ def implied_disturbance(t, dr, e, tau_s: float, duration_s: float, skip_s: float
 
 
 def saturation(frame: pd.DataFrame) -> dict:
-    """Fractions of the record with the guidance's commands at their limits, and the peaks."""
+    """Fractions of the record with the guidance's commands at their limits, and the peaks.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's recorded frame with the guidance's commands.
+
+    Returns
+    -------
+    dict
+        alpha/bank/thrust_saturated_fraction (0-1), max_abs_bank_cmd_deg, max_alpha_cmd_deg.
+    """
     alpha = frame["PursuitGuidance.alpha_cmd_rad"].to_numpy()
     bank = frame["PursuitGuidance.bank_cmd_rad"].to_numpy()
     thrust = frame["PursuitGuidance.thrust_cmd_N"].to_numpy()
@@ -222,7 +315,24 @@ def reduce_run(frame: pd.DataFrame, maneuver_number: int, tau_s: float, duration
     """What the linear comparison needs from one run's recorded `frame` (runs in the worker
     process, so only these histories and summaries travel back): the saturation, the INS
     speed error at the end, the largest estimated miss, the implied disturbance, and the
-    histories `_t`, `_dr`, `_e` and the estimated miss `_estimated_miss` at T."""
+    histories `_t`, `_dr`, `_e` and the estimated miss `_estimated_miss` at T.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The run's recorded frame.
+    maneuver_number : int
+        Its maneuver.
+    tau_s : float
+        Its lead time, s.
+    duration_s : float
+        Its duration T, s.
+
+    Returns
+    -------
+    dict
+        Summary columns (floats) and the histories (numpy arrays, keys starting with ``_``).
+    """
     h = run_histories(frame, maneuver_number)
     row = dict(saturation(frame))
     row["ins_speed_error_end_m_s"] = float(frame["StrapdownINS.speed_m_s"].iloc[-1]
@@ -256,7 +366,13 @@ class LeadTimeSweep:
     histories: dict = field(default_factory=dict)
 
     def records(self) -> list[dict]:
-        """The frame as JSON-ready records (`sweep_records`)."""
+        """The frame as JSON-ready records (`sweep_records`).
+
+        Returns
+        -------
+        list of dict
+            One per run.
+        """
         return sweep_records(self.frame)
 
 
@@ -408,7 +524,18 @@ def sweep_frame(rows: Sequence[dict], *, min_horizon_s: float = 2.0) -> LeadTime
 
 
 def sweep_records(frame: pd.DataFrame) -> list[dict]:
-    """The sweep frame as JSON-ready records (NaN -> None)."""
+    """The sweep frame as JSON-ready records (NaN -> None).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A sweep's frame (`LeadTimeSweep.frame`).
+
+    Returns
+    -------
+    list of dict
+        One per row, plain Python numbers, None for NaN and infinities.
+    """
     out = []
     for rec in frame.to_dict(orient="records"):
         clean = {}

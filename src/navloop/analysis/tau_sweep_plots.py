@@ -17,7 +17,20 @@ __all__ = ["plot_ins_error_fits", "plot_sweep", "write_sweep"]
 def plot_sweep(frame: pd.DataFrame, out_path) -> Path:
     """Per (maneuver, mode): top, |e(T)| simulated (dots) beside the linear predictions (lines);
     bottom, the estimated miss |e^(T)| = |e(T) + dr(T)| (the part tau controls), simulated beside
-    the fixed-tau (|da| G(tau)) and clamped linear values."""
+    the fixed-tau (|da| G(tau)) and clamped linear values.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A sweep's frame (`navloop.analysis.tau_sweep.LeadTimeSweep.frame`).
+    out_path : path-like
+        The PNG to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,7 +81,20 @@ def plot_sweep(frame: pd.DataFrame, out_path) -> Path:
 
 
 def plot_ins_error_fits(histories: dict, out_path) -> Path:
-    """|dr(t)| of one run per (maneuver, mode) against the constant-da fit |da| t^2/2."""
+    """|dr(t)| of one run per (maneuver, mode) against the constant-da fit |da| t^2/2.
+
+    Parameters
+    ----------
+    histories : dict
+        {(maneuver, mode): {"t": (N,) s, "dr": (N, 3) m}} (`LeadTimeSweep.histories`).
+    out_path : path-like
+        The PNG to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -22,6 +22,29 @@ def compare_simulated_with_linear(simulated: pd.DataFrame, *, delta_a_m_s2: floa
     override the keyword arguments.  Returns a copy with `linear_terminal_error_m` (worst case
     over the sign of f, fixed tau) and `linear_clamped_terminal_error_m` (horizon clamped at T,
     as the guidance does, f with its sign) added.
+
+    Parameters
+    ----------
+    simulated : pandas.DataFrame
+        The co-simulated runs, as above.
+    delta_a_m_s2 : float, optional
+        INS generalised acceleration error da, m/s^2, where no column gives it.
+    duration_s : float, optional
+        Time T of the terminal error, s, where no column gives it.
+    f_star_m_s2 : float
+        Disturbance acceleration, m/s^2, where no column gives it.
+    min_horizon_s : float
+        The guidance's smallest horizon, s.
+
+    Returns
+    -------
+    pandas.DataFrame
+        `simulated` with the two prediction columns, m.
+
+    Raises
+    ------
+    ValueError
+        A missing column, or da / T neither a column nor an argument.
     """
     missing = {"lead_time_s", "terminal_error_m"} - set(simulated.columns)
     if missing:

@@ -26,7 +26,28 @@ def plot_error_vs_lead_time(out_path, duration_s: float, delta_a: float, f_stars
                             min_horizon_s: float = 2.0) -> Path:
     """|e(T)| versus tau, one panel per f* in `f_stars` (m/s^2): worst case over the sign of f,
     f with the sign given (same sign as da), and the clamped-horizon loop of navloop's guidance.
-    The tau axis spans [tau_range[0]/4, 4 T] so the shape shows; `tau_range` is shaded."""
+    The tau axis spans [tau_range[0]/4, 4 T] so the shape shows; `tau_range` is shaded.
+
+    Parameters
+    ----------
+    out_path : path-like
+        The PNG to write.
+    duration_s : float
+        Time T of the terminal error, s.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f_stars : sequence of float
+        Disturbance accelerations f*, m/s^2, one panel each.
+    tau_range : (float, float)
+        Admissible lead times, s.
+    min_horizon_s : float
+        The guidance's smallest horizon, s.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     taus = np.geomspace(tau_range[0] / 4.0, 4.0 * duration_s, 300)
     fig, axes = plt.subplots(1, len(f_stars), figsize=(5.0 * len(f_stars), 4.0), squeeze=False)
     for ax, f_star in zip(axes[0], f_stars):
@@ -53,7 +74,26 @@ def plot_error_vs_lead_time(out_path, duration_s: float, delta_a: float, f_stars
 
 def plot_time_responses(out_path, taus, delta_a: float, f: float = 0.0, n_points: int = 1001) -> Path:
     """The loop's part of e(t), e + da t^2/2 (the INS drift removed), over [0, 10 tau] from
-    python-control (lines) and the closed form (circles), and their difference relative to max|e|."""
+    python-control (lines) and the closed form (circles), and their difference relative to max|e|.
+
+    Parameters
+    ----------
+    out_path : path-like
+        The PNG to write.
+    taus : sequence of float
+        Lead times, s, one curve each.
+    delta_a : float
+        INS generalised acceleration error da, m/s^2.
+    f : float
+        Disturbance acceleration, m/s^2.
+    n_points : int
+        Samples of each response.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True)
     for tau in taus:
         t = np.linspace(0.0, 10.0 * tau, n_points)
@@ -81,7 +121,22 @@ def plot_time_responses(out_path, taus, delta_a: float, f: float = 0.0, n_points
 
 
 def plot_simulated_vs_linear(comparison: pd.DataFrame, out_path, title: str | None = None) -> Path:
-    """Plot the frame of `compare_simulated_with_linear`: simulated points, linear lines, per group."""
+    """Plot the frame of `compare_simulated_with_linear`: simulated points, linear lines, per group.
+
+    Parameters
+    ----------
+    comparison : pandas.DataFrame
+        What `compare_simulated_with_linear` returned.
+    out_path : path-like
+        The PNG to write.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     keys = [k for k in ("maneuver", "mode") if k in comparison.columns]
     groups = comparison.groupby(keys) if keys else [((), comparison)]
     from navloop.study.plots import mode_colour

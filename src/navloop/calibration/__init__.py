@@ -5,3 +5,5 @@ Modules: `formats` (CSV loading and validation), `tilt_table`, `thermal`, `magne
 data frames), `lab` (virtual experiments on the IMUErrors model), `compensator_set` (.ssv output),
 `plots` (PNG reports).  The `navloop lab` and `navloop calibrate` commands sit on top.
 """
+
+__all__: list[str] = []  # a namespace: import the modules

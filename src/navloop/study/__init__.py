@@ -3,3 +3,5 @@
 (`runs`), the parallel campaign (`campaign`), one run exported as an SSP and the vendor-FMU swap
 (`export`), the Table 4 report (`report`), run and campaign figures (`plots`), and the runs of
 the lead-time sweep (`tau_sweep`)."""
+
+__all__: list[str] = []  # a namespace: import the modules

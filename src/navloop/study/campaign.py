@@ -26,6 +26,8 @@ from navloop.errors import InputError
 from navloop.outputs import dumps, printable
 from navloop.study.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
 
+__all__ = ["CampaignLock", "CampaignOutcomes", "load_finished", "record_path", "run_campaign", "track_path"]
+
 
 def _track(spec: RunSpec, outcome: RunOutcome, frame):
     """The run's flight in local metres for the report's thumbnails (navloop.study.tracks), or None."""
@@ -54,12 +56,38 @@ def _run_one_isolated(spec: RunSpec, ssp: str):
 
 def track_path(run_dir: Path, key: str) -> Path:
     """Where a finished run's track (time, local metres, INS error; navloop.study.tracks) is kept;
-    `key` is the run's identity (navloop.study.identity, the "key" of its record)."""
+    `key` is the run's identity (navloop.study.identity, the "key" of its record).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The campaign's ``runs`` folder.
+    key : str
+        The run's identity.
+
+    Returns
+    -------
+    pathlib.Path
+        ``<run_dir>/<key>.track.csv``.
+    """
     return Path(run_dir) / f"{key}.track.csv"
 
 
 def record_path(run_dir: Path, key: str) -> Path:
-    """The JSON record of a run: `<key>.json` when it finished, `<key>.failed.json` when it failed."""
+    """The JSON record of a run: `<key>.json` when it finished, `<key>.failed.json` when it failed.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The campaign's ``runs`` folder.
+    key : str
+        The run's identity.
+
+    Returns
+    -------
+    pathlib.Path
+        The finished record if there is one, else the failed record's path.
+    """
     ok = Path(run_dir) / f"{key}.json"
     return ok if ok.is_file() else Path(run_dir) / f"{key}.failed.json"
 
@@ -90,7 +118,20 @@ def _write_atomic(path: Path, payload: dict) -> None:
 class CampaignLock:
     """An exclusive lock on a campaign's output folder (`<out>/runs/.lock`, fcntl.flock): a
     second campaign into the same folder waits for the first (`wait=True`) or is refused with
-    one line.  The lock goes with the process, however it ends (the kernel drops it)."""
+    one line.  The lock goes with the process, however it ends (the kernel drops it).
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The campaign's ``runs`` folder (it must exist).
+    wait : bool
+        Wait for another campaign's lock instead of refusing.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        On entering, when another campaign holds the lock and `wait` is false.
+    """
 
     def __init__(self, run_dir: Path, wait: bool = False):
         self.path, self.wait, self._file = Path(run_dir) / ".lock", wait, None
@@ -123,7 +164,20 @@ def _is_finished_record(payload, key: str) -> bool:
 
 def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
     """The finished runs among `keys` ({identity: spec}) recorded in `run_dir`.  A damaged
-    record, or one of another shape (valid JSON, wrong content), is not finished: run again."""
+    record, or one of another shape (valid JSON, wrong content), is not finished: run again.
+
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        The campaign's ``runs`` folder.
+    keys : dict
+        {identity: navloop.study.runs.RunSpec}.
+
+    Returns
+    -------
+    dict
+        {identity: record} of the finished runs.
+    """
     done = {}
     for key in keys:
         path = run_dir / f"{key}.json"
@@ -138,7 +192,13 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
 
 
 class CampaignOutcomes(list):
-    """The outcomes in spec order (a list), with `reused`: how many were finished before."""
+    """The outcomes in spec order (a list), with `reused`: how many were finished before.
+
+    Attributes
+    ----------
+    reused : int
+        Runs found finished in the output folder (not run again).
+    """
 
     reused: int = 0
 
@@ -150,7 +210,41 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
     (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
     wall-clock limit of `run_timeout_s` (default: `navloop.study.runs.default_timeout_s`).
     One campaign at a time writes into `out_dir` (`CampaignLock`): another waits
-    (`wait_for_lock`) or is refused."""
+    (`wait_for_lock`) or is refused.
+
+    Parameters
+    ----------
+    specs : list of navloop.study.runs.RunSpec
+        The runs.
+    ssp : path-like
+        The SSP.
+    out_dir : path-like
+        The campaign folder; records go to ``<out_dir>/runs``.
+    workers : int, optional
+        Runs at a time (default: one per CPU).
+    executor : {"processes", "dask"}
+        Where the runs go (module docstring).
+    scheduler : str, optional
+        Address of a Dask scheduler (``executor="dask"``; default: a local cluster).
+    progress : bool
+        A tqdm bar on stderr.
+    run_timeout_s : float, optional
+        Wall-clock limit of each run, s.
+    wait_for_lock : bool
+        Wait for another campaign writing into `out_dir` instead of refusing.
+
+    Returns
+    -------
+    CampaignOutcomes
+        One JSON record per spec, in spec order (``status`` "ok", "failed", "crashed" or
+        "timeout"; ``key``, ``spec``, ``identity`` added).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Another campaign holds `out_dir` (`CampaignLock`), or the SSP or a calibration file
+        cannot be read.
+    """
     run_dir = Path(out_dir) / "runs"
     run_dir.mkdir(parents=True, exist_ok=True)
     with CampaignLock(run_dir, wait=wait_for_lock):

@@ -55,7 +55,25 @@ def _cached_digest(resolved: str, size: int, mtime_ns: int, inode: int) -> str:
 
 
 def file_digest(path: Path | str, what: str) -> str:
-    """SHA-256 of a file's bytes (or of a directory's files), cached per (path, size, mtime, inode)."""
+    """SHA-256 of a file's bytes (or of a directory's files), cached per (path, size, mtime, inode).
+
+    Parameters
+    ----------
+    path : path-like
+        The file or folder.
+    what : str
+        What it is, for the error message ("the SSP").
+
+    Returns
+    -------
+    str
+        64 hex digits.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        It cannot be read.
+    """
     path = Path(path)
     try:
         st = path.stat()
@@ -69,7 +87,13 @@ def file_digest(path: Path | str, what: str) -> str:
 
 @lru_cache(maxsize=1)
 def code_version() -> str:
-    """'<navloop version>+<sha256 of the package sources, 16 hex digits>' (see the module docstring)."""
+    """'<navloop version>+<sha256 of the package sources, 16 hex digits>' (see the module docstring).
+
+    Returns
+    -------
+    str
+        The version, computed once per process.
+    """
     import importlib
 
     import navloop
@@ -89,7 +113,21 @@ def _number(value) -> str | None:
 
 
 def identity_fields(spec, ssp: Path | str) -> dict:
-    """Everything that determines the result of `spec` run on `ssp`, as plain JSON data."""
+    """Everything that determines the result of `spec` run on `ssp`, as plain JSON data.
+
+    Parameters
+    ----------
+    spec : navloop.study.runs.RunSpec
+        The run.
+    ssp : path-like
+        The SSP it runs on.
+
+    Returns
+    -------
+    dict
+        The SSP's and calibration file's SHA-256, the spec's fields (numbers as repr strings,
+        exact) and `code_version`.
+    """
     return {
         "ssp_sha256": file_digest(ssp, "the SSP"),
         "calibration_sha256": file_digest(spec.calibration, "the calibration file") if spec.calibration else None,
@@ -106,12 +144,36 @@ def identity_fields(spec, ssp: Path | str) -> dict:
 
 
 def identity_key(fields: dict) -> str:
-    """SHA-256 (hex) of identity fields, as canonical JSON."""
+    """SHA-256 (hex) of identity fields, as canonical JSON.
+
+    Parameters
+    ----------
+    fields : dict
+        What `identity_fields` returned.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     text = json.dumps(fields, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
 def run_identity(spec, ssp: Path | str) -> str:
-    """The run's cache key: `identity_key(identity_fields(spec, ssp))`."""
+    """The run's cache key: `identity_key(identity_fields(spec, ssp))`.
+
+    Parameters
+    ----------
+    spec : navloop.study.runs.RunSpec
+        The run.
+    ssp : path-like
+        The SSP it runs on.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     return identity_key(identity_fields(spec, ssp))
 

@@ -25,6 +25,21 @@ SEED_TABLES = Path(__file__).with_name("data") / "seed_tables.json"
 
 @dataclass(frozen=True)
 class Maneuver:
+    """One maneuver of seed Table 3: its initial and terminal conditions, in the seed's units.
+
+    Attributes
+    ----------
+    number : int
+        1-12.
+    name : str
+        The seed's name ("snake", "180 deg turn"...).
+    lat0_deg, lon0_deg, h0_m, V0_m_s, theta0_deg, psi0_deg : float
+        Initial latitude, longitude (deg), height (m), speed (m/s), flight-path angle and
+        heading (deg).
+    latT_deg, lonT_deg, hT_m, VT_m_s, thetaT_deg, psiT_deg : float
+        The same at the terminal point.
+    """
+
     number: int
     name: str
     lat0_deg: float
@@ -41,6 +56,13 @@ class Maneuver:
     psiT_deg: float
 
     def boundary_conditions(self):
+        """The maneuver in SI, as the guidance takes it.
+
+        Returns
+        -------
+        navloop_models.guidance.BoundaryConditions
+            Initial and terminal conditions, radians and metres.
+        """
         from navloop_models.guidance import BoundaryConditions
 
         r = math.radians
@@ -51,11 +73,25 @@ class Maneuver:
 
 @lru_cache(maxsize=1)
 def seed_tables() -> dict:
+    """The seed's tables as transcribed in `SEED_TABLES` (Tables 1-4), read once.
+
+    Returns
+    -------
+    dict
+        The JSON document.
+    """
     return json.loads(SEED_TABLES.read_text(encoding="utf-8"))
 
 
 @lru_cache(maxsize=1)
 def all_maneuvers() -> tuple[Maneuver, ...]:
+    """Every maneuver of seed Table 3, in order.
+
+    Returns
+    -------
+    tuple of Maneuver
+        Maneuvers 1-12.
+    """
     out = []
     for row in seed_tables()["table3_maneuvers"]:
         out.append(Maneuver(row["n"], row["name"], row["lat0"], row["lon0"], row["h0"], row["V0"], row["theta0"],
@@ -64,6 +100,23 @@ def all_maneuvers() -> tuple[Maneuver, ...]:
 
 
 def maneuver(number: int) -> Maneuver:
+    """Maneuver `number` of seed Table 3.
+
+    Parameters
+    ----------
+    number : int
+        1-12.
+
+    Returns
+    -------
+    Maneuver
+        The maneuver.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No such maneuver (named as ``--maneuver``).
+    """
     for m in all_maneuvers():
         if m.number == number:
             return m
@@ -71,7 +124,23 @@ def maneuver(number: int) -> Maneuver:
 
 
 def parse_selection(text: str) -> list[int]:
-    """'1-12', '1,4,7-9' -> maneuver numbers (validated)."""
+    """'1-12', '1,4,7-9' -> maneuver numbers (validated).
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated numbers and ranges.
+
+    Returns
+    -------
+    list of int
+        The maneuvers, in the order given, each once.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Not such a list, nothing selected, or an unknown maneuver (named as ``--maneuvers``).
+    """
     numbers: list[int] = []
     try:
         for part in text.split(","):
@@ -93,7 +162,19 @@ def parse_selection(text: str) -> list[int]:
 
 
 def parameter_set(m: Maneuver) -> dict[str, float]:
-    """Qualified FMU parameters ("Component.variable", SI) that set up maneuver `m`."""
+    """Qualified FMU parameters ("Component.variable", SI) that set up maneuver `m`.
+
+    Parameters
+    ----------
+    m : Maneuver
+        The maneuver.
+
+    Returns
+    -------
+    dict of str to float
+        The guidance's boundary conditions and duration, the Aircraft's trimmed initial state,
+        and the INS aligned to it (what ``ssp/parameters/maneuver_NN.ssv`` holds).
+    """
     from navloop_models import aircraft, guidance
 
     bc = m.boundary_conditions()

@@ -19,6 +19,19 @@ SEED_COLUMNS = {"ideal": "ideal", "uncompensated": "uncompensated", "gyro": "gyr
 
 
 def outcomes_frame(outcomes: list[dict]) -> pd.DataFrame:
+    """Run outcomes (`RunOutcome.as_json` records) as a frame.
+
+    Parameters
+    ----------
+    outcomes : list of dict
+        One record per run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        maneuver, mode ("truth" for truth navigation), variant, seed, terminal_error_m,
+        status, duration_s, wall_time_s.
+    """
     rows = [{"maneuver": o["maneuver"], "mode": o.get("mode") or "truth", "variant": o.get("variant"),
              "seed": o.get("seed"), "terminal_error_m": o.get("terminal_error_m"), "status": o.get("status", "ok"),
              "duration_s": o.get("duration_s"), "wall_time_s": o.get("wall_time_s")} for o in outcomes]
@@ -27,7 +40,20 @@ def outcomes_frame(outcomes: list[dict]) -> pd.DataFrame:
 
 def table4(outcomes: list[dict]) -> pd.DataFrame:
     """One row per maneuver: for each mode present, our mean (and SD over seeds, if more
-    than one) terminal error and the seed's value."""
+    than one) terminal error and the seed's value.
+
+    Parameters
+    ----------
+    outcomes : list of dict
+        Run records (a campaign's).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by maneuver: name, ``<mode>_m`` (mean over the finished runs), ``<mode>_sd_m``
+        (several seeds), ``<mode>_failed`` (if any failed), ``seed_<mode>_m`` (seed Table 4) and
+        the uncompensated/both ratios, ours and the seed's.
+    """
     df = outcomes_frame(outcomes)
     seed4 = seed_tables()["table4_terminal_error_m"]
     names = {m.number: m.name for m in all_maneuvers()}
@@ -115,7 +141,22 @@ def settings_lines(settings: dict) -> list[str]:
 
 def to_markdown(table: pd.DataFrame, caption: str | None = None, settings: dict | None = None) -> str:
     """The readable table (`readable_table`) as Markdown, with an optional caption above and
-    the settings as a list below."""
+    the settings as a list below.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        What `table4` returned.
+    caption : str, optional
+        A line above the table.
+    settings : dict, optional
+        Listed below it as "name: value".
+
+    Returns
+    -------
+    str
+        The Markdown text.
+    """
     header, rows = readable_table(table)
     lines = []
     if caption:

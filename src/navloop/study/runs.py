@@ -43,6 +43,30 @@ RECORD_GUIDANCE = ("program_north_m", "program_east_m", "program_down_m", "thrus
 
 @dataclass(frozen=True)
 class RunSpec:
+    """What one run is: a maneuver in a mode, and everything else that changes its result.
+
+    Attributes
+    ----------
+    maneuver : int
+        Maneuver of seed Table 3 (1-12).
+    mode : str or None
+        Compensation mode (`MODES`; None for truth navigation).
+    variant : str
+        System variant (`VARIANTS`): "full" or "truth-navigation".
+    step_s : float
+        Communication step, s.
+    lead_time_s : float, optional
+        Lead time of the guidance, s (default: the SSP's).
+    seed : int, optional
+        Noise seed of IMUErrors (default: the SSP's).
+    calibration : str, optional
+        A Compensator parameter set (.ssv) in place of the default estimates.
+    overrides : tuple of (str, float)
+        ("Component.variable", value) pairs, applied last.
+    algorithm : str
+        Master algorithm: "gauss-seidel" or "jacobi".
+    """
+
     maneuver: int
     mode: str | None = "both"
     variant: str = "full"
@@ -71,7 +95,13 @@ class RunSpec:
         return "_".join(parts)
 
     def as_json(self) -> dict:
-        """The spec as plain JSON data (stored beside each finished run)."""
+        """The spec as plain JSON data (stored beside each finished run).
+
+        Returns
+        -------
+        dict
+            The fields, overrides as lists, and `label`.
+        """
         d = asdict(self)
         d["overrides"] = [[name, value] for name, value in self.overrides]
         d["label"] = self.label
@@ -80,6 +110,39 @@ class RunSpec:
 
 @dataclass
 class RunOutcome:
+    """What one run gave (`run`).
+
+    Attributes
+    ----------
+    maneuver : int
+        Maneuver of seed Table 3.
+    mode : str or None
+        Compensation mode (None for truth navigation).
+    variant : str
+        System variant.
+    terminal_error_m : float or None
+        Distance between the true final position and the target point, m (None if the run
+        did not finish).
+    duration_s : float
+        Simulated duration, s.
+    step_s : float
+        Communication step, s.
+    lead_time_s : float, optional
+        The guidance's lead time as run, s.
+    seed : int, optional
+        The noise seed as run.
+    wall_time_s : float
+        Wall-clock time of the run, s.
+    status : str
+        "ok", "failed" (a component reported an error), "crashed" or "timeout".
+    error : dict, optional
+        Where and what: component, variable or FMI function, time_s, message.
+    final_state : dict
+        Every recorded variable at the end.
+    isolated : bool
+        The run had a process of its own.
+    """
+
     maneuver: int
     mode: str | None
     variant: str
@@ -95,6 +158,13 @@ class RunOutcome:
     isolated: bool = False    # ran in a process of its own (see `run`)
 
     def as_json(self) -> dict:
+        """The outcome as plain JSON data (a campaign's run record).
+
+        Returns
+        -------
+        dict
+            The fields; no ``error`` key when there was none.
+        """
         d = asdict(self)
         if d["error"] is None:
             d.pop("error")
@@ -102,6 +172,20 @@ class RunOutcome:
 
 
 def validate_spec(spec: RunSpec) -> None:
+    """Refuse a spec that cannot run, before anything is loaded.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown maneuver, variant or mode; a step outside (0, 10] s; a lead time outside
+        (0, 1e4) s; a seed outside [0, 2**31); a duration outside (0, 1e6] s; or a time grid
+        larger than the resource budget allows.
+    """
     from navloop.study.maneuvers import maneuver
 
     maneuver(spec.maneuver)
@@ -126,7 +210,26 @@ def validate_spec(spec: RunSpec) -> None:
 
 
 def parameter_sets(package: SspPackage, spec: RunSpec) -> list[tuple[str, Parameter]]:
-    """The system-level parameter sets of a run, lowest precedence first."""
+    """The system-level parameter sets of a run, lowest precedence first.
+
+    Parameters
+    ----------
+    package : navloop.cosim.ssp.SspPackage
+        The opened SSP.
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    list of (str, navloop.cosim.ssp.Parameter)
+        (origin, parameter): the maneuver set, the mode set, the calibration set, then the
+        spec's seed, lead time and overrides.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A parameter set the package should hold is missing, or a set cannot be read.
+    """
     sets: list[tuple[str, Parameter]] = []
 
     def add_file(rel: str) -> None:
@@ -155,7 +258,20 @@ def parameter_sets(package: SspPackage, spec: RunSpec) -> list[tuple[str, Parame
 def check_override_components(package: SspPackage, spec: RunSpec) -> None:
     """Every `--set Component.variable` names a component of some system variant of the
     package (a typo such as `Aircraftt.mass_kg` must not be ignored: a component missing
-    from this variant only is skipped, as the master does)."""
+    from this variant only is skipped, as the master does).
+
+    Parameters
+    ----------
+    package : navloop.cosim.ssp.SspPackage
+        The opened SSP.
+    spec : RunSpec
+        The run.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An override names a component that no variant has.
+    """
     if not spec.overrides:
         return
     known: set[str] = set()
@@ -171,7 +287,21 @@ def check_override_components(package: SspPackage, spec: RunSpec) -> None:
 def preflight(spec: RunSpec, ssp: Path | str) -> None:
     """Check a run's inputs without running it: the spec, the SSP, every parameter set and
     every binding (names, types, ranges) against the FMUs' model descriptions - what `run`
-    would refuse, refused before any simulation (campaign, export)."""
+    would refuse, refused before any simulation (campaign, export).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    ssp : path-like
+        The SSP.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The first problem found: a bad spec, a missing SSP or FMU, or a binding that the FMU
+        does not accept.
+    """
 
     validate_spec(spec)
     ssp = Path(ssp)
@@ -201,7 +331,22 @@ def preflight(spec: RunSpec, ssp: Path | str) -> None:
 
 
 def parameter_value(sets: list[tuple[str, Parameter]], name: str, default=None):
-    """The value the last of `sets` that names `name` gives it, else `default`."""
+    """The value the last of `sets` that names `name` gives it, else `default`.
+
+    Parameters
+    ----------
+    sets : list of (str, navloop.cosim.ssp.Parameter)
+        As `parameter_sets` returns them.
+    name : str
+        "Component.variable".
+    default : object
+        Returned when no set names it.
+
+    Returns
+    -------
+    object
+        The value.
+    """
     value = default
     for _, p in sets:
         if p.name == name:
@@ -211,7 +356,13 @@ def parameter_value(sets: list[tuple[str, Parameter]], name: str, default=None):
 
 def isolated_context():
     """A multiprocessing context whose children start from a clean, single-threaded server
-    process with NavLoop's modules preloaded ("forkserver"): fast to start, safe to fork."""
+    process with NavLoop's modules preloaded ("forkserver"): fast to start, safe to fork.
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
+        The context (`navloop.cosim.process.isolated_context`).
+    """
     return _forkserver_context(["navloop.study.runs", "navloop.cosim.warm", "navloop.study.maneuvers",
                                 "navloop_models", "fmpy", "pandas"])
 
@@ -225,18 +376,51 @@ TIMEOUT_PER_STEP_S = 0.02
 
 
 def default_timeout_s(spec: RunSpec) -> float:
-    """The default wall-clock limit of `spec`, s (see TIMEOUT_BASE_S)."""
+    """The default wall-clock limit of `spec`, s (see TIMEOUT_BASE_S).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    float
+        `TIMEOUT_BASE_S` + `TIMEOUT_PER_STEP_S` per communication step, s.
+    """
     return TIMEOUT_BASE_S + TIMEOUT_PER_STEP_S * expected_steps(spec)
 
 
 def program_duration_s(spec: RunSpec) -> float:
-    """The run's simulated duration, s: a `--set PursuitGuidance.duration_s` override, else the maneuver's."""
+    """The run's simulated duration, s: a `--set PursuitGuidance.duration_s` override, else the maneuver's.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    float
+        Duration, s.
+    """
     duration_s = dict(spec.overrides).get("PursuitGuidance.duration_s")
     return float(duration_s) if duration_s is not None else _maneuver_duration_s(spec.maneuver)
 
 
 def expected_steps(spec: RunSpec) -> float:
-    """Communication steps the run will take (duration / step)."""
+    """Communication steps the run will take (duration / step).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    float
+        Steps (not rounded).
+    """
     return program_duration_s(spec) / spec.step_s
 
 
@@ -249,7 +433,20 @@ def _maneuver_duration_s(number: int) -> float:
 
 def outcome_of_job(spec: RunSpec, result) -> RunOutcome:
     """A RunOutcome for a job that did not return one (navloop.cosim.isolation.JobResult):
-    status "crashed" or "timeout", with the component and simulation time where known."""
+    status "crashed" or "timeout", with the component and simulation time where known.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    result : navloop.cosim.isolation.JobResult
+        What its job's process left.
+
+    Returns
+    -------
+    RunOutcome
+        No terminal error; ``error`` with component, time_s, message (and signal).
+    """
     outcome = RunOutcome(spec.maneuver, spec.mode if spec.variant == "full" else None, spec.variant, None,
                          program_duration_s(spec), spec.step_s, lead_time_s=spec.lead_time_s, seed=spec.seed,
                          wall_time_s=result.wall_time_s, status=result.status, isolated=True)
@@ -281,6 +478,36 @@ def run(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float =
     caller's process never loads an FMU.  `progress` is then a bool (a progress bar on
     stderr) rather than a callback.  A daemonic process (a Dask worker) cannot have
     children and runs in place.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    ssp : path-like
+        The SSP.
+    record_interval_s : float
+        Interval of the recorded frame, s.
+    progress : bool or callable, optional
+        A progress bar (isolated: a bool), or a callback of the simulated time (in place).
+    keep_frame : bool
+        Return the recorded frame (else None).
+    isolate : bool
+        Run in a child process (above).
+    extra_record : tuple of str
+        More "Component.variable" to record.
+    timeout_s : float, optional
+        Wall-clock limit of the isolated run, s (default: `default_timeout_s`).
+
+    Returns
+    -------
+    (RunOutcome, pandas.DataFrame or None)
+        The outcome, and the frame indexed by time (s) with "Component.variable" columns.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A bad spec, a missing SSP, a bad parameter set or binding (raised in the child and
+        re-raised here).
     """
     import multiprocessing
 
@@ -328,7 +555,35 @@ def _progress_bar(spec: RunSpec, duration_s: float):
 
 def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: float = 1.0, progress=None,
               keep_frame: bool = True, extra_record: tuple[str, ...] = (), beacon=None):
-    """`run` in this process (see there)."""
+    """`run` in this process (see there).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    ssp : path-like
+        The SSP.
+    record_interval_s : float
+        Interval of the recorded frame, s.
+    progress : bool or callable, optional
+        True: a tqdm bar; a callable: called with the simulated time.
+    keep_frame : bool
+        Return the recorded frame (else None).
+    extra_record : tuple of str
+        More "Component.variable" to record.
+    beacon : navloop.cosim.isolation.Beacon, optional
+        Where the run is, for a parent process to read after a crash.
+
+    Returns
+    -------
+    (RunOutcome, pandas.DataFrame or None)
+        As `run`.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A bad spec, a missing SSP, a bad parameter set or binding.
+    """
     from navloop.study.maneuvers import maneuver
     from navloop_models import earth
 

@@ -24,7 +24,18 @@ def _start(maneuver):
 
 
 def target_ned_m(maneuver) -> tuple[float, float, float]:
-    """The target point (seed Table 3) as north, east, down metres from the start."""
+    """The target point (seed Table 3) as north, east, down metres from the start.
+
+    Parameters
+    ----------
+    maneuver : navloop.study.maneuvers.Maneuver
+        The maneuver.
+
+    Returns
+    -------
+    (float, float, float)
+        North, east, down, m, in the NED axes of the initial point.
+    """
     import pymap3d
 
     bc, lat0, lon0, h0 = _start(maneuver)
@@ -35,7 +46,20 @@ def target_ned_m(maneuver) -> tuple[float, float, float]:
 def track_frame(frame: pd.DataFrame, maneuver) -> pd.DataFrame:
     """Local-metre track of a recorded run; INS columns are NaN when the run has no INS
     (truth navigation).  The INS errors are estimate minus truth, in the start's NED axes
-    (height error positive up)."""
+    (height error positive up).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's recorded frame (`navloop.study.runs.run`).
+    maneuver : navloop.study.maneuvers.Maneuver
+        Its maneuver (the origin).
+
+    Returns
+    -------
+    pandas.DataFrame
+        `TRACK_COLUMNS`, m, indexed by time_s.
+    """
     import pymap3d
 
     _, lat0, lon0, h0 = _start(maneuver)
@@ -64,9 +88,29 @@ def track_frame(frame: pd.DataFrame, maneuver) -> pd.DataFrame:
 
 def write_track(track: pd.DataFrame, path) -> None:
     """CSV with 7 significant digits: centimetres of a 100-km track, and the micrometres of an
-    ideal-sensor INS error, which a fixed millimetre format drew as a staircase."""
+    ideal-sensor INS error, which a fixed millimetre format drew as a staircase.
+
+    Parameters
+    ----------
+    track : pandas.DataFrame
+        What `track_frame` returned.
+    path : path-like
+        The CSV file.
+    """
     track.to_csv(path, float_format="%.7g")
 
 
 def read_track(path) -> pd.DataFrame:
+    """A track written by `write_track`.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The track, indexed by time_s.
+    """
     return pd.read_csv(path, index_col="time_s")
