@@ -68,7 +68,24 @@ def _ranges(numbers: list[int]) -> str:
 
 def campaign_settings(specs, outcomes: list[dict], ssp: Path, with_date: bool = True) -> dict:
     """What a reader needs to reproduce the campaign, as ordered "name: value" pairs.
-    The noise seeds and lead times are the values the runs used (read back from the FMUs)."""
+    The noise seeds and lead times are the values the runs used (read back from the FMUs).
+
+    Parameters
+    ----------
+    specs : list of navloop.study.runs.RunSpec
+        The campaign's runs.
+    outcomes : list of dict
+        Their records.
+    ssp : path-like
+        The SSP.
+    with_date : bool
+        Add the date and the host (off for reproducible output).
+
+    Returns
+    -------
+    dict
+        Setting name -> text, in display order.
+    """
     spec0 = specs[0]
     variant = spec0.variant
     seeds = sorted({o.get("seed") for o in outcomes if o.get("seed") is not None})
@@ -98,19 +115,56 @@ def campaign_settings(specs, outcomes: list[dict], ssp: Path, with_date: bool = 
 
 
 def settings_caption(settings: dict) -> str:
-    """The settings a plot's caption carries (one or two lines)."""
+    """The settings a plot's caption carries (one or two lines).
+
+    Parameters
+    ----------
+    settings : dict
+        What `campaign_settings` returned.
+
+    Returns
+    -------
+    str
+        "name: value" pairs joined by "; ".
+    """
     keys = ("variant", "maneuvers", "modes", "noise seeds (IMUErrors.seed)", "calibration", "communication step",
             "lead time tau", "master algorithm", "overrides (--set)", "NavLoop version")
     return "; ".join(f"{k}: {settings[k]}" for k in keys if k in settings)
 
 
 def plot_title(variant: str) -> str:
+    """The bar chart's title for a system variant.
+
+    Parameters
+    ----------
+    variant : str
+        "full" or "truth-navigation".
+
+    Returns
+    -------
+    str
+        The title.
+    """
     if variant == "truth-navigation":
         return "Terminal error per maneuver, guidance fed the true state (truth navigation)"
     return "Terminal error per maneuver and mode: NavLoop beside seed Table 4"
 
 
 def table_caption(variant: str, seeds: int) -> str:
+    """The Table 4 analogue's caption.
+
+    Parameters
+    ----------
+    variant : str
+        "full" or "truth-navigation".
+    seeds : int
+        Noise seeds per (maneuver, mode).
+
+    Returns
+    -------
+    str
+        The caption.
+    """
     what = ("mean ± SD over noise seeds 1.." + str(seeds)) if seeds > 1 else "one noise seed"
     if variant == "truth-navigation":
         return (f"Terminal error, m, guidance fed the Aircraft's true state, {what}; seed Table 4's "
@@ -122,7 +176,26 @@ def table_caption(variant: str, seeds: int) -> str:
 def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool = False) -> list[tuple[int, Path]]:
     """One PNG per maneuver from the runs' tracks (the first noise seed of each mode); maneuvers
     without any track (runs finished by an older NavLoop, or failed) are left out.  `keys`: the
-    runs' identities (navloop.study.identity), parallel to `specs`."""
+    runs' identities (navloop.study.identity), parallel to `specs`.
+
+    Parameters
+    ----------
+    specs : list of navloop.study.runs.RunSpec
+        The campaign's runs.
+    keys : list of str
+        Their identities.
+    run_dir : pathlib.Path
+        The campaign's ``runs`` folder (the tracks).
+    out_dir : pathlib.Path
+        Where the PNGs go (``m01.png``...).
+    progress : bool
+        A tqdm bar.
+
+    Returns
+    -------
+    list of (int, pathlib.Path)
+        (maneuver, PNG) per thumbnail written.
+    """
     from tqdm import tqdm
 
     from navloop.study.campaign import track_path
@@ -149,7 +222,32 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
 
 def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settings: dict, plot_png: Path,
                           files: list[Path], progress: bool = False) -> Path:
-    """report.html in the campaign's folder (see the module docstring)."""
+    """report.html in the campaign's folder (see the module docstring).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The HTML file (in the campaign's folder).
+    table : pandas.DataFrame
+        The Table 4 analogue (`navloop.study.report.table4`).
+    specs : list of navloop.study.runs.RunSpec
+        The campaign's runs.
+    outcomes : list of dict
+        Their records.
+    settings : dict
+        What `campaign_settings` returned.
+    plot_png : pathlib.Path
+        The bar chart.
+    files : list of pathlib.Path
+        The other files written (listed on the page).
+    progress : bool
+        A progress bar for the thumbnails.
+
+    Returns
+    -------
+    pathlib.Path
+        The page written.
+    """
     from navloop.study import html_report as h
     from navloop.study.campaign import record_path, track_path
     from navloop.study.plots import MODE_LABELS

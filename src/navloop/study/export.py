@@ -28,7 +28,22 @@ COMPONENT_SET_NAME = "NavLoop"
 
 
 def merged_component_parameters(package: SspPackage, structure, spec: RunSpec) -> tuple[dict[str, dict], float]:
-    """{component: {variable: value}} as the master would bind them, and the run's duration."""
+    """{component: {variable: value}} as the master would bind them, and the run's duration.
+
+    Parameters
+    ----------
+    package : navloop.cosim.ssp.SspPackage
+        The opened SSP.
+    structure : navloop.cosim.ssp.SystemStructure
+        The system (variant) the run uses.
+    spec : navloop.study.runs.RunSpec
+        The run.
+
+    Returns
+    -------
+    (dict, float)
+        {component: {variable: value}}, and the duration, s.
+    """
     merged: dict[str, dict] = {c.name: {p.name: p.value for _, p in c.parameters} for c in structure.components}
     sets = parameter_sets(package, spec)
     for _origin, p in sets:
@@ -39,7 +54,28 @@ def merged_component_parameters(package: SspPackage, structure, spec: RunSpec) -
 
 
 def export_run(spec: RunSpec, ssp: Path | str, target: Path | str) -> dict:
-    """Write `target` (.ssp) for `spec`; returns what was written."""
+    """Write `target` (.ssp) for `spec`; returns what was written.
+
+    Parameters
+    ----------
+    spec : navloop.study.runs.RunSpec
+        The run.
+    ssp : path-like
+        The SSP it runs on.
+    target : path-like
+        The archive to write (``.ssp``).
+
+    Returns
+    -------
+    dict
+        ssp (the target), run (the spec's label), duration_s, components (the resources written).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A target not ending in .ssp, a system without one DefaultExperiment stopTime, or a
+        binding the FMU does not accept.
+    """
     target = Path(target)
     if target.suffix.lower() != ".ssp":
         raise InputError(str(target), "the exported archive must end in .ssp")
@@ -76,7 +112,31 @@ def swap_component(ssp: Path | str, component: str, fmu: Path | str, target: Pat
     The FMU must offer every connector the SSD declares for the component, with the same
     causality, and every parameter the component-level sets bind; it lands at
     `resources/<file name>` and only the component's `source` changes, in every system variant
-    that contains the component."""
+    that contains the component.
+
+    Parameters
+    ----------
+    ssp : path-like
+        The SSP.
+    component : str
+        The component to serve by `fmu`.
+    fmu : path-like
+        The replacement FMU.
+    target : path-like
+        The archive to write (``.ssp``).
+
+    Returns
+    -------
+    dict
+        ssp (the target), component, fmu (its resource path), model_identifier and what else
+        the swap checked.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A target not ending in .ssp, a missing FMU, an FMU whose interface lacks what the SSD
+        needs (every problem in one message), or no such component.
+    """
     fmu, target = Path(fmu), Path(target)
     if target.suffix.lower() != ".ssp":
         raise InputError(str(target), "the new archive must end in .ssp")

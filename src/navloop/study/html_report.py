@@ -71,7 +71,22 @@ def _e(text) -> str:
 
 
 def page(title: str, sections: list[str], subtitle: str | None = None) -> str:
-    """The complete HTML document (UTF-8, inline CSS, no scripts, no external resources)."""
+    """The complete HTML document (UTF-8, inline CSS, no scripts, no external resources).
+
+    Parameters
+    ----------
+    title : str
+        ``<title>`` and ``<h1>``.
+    sections : list of str
+        The body's fragments (`section`).
+    subtitle : str, optional
+        A line under the title.
+
+    Returns
+    -------
+    str
+        The document.
+    """
     sub = f'<p class="subtitle">{_e(subtitle)}</p>\n' if subtitle else ""
     body = "\n".join(sections)
     return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
@@ -81,20 +96,76 @@ def page(title: str, sections: list[str], subtitle: str | None = None) -> str:
 
 
 def section(heading: str, *parts: str, anchor: str | None = None) -> str:
+    """A ``<section>`` with a heading and the given parts.
+
+    Parameters
+    ----------
+    heading : str
+        The ``<h2>`` text.
+    *parts : str
+        HTML fragments, in order.
+    anchor : str, optional
+        The section's id (a link target).
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     ident = f' id="{_e(anchor)}"' if anchor else ""
     return f"<section{ident}>\n<h2>{_e(heading)}</h2>\n" + "\n".join(parts) + "\n</section>"
 
 
 def paragraph(text: str, css_class: str | None = None) -> str:
+    """A ``<p>`` of plain text.
+
+    Parameters
+    ----------
+    text : str
+        The text.
+    css_class : str, optional
+        Its class ("note").
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     cls = f' class="{_e(css_class)}"' if css_class else ""
     return f"<p{cls}>{_e(text)}</p>"
 
 
 def link(href: str, text: str) -> str:
+    """An ``<a href>`` link.
+
+    Parameters
+    ----------
+    href : str
+        The target (a relative path in a report).
+    text : str
+        The link text.
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     return f'<a href="{_e(href)}">{_e(text)}</a>'
 
 
 def settings_list(settings: dict) -> str:
+    """The settings as a two-column table (name, value), in their order.
+
+    Parameters
+    ----------
+    settings : dict
+        name -> value.
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     rows = "\n".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in settings.items())
     return f'<table class="settings">\n{rows}\n</table>'
 
@@ -103,7 +174,28 @@ def table(header: list[str], rows: list[list[str]], caption: str | None = None,
           links: dict[tuple[int, int], str] | None = None, numeric_from: int = 2,
           numeric_columns: set[int] | None = None) -> str:
     """A data table of plain strings; cell (i, j) of `rows` becomes a link if `links` has it.
-    Right-aligned (numbers): `numeric_columns` if given, else every column from `numeric_from`."""
+    Right-aligned (numbers): `numeric_columns` if given, else every column from `numeric_from`.
+
+    Parameters
+    ----------
+    header : list of str
+        Column headings.
+    rows : list of list of str
+        The cells.
+    caption : str, optional
+        A ``<caption>``.
+    links : dict, optional
+        {(row, column): href}.
+    numeric_from : int
+        First right-aligned column when `numeric_columns` is not given.
+    numeric_columns : set of int, optional
+        The right-aligned columns.
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     links = links or {}
     numeric = numeric_columns if numeric_columns is not None else set(range(numeric_from, len(header)))
     cap = f"<caption>{_e(caption)}</caption>\n" if caption else ""
@@ -120,6 +212,23 @@ def table(header: list[str], rows: list[list[str]], caption: str | None = None,
 
 
 def png_data_uri(png: bytes | str | Path) -> str:
+    """A PNG as a ``data:`` URI, so the page needs no other file.
+
+    Parameters
+    ----------
+    png : bytes or path-like
+        The image or its file.
+
+    Returns
+    -------
+    str
+        ``data:image/png;base64,...``.
+
+    Raises
+    ------
+    ValueError
+        The data is not a PNG.
+    """
     data = png if isinstance(png, (bytes, bytearray)) else Path(png).read_bytes()
     if not bytes(data[:8]) == b"\x89PNG\r\n\x1a\n":
         raise ValueError("not a PNG image")
@@ -127,16 +236,60 @@ def png_data_uri(png: bytes | str | Path) -> str:
 
 
 def image(png: bytes | str | Path, alt: str, caption: str | None = None, width_px: int | None = None) -> str:
+    """A ``<figure>`` with the PNG inline (`png_data_uri`).
+
+    Parameters
+    ----------
+    png : bytes or path-like
+        The image or its file.
+    alt : str
+        Its alternative text.
+    caption : str, optional
+        A ``<figcaption>``.
+    width_px : int, optional
+        Display width, px.
+
+    Returns
+    -------
+    str
+        HTML (every text escaped).
+    """
     width = f' width="{int(width_px)}"' if width_px else ""
     cap = f"<figcaption>{_e(caption)}</figcaption>" if caption else ""
     return f'<figure><img src="{png_data_uri(png)}" alt="{_e(alt)}"{width}>{cap}</figure>'
 
 
 def gallery(figures: list[str]) -> str:
+    """Figures in a responsive grid.
+
+    Parameters
+    ----------
+    figures : list of str
+        ``<figure>`` fragments (`image`).
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     return '<div class="gallery">\n' + "\n".join(figures) + "\n</div>"
 
 
 def write_page(path: str | Path, document: str) -> Path:
+    """Write an HTML document as UTF-8 (parent folders made).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    document : str
+        What `page` returned.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(document, encoding="utf-8")

@@ -35,14 +35,42 @@ LOG_RANGE = 30.0
 
 
 def mode_colour(mode: str | None) -> str:
-    """The colour of `mode` (None = truth navigation) in every NavLoop plot."""
+    """The colour of `mode` (None = truth navigation) in every NavLoop plot.
+
+    Parameters
+    ----------
+    mode : str or None
+        A compensation mode.
+
+    Returns
+    -------
+    str
+        A matplotlib colour (grey for an unknown mode).
+    """
     return MODE_COLOURS.get(mode or "truth", "#999999")
 
 
 def value_axis(ax, values, unit_label: str, axis: str = "y") -> str:
     """Linear axis from 0 when the positive `values` span less than LOG_RANGE, else a log
     axis from the decade below the smallest value (so bars keep a visible base).
-    Returns "linear" or "log"."""
+    Returns "linear" or "log".
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    values : array_like
+        The plotted values (non-positive and non-finite ones are ignored).
+    unit_label : str
+        The axis label.
+    axis : {"y", "x"}
+        Which axis.
+
+    Returns
+    -------
+    str
+        The scale chosen.
+    """
     v = np.asarray([x for x in np.ravel(values) if x is not None and np.isfinite(x) and x > 0], dtype=float)
     set_scale, set_lim, set_label = ((ax.set_yscale, ax.set_ylim, ax.set_ylabel) if axis == "y"
                                      else (ax.set_xscale, ax.set_xlim, ax.set_xlabel))
@@ -58,7 +86,17 @@ def value_axis(ax, values, unit_label: str, axis: str = "y") -> str:
 
 
 def add_caption(fig, text: str, fontsize: float = 7.5) -> None:
-    """Settings (or any note) as a caption under the axes; call before `save_figure`."""
+    """Settings (or any note) as a caption under the axes; call before `save_figure`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    text : str
+        The caption (wrapped to the figure's width).
+    fontsize : float
+        Points.
+    """
     import textwrap
 
     width_chars = int(fig.get_figwidth() * 16)
@@ -67,14 +105,26 @@ def add_caption(fig, text: str, fontsize: float = 7.5) -> None:
 
 
 def plots_available() -> bool:
-    """Whether matplotlib is installed (the `plots` extra); without it the CLI writes no PNGs."""
+    """Whether matplotlib is installed (the `plots` extra); without it the CLI writes no PNGs.
+
+    Returns
+    -------
+    bool
+        True if matplotlib can be imported.
+    """
     import importlib.util
 
     return importlib.util.find_spec("matplotlib") is not None
 
 
 def pyplot():
-    """matplotlib.pyplot on the Agg backend (files only)."""
+    """matplotlib.pyplot on the Agg backend (files only).
+
+    Returns
+    -------
+    module
+        matplotlib.pyplot.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -84,7 +134,22 @@ def pyplot():
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
-    """Write `fig` as a PNG (110 dpi unless told; parent folders made) and close it."""
+    """Write `fig` as a PNG (110 dpi unless told; parent folders made) and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards).
+    path : path-like
+        The PNG.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
@@ -124,7 +189,26 @@ def _ins_error_axis(ax, tracks: list[tuple[str, str, object]], title: str = "INS
 
 def run_plot(frame, maneuver, path: Path, title: str, caption: str | None = None) -> Path:
     """One run: ground track (km), a metre-scale zoom on the target point, the height profile and
-    the INS position error against time - flown (true), INS estimate and program r*(t)."""
+    the INS position error against time - flown (true), INS estimate and program r*(t).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The run's recorded frame (`navloop.study.runs.run`).
+    maneuver : navloop.study.maneuvers.Maneuver
+        Its maneuver.
+    path : path-like
+        The PNG.
+    title : str
+        The figure's title.
+    caption : str, optional
+        Settings under the axes.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     from navloop.study.tracks import target_ned_m, track_frame
 
     plt = pyplot()
@@ -188,7 +272,24 @@ def run_plot(frame, maneuver, path: Path, title: str, caption: str | None = None
 
 def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path, dpi: int = 80) -> Path:
     """A report thumbnail of one maneuver: ground track of every mode's flight (km) and each
-    mode's INS position error against time, in the modes' colours."""
+    mode's INS position error against time, in the modes' colours.
+
+    Parameters
+    ----------
+    maneuver : navloop.study.maneuvers.Maneuver
+        The maneuver.
+    tracks : list of (str or None, pandas.DataFrame)
+        (mode, track) per run (`navloop.study.tracks.track_frame`).
+    path : path-like
+        The PNG.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     from navloop.study.tracks import target_ned_m
 
     plt = pyplot()
@@ -221,7 +322,24 @@ def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path
 
 def campaign_plot(table, path: Path, title: str, caption: str | None = None) -> Path:
     """Grouped bars of terminal error per maneuver and mode, the seed's value as a black bar
-    over each (seed Table 4); linear or log axis from the data's range (`value_axis`)."""
+    over each (seed Table 4); linear or log axis from the data's range (`value_axis`).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        What `navloop.study.report.table4` returned.
+    path : path-like
+        The PNG.
+    title : str
+        The figure's title.
+    caption : str, optional
+        Settings under the axes.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     from navloop.study.report import table_modes
 
     plt = pyplot()
