@@ -28,6 +28,23 @@ def _mark_truth_line(ax, truth: dict | None, name: str, label: bool = True) -> N
 
 
 def accel_report(result, out_dir, truth: dict | None = None) -> list[str]:
+    """Figures of a tilt-table calibration (seed eq. (2)): the fit and its residuals, the
+    estimates per series with their intervals, and the stabilisation of the estimates.
+
+    Parameters
+    ----------
+    result : navloop.calibration.tilt_table.TiltTableResult
+        The calibration.
+    out_dir : path-like
+        Where the PNGs go (created).
+    truth : dict, optional
+        True values (`navloop lab`'s ``.truth.json``), marked on the estimate plots.
+
+    Returns
+    -------
+    list of str
+        The PNGs written: accel_fit.png, accel_estimates.png, accel_stabilisation.png.
+    """
     from navloop.calibration.tilt_table import PARAMETERS, UNITS
     plt = pyplot()
     os.makedirs(out_dir, exist_ok=True)
@@ -82,6 +99,23 @@ def accel_report(result, out_dir, truth: dict | None = None) -> list[str]:
 
 
 def thermal_report(result, out_dir, truth: dict | None = None) -> list[str]:
+    """Figures of a thermal-chamber calibration (seed eqs. (4)-(9)): the fitted drift against
+    the window means, and the estimates with their intervals.
+
+    Parameters
+    ----------
+    result : navloop.calibration.thermal.ThermalResult
+        The calibration.
+    out_dir : path-like
+        Where the PNGs go (created).
+    truth : dict, optional
+        True values (`navloop lab`'s ``.truth.json``), marked on the estimate plots.
+
+    Returns
+    -------
+    list of str
+        The PNGs written: thermal_fit.png, thermal_estimates.png.
+    """
     plt = pyplot()
     os.makedirs(out_dir, exist_ok=True)
     w = result.windows
@@ -134,6 +168,23 @@ def thermal_report(result, out_dir, truth: dict | None = None) -> list[str]:
 
 
 def magnetic_report(result, out_dir, truth: dict | None = None) -> list[str]:
+    """Figures of a magnetic-turntable calibration (seed eqs. (11)-(13)): the harmonic fits of
+    the drift against heading, and the estimates with their intervals.
+
+    Parameters
+    ----------
+    result : navloop.calibration.magnetic.MagneticResult
+        The calibration.
+    out_dir : path-like
+        Where the PNGs go (created).
+    truth : dict, optional
+        True values (`navloop lab`'s ``.truth.json``), marked on the estimate plots.
+
+    Returns
+    -------
+    list of str
+        The PNGs written: magnetic_fit.png, magnetic_estimates.png.
+    """
     from navloop.calibration.magnetic import PARAMETERS
     plt = pyplot()
     os.makedirs(out_dir, exist_ok=True)

@@ -11,7 +11,20 @@ __all__ = ["arma_regression", "ols"]
 
 
 def ols(x, y) -> np.ndarray:
-    """Least-squares coefficients beta of y = x beta (numpy lstsq)."""
+    """Least-squares coefficients beta of y = x beta (numpy lstsq).
+
+    Parameters
+    ----------
+    x : array_like
+        (N, k) design matrix.
+    y : array_like
+        (N,) observations.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) coefficients.
+    """
     beta, *_ = np.linalg.lstsq(x, y, rcond=None)
     return beta
 
@@ -21,7 +34,22 @@ def arma_regression(y, x, order=(1, 0, 1)):
     SARIMAX, L-BFGS); returns (beta, cov of beta, log-likelihood, ARMA parameters {ar, ma, sigma2}).
 
     Used for the thermal models (4)-(9), the magnetic-reversal fit (11) and the ranking of
-    missing effects: their residuals are autocorrelated, so OLS intervals would be too narrow."""
+    missing effects: their residuals are autocorrelated, so OLS intervals would be too narrow.
+
+    Parameters
+    ----------
+    y : array_like
+        (N,) observations.
+    x : array_like
+        (N, k) design matrix (the regressors).
+    order : (int, int, int)
+        ARMA order (p, 0, q) of the errors.
+
+    Returns
+    -------
+    tuple
+        (beta (k,), covariance of beta (k, k), log-likelihood, {ar..., ma..., sigma2}).
+    """
     from statsmodels.tsa.statespace.sarimax import SARIMAX
 
     # scale columns so the optimiser sees comparable magnitudes; undo afterwards

@@ -75,7 +75,18 @@ OPTIONAL_COLUMNS = THERMAL_OPTIONAL_COLUMNS
 
 
 def term_label(name: str) -> str:
-    """``"tau^2*dtau"`` style label of coefficient ``name``."""
+    """``"tau^2*dtau"`` style label of coefficient ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A coefficient of `TERM_NAMES` (``K21``).
+
+    Returns
+    -------
+    str
+        Its label; ``"1"`` for K00.
+    """
     i, j = TERM_POWERS[name]
     parts = ([("tau" if i == 1 else f"tau^{i}")] if i else []) + ([("dtau" if j == 1 else f"dtau^{j}")] if j else [])
     return "*".join(parts) or "1"
@@ -85,7 +96,23 @@ def parse_model(spec) -> tuple[str, ...]:
     """Terms of a seed model number (``8``, ``"(8)"``) or a term list ``"1 + tau + dtau + tau*dtau"``.
 
     Factors: ``1``, ``tau``, ``dtau`` with powers ``^n`` or ``**n`` (tau up to 3, dtau up to 3;
-    products only as in eq. (4))."""
+    products only as in eq. (4)).
+
+    Parameters
+    ----------
+    spec : int or str
+        The model.
+
+    Returns
+    -------
+    tuple of str
+        Its coefficients, in `TERM_NAMES` order.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No such seed model, an empty or unknown term, or a term given twice (``--model``).
+    """
     text = str(spec).strip()
     num = text.strip("()")
     if num.isdigit():
@@ -120,6 +147,18 @@ def parse_model(spec) -> tuple[str, ...]:
 
 
 def model_name(terms) -> str:
+    """The seed's number of a model, ``"(8)"``, else its terms joined by " + ".
+
+    Parameters
+    ----------
+    terms : sequence of str
+        Coefficient names (`TERM_NAMES`).
+
+    Returns
+    -------
+    str
+        The name.
+    """
     for number, model_terms in SEED_MODELS.items():
         if tuple(terms) == model_terms:
             return f"({number})"
@@ -127,6 +166,22 @@ def model_name(terms) -> str:
 
 
 def design_matrix(tau: np.ndarray, dtau: np.ndarray, terms) -> np.ndarray:
+    """Regressors of seed eq. (4): tau^i dtau^j for each term (tau, dtau normalised).
+
+    Parameters
+    ----------
+    tau : numpy.ndarray
+        Normalised temperature per window.
+    dtau : numpy.ndarray
+        Normalised temperature rate per window.
+    terms : sequence of str
+        Coefficient names (`TERM_NAMES`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, len(terms)).
+    """
     return np.column_stack([tau ** TERM_POWERS[t][0] * dtau ** TERM_POWERS[t][1] for t in terms])
 
 
@@ -136,7 +191,31 @@ def average_windows(frame: pd.DataFrame, window_s: float = WINDOW_S, edge_s: flo
                     sample_z: float = 8.0, name: str = "thermal data") -> pd.DataFrame:
     """60-s windows of a validated thermal frame: ``t_s`` (window centre), ``temperature_C``,
     ``rate_C_s`` (window-mean dT/dt), ``rate_deg_h`` (mean output after sample rejection),
-    ``n``, ``n_rejected``, ``first_row``, ``last_row``, ``tau``, ``dtau``, ``ok``."""
+    ``n``, ``n_rejected``, ``first_row``, ``last_row``, ``tau``, ``dtau``, ``ok``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated thermal data (`navloop.calibration.formats.validate_thermal`).
+    window_s : float
+        Window length, s.
+    edge_s : float, optional
+        Data left out at each window edge, s.
+    sample_z : float
+        Samples further than this many robust SDs from their window's median are rejected.
+    name : str
+        The data's name, for error messages.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per window, the columns above.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The data span less than one window.
+    """
     t = frame["time_s"].to_numpy(dtype=float)
     temp = frame["temperature_C"].to_numpy(dtype=float)
     rate = frame["rate_deg_h"].to_numpy(dtype=float)
@@ -204,7 +283,20 @@ def average_windows(frame: pd.DataFrame, window_s: float = WINDOW_S, edge_s: flo
 
 
 def reject_window_outliers(windows: pd.DataFrame, z: float = 5.0) -> pd.DataFrame:
-    """Mark windows whose residual from an OLS fit of the full model (4) exceeds z robust SDs."""
+    """Mark windows whose residual from an OLS fit of the full model (4) exceeds z robust SDs.
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame
+        Window table (`average_windows`, `reject_window_outliers`).
+    z : float
+        Threshold, robust SDs.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with ``ok`` false for the rejected windows.
+    """
     w = windows.copy()
     ok = w["ok"].to_numpy().copy()
     if ok.sum() <= len(TERM_NAMES) + 2:
@@ -226,6 +318,29 @@ def reject_window_outliers(windows: pd.DataFrame, z: float = 5.0) -> pd.DataFram
 
 @dataclass
 class ThermalFit:
+    """A drift model of seed eq. (4) fitted to one unit's windows (`fit_model`).
+
+    Attributes
+    ----------
+    terms : tuple of str
+        The model's coefficients.
+    ci_method : str
+        "arma", "hac" or "ols".
+    confidence : float
+        Level of `ci`.
+    estimate, se : dict of str to float
+        Coefficient and standard error per term, deg/h.
+    ci : dict of str to (float, float)
+        Interval per term, deg/h.
+    residuals, fitted : numpy.ndarray
+        Per used window, deg/h.
+    n : int
+        Windows used.
+    llf, aic, bic : float
+        Log-likelihood and information criteria.
+    error_model : dict
+        The ARMA error parameters (ci "arma").
+    """
     terms: tuple
     ci_method: str
     confidence: float
@@ -242,12 +357,37 @@ class ThermalFit:
 
     @property
     def name(self) -> str:
+        """The model's name (`model_name`)."""
         return model_name(self.terms)
 
 
 def fit_model(windows: pd.DataFrame, terms, ci: str = "arma", confidence: float = 0.95,
               hac_lags: int | None = None) -> ThermalFit:
-    """Least squares of a drift model on the usable 60-s windows, with intervals per ``ci``."""
+    """Least squares of a drift model on the usable 60-s windows, with intervals per ``ci``.
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame
+        Window table (`average_windows`, `reject_window_outliers`).
+    terms : sequence of str
+        The model's coefficients (`parse_model`).
+    ci : {"arma", "hac", "ols"}
+        Intervals from a regression with ARMA(1,1) errors, Newey-West (HAC), or plain OLS.
+    confidence : float
+        Interval level.
+    hac_lags : int, optional
+        Lags of the HAC estimate (default: statsmodels').
+
+    Returns
+    -------
+    ThermalFit
+        Estimates, intervals and fit statistics, deg/h.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown `ci`.
+    """
     w = windows[windows["ok"]]
     terms = tuple(terms)
     x = design_matrix(w["tau"].to_numpy(), w["dtau"].to_numpy(), terms)
@@ -280,7 +420,22 @@ def fit_model(windows: pd.DataFrame, terms, ci: str = "arma", confidence: float 
 
 
 def held_out_rms(windows: pd.DataFrame, terms, folds: int = 4) -> float:
-    """RMS prediction error on contiguous held-out blocks, fitted by OLS on the others (deg/h)."""
+    """RMS prediction error on contiguous held-out blocks, fitted by OLS on the others (deg/h).
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame
+        Window table (`average_windows`, `reject_window_outliers`).
+    terms : sequence of str
+        The model's coefficients.
+    folds : int
+        Contiguous blocks.
+
+    Returns
+    -------
+    float
+        deg/h.
+    """
     w = windows[windows["ok"]]
     x = design_matrix(w["tau"].to_numpy(), w["dtau"].to_numpy(), terms)
     y = w["rate_deg_h"].to_numpy()
@@ -294,7 +449,20 @@ def held_out_rms(windows: pd.DataFrame, terms, folds: int = 4) -> float:
 
 
 def estimate_shift_se(windows: pd.DataFrame, fit: ThermalFit) -> float:
-    """Stability: largest |coefficient(first half) - coefficient(all)| in units of its SE."""
+    """Stability: largest |coefficient(first half) - coefficient(all)| in units of its SE.
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame
+        Window table (`average_windows`, `reject_window_outliers`).
+    fit : ThermalFit
+        The fit on all of them.
+
+    Returns
+    -------
+    float
+        The shift, SEs (inf if an SE is 0 or the half cannot be fitted).
+    """
     w = windows[windows["ok"]]
     half = w.iloc[: len(w) // 2]
     x = design_matrix(half["tau"].to_numpy(), half["dtau"].to_numpy(), fit.terms)
@@ -330,6 +498,23 @@ def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progre
     root-mean-square of its |t| over the units (sqrt of the joint Wald statistic / units);
     ``shift_se`` and ``adj_r2`` are the worst and the mean over the units.  The pick is the
     smallest (summed) BIC.  ``progress(k)``, if given, is called after each unit's fit of a model.
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame or list of pandas.DataFrame
+        One unit's window table, or one per unit.
+    ci : str
+        Interval method of the fits (`fit_model`).
+    models : sequence of int
+        Seed model numbers to compare.
+    progress : callable, optional
+        Called with 1 after each fit.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by model name: terms, residual_sd_deg_h, adj_r2, min_abs_t, shift_se, aic, bic,
+        held_out_rms_deg_h, selected (one True).
     """
     units = [windows] if isinstance(windows, pd.DataFrame) else list(windows)
     rows = []
@@ -355,17 +540,43 @@ def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progre
 
 @dataclass
 class ThermalResult:
+    """One unit's thermal calibration (`calibrate_thermal`).
+
+    Attributes
+    ----------
+    windows : pandas.DataFrame
+        The 60-s window table.
+    fit : ThermalFit
+        The fit of the requested model.
+    selection : pandas.DataFrame or None
+        The selection table over (4)-(9) (`selection_table`), if run.
+    notes : list of str
+        What the processing noticed (rejected windows, weak terms...).
+    """
     windows: pd.DataFrame
     fit: ThermalFit
     selection: pd.DataFrame | None
     notes: list
 
     def parameters(self) -> dict:
+        """The fitted coefficients as JSON data.
+
+        Returns
+        -------
+        dict
+            {term: {estimate, ci95, unit}}, deg/h.
+        """
         return {t: {"estimate": self.fit.estimate[t], "ci95": list(self.fit.ci[t]), "unit": "deg/h"}
                 for t in self.fit.terms}
 
     def table2(self) -> str:
-        """The seed's Table 2 layout (one unit: the coefficients of the chosen model, deg/h)."""
+        """The seed's Table 2 layout (one unit: the coefficients of the chosen model, deg/h).
+
+        Returns
+        -------
+        str
+            A text table.
+        """
         head = ["unit"] + list(self.fit.terms)
         est = ["this unit"] + [f"{self.fit.estimate[t]:.4f}" for t in self.fit.terms]
         se = ["SE"] + [f"{self.fit.se[t]:.4f}" for t in self.fit.terms]
@@ -384,7 +595,38 @@ def calibrate_thermal(frame: pd.DataFrame, model="8", ci: str = "arma", confiden
                       progress=None) -> ThermalResult:
     """DIGEST §3 processing on a validated thermal frame; ``model`` a seed number or term list.
     ``progress(k)``, if given, is called as work is done: 1 for the fit of ``model``, 1 per
-    model of the selection (`thermal_work_units` counts them)."""
+    model of the selection (`thermal_work_units` counts them).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated thermal data.
+    model : int or str
+        The model to fit (`parse_model`).
+    ci : str
+        Interval method (`fit_model`).
+    confidence : float
+        Interval level.
+    select : bool
+        Also run the selection over (4)-(9).
+    name : str
+        The data's name, for error messages.
+    window_s : float
+        Window length, s.
+    progress : callable, optional
+        As above.
+
+    Returns
+    -------
+    ThermalResult
+        Windows, fit, selection table and notes.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Too few usable windows for the model, or temperature and rate that do not vary enough
+        to separate its terms.
+    """
     terms = parse_model(model)
     windows = reject_window_outliers(average_windows(frame, window_s=window_s, name=name))
     used = int(windows["ok"].sum())
@@ -418,12 +660,26 @@ def calibrate_thermal(frame: pd.DataFrame, model="8", ci: str = "arma", confiden
 
 @dataclass
 class ThermalUnitsResult:
-    """Several units of one gyro type: each unit's fit of ``model``, one pooled selection table."""
+    """Several units of one gyro type: each unit's fit of ``model``, one pooled selection table.
+
+    Attributes
+    ----------
+    units : list of (str, ThermalResult)
+        Each unit's name and calibration.
+    selection : pandas.DataFrame or None
+        The pooled selection table, if run.
+    """
     units: list               # of (name, ThermalResult)
     selection: pd.DataFrame | None
 
     def table2(self) -> str:
-        """The seed's Table 2 layout: one row per unit, 'estimate (SE)' in deg/h."""
+        """The seed's Table 2 layout: one row per unit, 'estimate (SE)' in deg/h.
+
+        Returns
+        -------
+        str
+            A text table.
+        """
         first = self.units[0][1].fit
         head = ["unit"] + list(first.terms)
         rows = [head] + [[f"{i} {name}"] + [f"{r.fit.estimate[t]:.4f} ({r.fit.se[t]:.4f})" for t in r.fit.terms]
@@ -437,7 +693,20 @@ class ThermalUnitsResult:
 
 def thermal_work_units(units: int, select: bool) -> int:
     """How many `progress` calls `calibrate_thermal(_units)` makes: a fit per unit, plus one per
-    seed model and unit for the selection."""
+    seed model and unit for the selection.
+
+    Parameters
+    ----------
+    units : int
+        Units calibrated.
+    select : bool
+        Whether the selection runs.
+
+    Returns
+    -------
+    int
+        Calls.
+    """
     return units * (1 + (len(SEED_MODELS) if select else 0))
 
 
@@ -446,7 +715,35 @@ def calibrate_thermal_units(frames, model="8", ci: str = "arma", confidence: flo
     """DIGEST §3 on several units' runs (``frames``: list of (validated frame, name)).
 
     Each unit gets its own coefficients; the selection over (4)-(9) is pooled (see
-    :func:`selection_table`), the type-level choice the seed made for Table 2."""
+    :func:`selection_table`), the type-level choice the seed made for Table 2.
+
+    Parameters
+    ----------
+    frames : list of (pandas.DataFrame, str)
+        (validated frame, name) per unit.
+    model : int or str
+        The model fitted per unit.
+    ci : str
+        Interval method.
+    confidence : float
+        Interval level.
+    select : bool
+        Also run the pooled selection.
+    window_s : float
+        Window length, s.
+    progress : callable, optional
+        As `calibrate_thermal`.
+
+    Returns
+    -------
+    ThermalUnitsResult
+        Per-unit calibrations and the pooled selection.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A unit with too few usable windows (for its fit or for the selection).
+    """
     units = [(name, calibrate_thermal(frame, model, ci, confidence, select=False, name=name, window_s=window_s,
                                       progress=progress))
              for frame, name in frames]

@@ -26,7 +26,27 @@ def virtual_lab_estimates(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, 
     """Qualified Compensator estimates ("Compensator.<name>": SI value) from the virtual lab.
 
     `factory_uncertainty=False` gives the parameters the lab does not estimate their true
-    values, which isolates what the lab itself achieves (the issue-5 acceptance check)."""
+    values, which isolates what the lab itself achieves (the issue-5 acceptance check).
+
+    Parameters
+    ----------
+    seed : int
+        Noise seed of the virtual experiments.
+    thermal_rate_hz : float
+        Sample rate of the thermal-chamber record, Hz.
+    latitude_deg : float
+        Latitude of the virtual lab, deg.
+    factory_uncertainty : bool
+        Give the parameters the lab does not estimate a factory value with its uncertainty
+        (False: their true values).
+    progress : callable, optional
+        Called with the name of each experiment as it starts.
+
+    Returns
+    -------
+    dict of str to float
+        "Compensator.<name>" -> estimate, SI.
+    """
     from navloop.calibration.magnetic import calibrate_turntable
     from navloop.calibration.thermal import calibrate_thermal
     from navloop.calibration.tilt_table import calibrate_tilt_table
@@ -68,7 +88,13 @@ def virtual_lab_estimates(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, 
 
 
 def true_value_estimates() -> dict[str, float]:
-    """The Compensator holding the true IMUErrors values (the reference of the 1.5x check)."""
+    """The Compensator holding the true IMUErrors values (the reference of the 1.5x check).
+
+    Returns
+    -------
+    dict of str to float
+        "Compensator.<name>" -> the IMUErrors default, SI.
+    """
     from navloop_models import compensator, imu_errors
 
     exact = compensator.estimates_from_truth(imu_errors.flat_defaults(), {}, 0)
