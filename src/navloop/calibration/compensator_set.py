@@ -38,7 +38,13 @@ _UNIT_OF_SUFFIX = (("_m_s2", "m/s2"), ("_rad_s_T", "rad/(s.T)"), ("_rad_s", "rad
 
 
 def compensator_names() -> tuple[str, ...]:
-    """The Compensator's estimate parameter names (from its physics core)."""
+    """The Compensator's estimate parameter names (from its physics core).
+
+    Returns
+    -------
+    tuple of str
+        Unqualified names (empty if the core cannot be imported).
+    """
     try:
         from navloop_models import compensator
     except ImportError:  # pragma: no cover - the FMU source ships with the repository
@@ -47,6 +53,18 @@ def compensator_names() -> tuple[str, ...]:
 
 
 def unit_of(name: str) -> str:
+    """The SI unit of a Compensator parameter, from its name's suffix (``_m_s2`` -> m/s2).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name.
+
+    Returns
+    -------
+    str
+        The unit; "1" for a dimensionless one.
+    """
     for suffix, unit in _UNIT_OF_SUFFIX:
         if name.endswith(suffix):
             return unit
@@ -74,7 +92,26 @@ def qualify(values: dict) -> dict:
 
 
 def from_accel(result, axis: str = "x") -> dict:
-    """From a :class:`tilt_table.TiltTableResult`: zero offset and scale-factor error."""
+    """From a :class:`tilt_table.TiltTableResult`: zero offset and scale-factor error.
+
+    Parameters
+    ----------
+    result : navloop.calibration.tilt_table.TiltTableResult
+        The calibration.
+    axis : {"x", "y", "z"}
+        The accelerometer it calibrated.
+
+    Returns
+    -------
+    dict
+        "Compensator.<name>" -> SI value.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The calibration had no nominal scale (``--k-nominal``): its scale-factor error is not
+        the Compensator's.
+    """
     a = _axis(axis)
     if result.k_nominal_m_s2_per_count is None:
         raise InputError("--k-nominal", "the scale-factor error relative to the up/down k_H is not the "
@@ -86,7 +123,22 @@ def from_accel(result, axis: str = "x") -> dict:
 
 
 def from_thermal(result, axis: str = "x", latitude_deg: float = 50.0) -> dict:
-    """From a :class:`thermal.ThermalResult`: the ten eq. (4) coefficients, K00 less Omega_ref."""
+    """From a :class:`thermal.ThermalResult`: the ten eq. (4) coefficients, K00 less Omega_ref.
+
+    Parameters
+    ----------
+    result : navloop.calibration.thermal.ThermalResult
+        The calibration.
+    axis : {"x", "y", "z"}
+        The gyro it calibrated.
+    latitude_deg : float
+        Latitude of the chamber, deg (Omega_ref).
+
+    Returns
+    -------
+    dict
+        "Compensator.<name>" -> SI value (rad/s).
+    """
     from navloop_models.earth import OMEGA_IE_RAD_S
 
     a = _axis(axis)
@@ -101,7 +153,18 @@ def from_thermal(result, axis: str = "x", latitude_deg: float = 50.0) -> dict:
 
 
 def from_magnetic(result) -> dict:
-    """From a :class:`magnetic.MagneticResult`: the x and y rows of mu in the body frame."""
+    """From a :class:`magnetic.MagneticResult`: the x and y rows of mu in the body frame.
+
+    Parameters
+    ----------
+    result : navloop.calibration.magnetic.MagneticResult
+        The calibration.
+
+    Returns
+    -------
+    dict
+        "Compensator.<name>" -> SI value (rad/s per T).
+    """
     e = result.estimate
     sign = {"X": 1.0, "Y": -1.0, "Z": -1.0}        # D = diag(1, -1, -1)
     out = {}
@@ -117,7 +180,18 @@ def from_magnetic(result) -> dict:
 def read_ssv(path) -> dict:
     """``{qualified name: value}`` of an SSV 1.0 file (Real as float, Integer as int, Boolean as
     bool, String as str), read with the hardened reader (``navloop.cosim.ssp.read_ssv``: no
-    DTDs or entities, validated against the SSP 1.0 schema, one line naming the element)."""
+    DTDs or entities, validated against the SSP 1.0 schema, one line naming the element).
+
+    Parameters
+    ----------
+    path : path-like
+        The .ssv file.
+
+    Returns
+    -------
+    dict
+        Qualified name -> value.
+    """
     from navloop.cosim.ssp import read_ssv as read_parameters
 
     return {p.name: p.value for p in read_parameters(path, os.path.basename(str(path)))}
@@ -127,7 +201,31 @@ def write_ssv(values: dict, path, set_name: str = "calibration", merge: bool = T
               description: str | None = None) -> dict:
     """Write ``{qualified name: SI value}`` as an SSP 1.0 ParameterSet; with ``merge`` the
     parameters already in ``path`` (of every type: Real, Integer, Boolean, String) are kept
-    unless ``values`` replaces them.  Returns the set."""
+    unless ``values`` replaces them.  Returns the set.
+
+    Parameters
+    ----------
+    values : dict
+        Qualified name -> SI value (numbers; bool, int and str keep their SSV type).
+    path : path-like
+        The .ssv file.
+    set_name : str
+        The ParameterSet's name.
+    merge : bool
+        Keep what `path` already holds (above).
+    description : str, optional
+        The set's description attribute.
+
+    Returns
+    -------
+    dict
+        Every parameter written.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A value that is not a finite number, or an existing `path` that cannot be read.
+    """
     allv = read_ssv(path) if merge and os.path.exists(path) else {}
     allv.update(values)
     ET.register_namespace("ssv", SSV_NS)

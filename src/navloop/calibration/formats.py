@@ -39,12 +39,36 @@ TURNTABLE_ORIENTATIONS = ("up", "down")
 
 
 def row_of(index: int) -> int:
-    """File row (header = row 1) of the data row with 0-based position ``index``."""
+    """File row (header = row 1) of the data row with 0-based position ``index``.
+
+    Parameters
+    ----------
+    index : int
+        0-based data-row position.
+
+    Returns
+    -------
+    int
+        The file row.
+    """
     return int(index) + 2
 
 
 def rows_where(name: str, positions) -> str:
-    """``"file: rows a-b"`` for a block of 0-based data-row positions."""
+    """``"file: rows a-b"`` for a block of 0-based data-row positions.
+
+    Parameters
+    ----------
+    name : str
+        The file's name.
+    positions : array_like
+        0-based data-row positions.
+
+    Returns
+    -------
+    str
+        `name` with the first and last file rows (or `name` alone if empty).
+    """
     positions = np.asarray(positions)
     if positions.size == 0:
         return name
@@ -54,7 +78,15 @@ def rows_where(name: str, positions) -> str:
 
 @dataclass
 class LabData:
-    """A validated laboratory table and the file name used in error messages."""
+    """A validated laboratory table and the file name used in error messages.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        The validated table.
+    name : str
+        The file's name.
+    """
 
     frame: pd.DataFrame
     name: str
@@ -167,7 +199,25 @@ def _label(frame: pd.DataFrame, name: str, column: str, allowed, *, case=str.low
 
 def validate_tilt_table(frame: pd.DataFrame, name: str = "tilt table") -> pd.DataFrame:
     """Check a tilt-table frame and return it clean: ``series`` (str), ``position`` (lower-case
-    str), ``angle_deg`` (float), ``counts`` (float holding integers), ``row`` (file row)."""
+    str), ``angle_deg`` (float), ``counts`` (float holding integers), ``row`` (file row).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table as read.
+    name : str
+        The file's name, for error messages (rows are counted as in the file).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The clean frame (above).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing column, or the first bad row: a value that is not a number or is out of range, an unknown position.
+    """
     _require_columns(frame, name, TILT_COLUMNS)
     series = _label(frame, name, "series", None, case=lambda s: s)
     position = _label(frame, name, "position", TILT_POSITIONS)
@@ -182,7 +232,25 @@ def validate_tilt_table(frame: pd.DataFrame, name: str = "tilt table") -> pd.Dat
 
 
 def validate_thermal(frame: pd.DataFrame, name: str = "thermal data") -> pd.DataFrame:
-    """Check a thermal-chamber frame: numeric columns and strictly increasing ``time_s``."""
+    """Check a thermal-chamber frame: numeric columns and strictly increasing ``time_s``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table as read.
+    name : str
+        The file's name, for error messages (rows are counted as in the file).
+
+    Returns
+    -------
+    pandas.DataFrame
+        time_s, temperature_C, rate_deg_h as floats, and row.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing column, or the first bad row: a value that is not a finite number, or a time not after the previous row's.
+    """
     _require_columns(frame, name, THERMAL_COLUMNS, THERMAL_OPTIONAL_COLUMNS)
     out = {c: _numeric(frame, name, c) for c in THERMAL_COLUMNS}
     for c in THERMAL_OPTIONAL_COLUMNS:
@@ -208,7 +276,25 @@ def validate_thermal(frame: pd.DataFrame, name: str = "thermal data") -> pd.Data
 
 
 def validate_turntable(frame: pd.DataFrame, name: str = "turntable data") -> pd.DataFrame:
-    """Check a magnetic-turntable frame: ``axis`` X/Y, ``orientation`` up/down, numeric rest."""
+    """Check a magnetic-turntable frame: ``axis`` X/Y, ``orientation`` up/down, numeric rest.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table as read.
+    name : str
+        The file's name, for error messages (rows are counted as in the file).
+
+    Returns
+    -------
+    pandas.DataFrame
+        axis, orientation, heading_deg, rate_deg_h, row.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing column, or the first bad row: an unknown axis or orientation, or a value that is not a finite number.
+    """
     _require_columns(frame, name, TURNTABLE_COLUMNS)
     axis = _label(frame, name, "axis", TURNTABLE_AXES, case=str.upper)
     orientation = _label(frame, name, "orientation", TURNTABLE_ORIENTATIONS)
@@ -221,16 +307,67 @@ def validate_turntable(frame: pd.DataFrame, name: str = "turntable data") -> pd.
 
 
 def load_tilt_table(path) -> LabData:
+    """Read and validate a tilt-table CSV file (`validate_tilt_table`).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+
+    Returns
+    -------
+    LabData
+        The clean frame and the file's name.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing, empty or unreadable file, or bad rows (named by file row).
+    """
     frame, name = _read(path)
     return LabData(validate_tilt_table(frame, name), name)
 
 
 def load_thermal(path) -> LabData:
+    """Read and validate a thermal-chamber CSV file (`validate_thermal`).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+
+    Returns
+    -------
+    LabData
+        The clean frame and the file's name.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing, empty or unreadable file, or bad rows (named by file row).
+    """
     frame, name = _read(path)
     return LabData(validate_thermal(frame, name), name)
 
 
 def load_turntable(path) -> LabData:
+    """Read and validate a magnetic-turntable CSV file (`validate_turntable`).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+
+    Returns
+    -------
+    LabData
+        The clean frame and the file's name.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A missing, empty or unreadable file, or bad rows (named by file row).
+    """
     frame, name = _read(path)
     return LabData(validate_turntable(frame, name), name)
 

@@ -52,7 +52,18 @@ def _imu():
 
 
 def omega_ref_deg_h(latitude_deg: float) -> float:
-    """Earth rate on an upward sensitive axis at ``latitude_deg`` (Omega_ref of seed eq. (10))."""
+    """Earth rate on an upward sensitive axis at ``latitude_deg`` (Omega_ref of seed eq. (10)).
+
+    Parameters
+    ----------
+    latitude_deg : float
+        Latitude, deg.
+
+    Returns
+    -------
+    float
+        deg/h.
+    """
     return OMEGA_IE_DEG_H * math.sin(math.radians(latitude_deg))
 
 
@@ -83,7 +94,27 @@ def _integrating_quantizer(increments: np.ndarray, quantum: float) -> np.ndarray
 
 
 def apply_overrides(defaults: dict, overrides: dict, kind: str) -> dict:
-    """``--set NAME=VALUE`` on a parameter dict; unknown names and bad values are InputErrors."""
+    """``--set NAME=VALUE`` on a parameter dict; unknown names and bad values are InputErrors.
+
+    Parameters
+    ----------
+    defaults : dict
+        The experiment's parameters.
+    overrides : dict
+        NAME -> VALUE (text or number).
+    kind : str
+        The experiment ("accel", "thermal", "magnetic"), for the message.
+
+    Returns
+    -------
+    dict
+        A copy with the overrides applied (numbers).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown name, or a value that is not a finite number.
+    """
     out = dict(defaults)
     for key, value in overrides.items():
         if key not in out:
@@ -150,6 +181,19 @@ def check_experiment(p: dict, kind: str) -> None:
 # -- tilt table -------------------------------------------------------------------------------
 
 def default_accel(axis: str = "x") -> dict:
+    """The tilt-table experiment on one accelerometer with the IMUErrors default errors.
+
+    Parameters
+    ----------
+    axis : {"x", "y", "z"}
+        The accelerometer.
+
+    Returns
+    -------
+    dict
+        The true errors (zero offset, scale-factor error, table-angle error) and the experiment's
+        settings (series, positions, angles, dwell, rate, noise), SI unless named otherwise.
+    """
     p = _imu().ImuErrorParameters()
     i = _axis_index(axis)
     e = p.accel_scale_factor_error[i]
@@ -170,7 +214,22 @@ def default_accel(axis: str = "x") -> dict:
 
 
 def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
-    """Tilt-table experiment of DIGEST §2; one row per raw sample."""
+    """Tilt-table experiment of DIGEST §2; one row per raw sample.
+
+    Parameters
+    ----------
+    params : dict
+        The experiment (`default_accel`, with `apply_overrides`).
+    seed : int
+        Noise seed: the same seed gives the same data.
+    progress : callable, optional
+        Called with 1 per series done.
+
+    Returns
+    -------
+    pandas.DataFrame
+        series, position, angle_deg, counts (the accelerometer's pulse count per sample).
+    """
     imu = _imu()
     p = params
     rng = np.random.Generator(np.random.PCG64(int(seed)))
@@ -204,6 +263,21 @@ def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
 # -- thermal chamber --------------------------------------------------------------------------
 
 def default_thermal(axis: str = "x", latitude_deg: float = 50.0) -> dict:
+    """The thermal-chamber run of one gyro with the IMUErrors default thermal model.
+
+    Parameters
+    ----------
+    axis : {"x", "y", "z"}
+        The gyro.
+    latitude_deg : float
+        Latitude of the chamber, deg (the Earth rate the gyro reads).
+
+    Returns
+    -------
+    dict
+        The true coefficients K00...K31 of seed eq. (4), deg/h, and the run's settings
+        (chamber levels, dwell, rate, noise, quantisation, spikes).
+    """
     p = _imu().ImuErrorParameters()
     i = _axis_index(axis)
     k = [c / DEG_H_TO_RAD_S for c in p.gyro_thermal_coefficients_rad_s[i]]
@@ -228,7 +302,27 @@ def default_thermal(axis: str = "x", latitude_deg: float = 50.0) -> dict:
 
 
 def run_thermal(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
-    """Thermal-chamber run of DIGEST §3: ``time_s, temperature_C, rate_deg_h``."""
+    """Thermal-chamber run of DIGEST §3: ``time_s, temperature_C, rate_deg_h``.
+
+    Parameters
+    ----------
+    params : dict
+        The experiment (`default_thermal`, with `apply_overrides`).
+    seed : int
+        Noise seed: the same seed gives the same data.
+    progress : callable, optional
+        Called with 1 per chamber level done.
+
+    Returns
+    -------
+    pandas.DataFrame
+        time_s, temperature_C (the sensor's reading), rate_deg_h (the gyro's output).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No chamber temperature.
+    """
     imu = _imu()
     p = params
     rng = np.random.Generator(np.random.PCG64(int(seed)))
@@ -277,6 +371,19 @@ def run_thermal(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
 # -- magnetic turntable ----------------------------------------------------------------------
 
 def default_magnetic(latitude_deg: float = 50.0) -> dict:
+    """The turntable experiment with the IMUErrors default magnetic sensitivity.
+
+    Parameters
+    ----------
+    latitude_deg : float
+        Latitude of the turntable, deg.
+
+    Returns
+    -------
+    dict
+        The true sensitivities mu_XX...mu_YZ (deg/h per uT, module axes), the Earth-rate errors,
+        the site field (uT) and the experiment's settings (headings, dwell, rate, noise).
+    """
     p = _imu().ImuErrorParameters()
     mu = np.array(p.gyro_magnetic_sensitivity_rad_s_per_T) / (DEG_H_TO_RAD_S / 1e-6)   # deg/h per uT, body
     d = np.diag([1.0, -1.0, -1.0])
@@ -299,7 +406,20 @@ def default_magnetic(latitude_deg: float = 50.0) -> dict:
 
 def module_axes_ned(heading_rad: float, orientation: str) -> np.ndarray:
     """Rows: the module's X, Y, Z axes in NED at a turntable heading (X-forward, Y-left, Z-up
-    upright; 'down' is the module turned over about X)."""
+    upright; 'down' is the module turned over about X).
+
+    Parameters
+    ----------
+    heading_rad : float
+        Turntable heading, rad.
+    orientation : {"up", "down"}
+        The module upright or turned over.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3), unit vectors in NED.
+    """
     c, s = math.cos(heading_rad), math.sin(heading_rad)
     axes = np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
     if orientation == "down":
@@ -308,7 +428,22 @@ def module_axes_ned(heading_rad: float, orientation: str) -> np.ndarray:
 
 
 def run_magnetic(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
-    """Turntable experiment of DIGEST §4: ``axis, orientation, heading_deg, rate_deg_h``."""
+    """Turntable experiment of DIGEST §4: ``axis, orientation, heading_deg, rate_deg_h``.
+
+    Parameters
+    ----------
+    params : dict
+        The experiment (`default_magnetic`, with `apply_overrides`).
+    seed : int
+        Noise seed: the same seed gives the same data.
+    progress : callable, optional
+        Called with 1 per heading done.
+
+    Returns
+    -------
+    pandas.DataFrame
+        axis, orientation, heading_deg, rate_deg_h.
+    """
     imu = _imu()
     p = params
     rng = np.random.Generator(np.random.PCG64(int(seed)))
@@ -348,7 +483,25 @@ def run_magnetic(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
 
 
 def true_parameters(kind: str, params: dict) -> dict:
-    """The true values in the calibrate ``--json`` naming (for round-trip checks)."""
+    """The true values in the calibrate ``--json`` naming (for round-trip checks).
+
+    Parameters
+    ----------
+    kind : {"accel", "thermal", "magnetic"}
+        The experiment.
+    params : dict
+        Its parameters.
+
+    Returns
+    -------
+    dict
+        Parameter name -> true value.
+
+    Raises
+    ------
+    ValueError
+        An unknown kind.
+    """
     if kind == "accel":
         return {n: params[n] for n in ("zero_offset_m_s2", "table_angle_error_deg", "scale_factor_error_rel")}
     if kind == "thermal":

@@ -61,7 +61,27 @@ UNITS = {**{p: "deg/h/uT" for p in PARAMETERS if p.startswith("mu")}, "dOmega_X"
 
 def field_from_igrf(latitude_deg: float, longitude_deg: float, date: str | float | None = None,
                     height_m: float = 0.0) -> tuple[float, float, float]:
-    """(B_N, B_E, B_H) in uT from IGRF (navloop_models.geomagnetic), B_H positive *up*."""
+    """(B_N, B_E, B_H) in uT from IGRF (navloop_models.geomagnetic), B_H positive *up*.
+
+    Parameters
+    ----------
+    latitude_deg, longitude_deg : float
+        Site, deg.
+    date : str or float, optional
+        YYYY-MM-DD or a decimal year (default: today).
+    height_m : float
+        Height, m.
+
+    Returns
+    -------
+    (float, float, float)
+        B_N, B_E, B_H, uT.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A date that is neither (``--date``).
+    """
     from navloop_models.geomagnetic import field_ned_T
 
     if date is None:
@@ -85,7 +105,20 @@ def field_from_igrf(latitude_deg: float, longitude_deg: float, date: str | float
 
 def heading_means(frame: pd.DataFrame, blocks_per_dwell: int = 1) -> pd.DataFrame:
     """Means per axis, orientation and dwell at one heading, in recorded order; each dwell
-    (a run of consecutive rows at one heading) is split into ``blocks_per_dwell`` block means."""
+    (a run of consecutive rows at one heading) is split into ``blocks_per_dwell`` block means.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated turntable data (`navloop.calibration.formats.validate_turntable`).
+    blocks_per_dwell : int
+        Block means per dwell.
+
+    Returns
+    -------
+    pandas.DataFrame
+        axis, orientation, heading_deg, the mean rate (deg/h), n, and the rows it came from.
+    """
     f = frame
     key = f["axis"] + "|" + f["orientation"] + "|" + f["heading_deg"].astype(str)
     dwell = (key != key.shift()).cumsum().to_numpy()
@@ -101,7 +134,25 @@ def heading_means(frame: pd.DataFrame, blocks_per_dwell: int = 1) -> pd.DataFram
 
 @dataclass
 class HarmonicFit:
-    """Eq. (11) for one axis and orientation: beta = (dOmega^, A_s, A_c) for X, (dOmega^, C_s, C_c) for Y."""
+    """Eq. (11) for one axis and orientation: beta = (dOmega^, A_s, A_c) for X, (dOmega^, C_s, C_c) for Y.
+
+    Attributes
+    ----------
+    axis : str
+        "X" or "Y".
+    orientation : str
+        "up" or "down".
+    beta : numpy.ndarray
+        (3,) coefficients, deg/h.
+    cov : numpy.ndarray
+        (3, 3) their covariance.
+    dof : int
+        Degrees of freedom.
+    points : pandas.DataFrame
+        The heading means with the model and residuals.
+    error_model : dict, optional
+        The shared ARMA(1,1) of the joint REML fit (ar, ma, sigma2).
+    """
     axis: str
     orientation: str
     beta: np.ndarray
@@ -112,18 +163,35 @@ class HarmonicFit:
 
     @property
     def offset_deg_h(self) -> float:
+        """dOmega^, the constant term, deg/h."""
         return float(self.beta[0])
 
     @property
     def amplitude_deg_h(self) -> float:
+        """Amplitude of the first harmonic, deg/h (S_X or S_Y of eq. (11))."""
         return float(math.hypot(self.beta[1], self.beta[2]))
 
     @property
     def phase_rad(self) -> float:
+        """Phase of the first harmonic, rad."""
         return float(math.atan2(self.beta[2], self.beta[1]))
 
 
 def design(axis: str, heading_deg: np.ndarray) -> np.ndarray:
+    """Regressors of seed eq. (11) against turntable heading psi.
+
+    Parameters
+    ----------
+    axis : {"X", "Y"}
+        The gyro axis: X (1, cos psi, -sin psi), Y (1, sin psi, cos psi).
+    heading_deg : numpy.ndarray
+        Headings, deg.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 3).
+    """
     psi = np.radians(heading_deg)
     if axis == "X":
         return np.column_stack([np.ones_like(psi), np.sin(psi), np.cos(psi)])
@@ -132,6 +200,29 @@ def design(axis: str, heading_deg: np.ndarray) -> np.ndarray:
 
 def fit_harmonic(points: pd.DataFrame, latitude_deg: float, name: str = "turntable data",
                  ci: str = "arma") -> HarmonicFit:
+    """Seed eq. (11) for one axis and orientation from its heading means.
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        Heading means of one axis and orientation (`heading_means`).
+    latitude_deg : float
+        Latitude, deg.
+    name : str
+        The data's name, for error messages.
+    ci : {"arma", "ols"}
+        Interval method.
+
+    Returns
+    -------
+    HarmonicFit
+        The fit.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Too few distinct headings, or headings that do not separate the sine and cosine terms.
+    """
     axis, orientation = points["axis"].iloc[0], points["orientation"].iloc[0]
     where = (f"{name}: rows {int(points['first_row'].min())}-{int(points['last_row'].max())} "
              f"(axis {axis}, {orientation})")
@@ -242,6 +333,21 @@ def _joint_arma(fits: dict) -> None:
 
 @dataclass
 class MagneticResult:
+    """A magnetic-turntable calibration (`calibrate_turntable`).
+
+    Attributes
+    ----------
+    b_uT : (float, float, float)
+        Field B_N, B_E, B_H (positive up), uT.
+    latitude_deg : float
+        Latitude, deg.
+    confidence : float
+        Interval level.
+    fits : dict
+        (axis, orientation) -> HarmonicFit.
+    estimate, se, dof, ci : dict
+        Per parameter of `PARAMETERS`: estimate, standard error, degrees of freedom, interval.
+    """
     b_uT: tuple
     latitude_deg: float
     confidence: float
@@ -252,10 +358,24 @@ class MagneticResult:
     ci: dict
 
     def parameters(self) -> dict:
+        """The estimates as JSON data.
+
+        Returns
+        -------
+        dict
+            {name: {estimate, ci95, unit}}.
+        """
         return {p: {"estimate": self.estimate[p], "ci95": list(self.ci[p]), "unit": UNITS[p]}
                 for p in PARAMETERS if p in self.estimate}
 
     def table(self) -> str:
+        """The estimates as a text table.
+
+        Returns
+        -------
+        str
+            One row per parameter.
+        """
         lines = ["Eq. (11) fits (dOmega^ and S in deg/h, dphi in rad):",
                  "axis  orientation  dOmega^    S        dphi     headings"]
         for (a, o), f in self.fits.items():
@@ -282,7 +402,36 @@ def calibrate_turntable(frame: pd.DataFrame, b_north_uT: float, b_east_uT: float
     recorded order) with ARMA(1,1) errors, shared by the runs, by restricted maximum likelihood
     (REML) and generalised least squares, because the gyro's bias
     instability correlates consecutive headings; ``ci="ols"``: one mean per heading and
-    ordinary least squares (the textbook version; too narrow when the bias wanders)."""
+    ordinary least squares (the textbook version; too narrow when the bias wanders).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated turntable data.
+    b_north_uT, b_east_uT, b_up_uT : float
+        The site field, uT (B_H positive up).
+    latitude_deg : float
+        Latitude, deg.
+    confidence : float
+        Interval level.
+    name : str
+        The data's name, for error messages.
+    ci : {"arma", "ols"}
+        Interval method (above).
+    blocks_per_dwell : int
+        Block means per heading dwell (ci "arma").
+
+    Returns
+    -------
+    MagneticResult
+        Fits and estimates of mu and the Earth-rate errors.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown `ci`, a zero horizontal or vertical field, or an axis without both
+        orientations.
+    """
     if ci not in ("arma", "ols"):
         raise InputError("--ci", f"unknown interval method '{ci}' (arma or ols)")
     bh2 = b_north_uT ** 2 + b_east_uT ** 2

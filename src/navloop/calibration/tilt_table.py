@@ -57,6 +57,16 @@ def average_readings(frame: pd.DataFrame) -> pd.DataFrame:
     """Mean counts per series, position and set angle (DIGEST §2: each point is averaged).
 
     Returns columns series, position, angle_deg, counts_mean, counts_sd, n, first_row, last_row.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated tilt-table data (`navloop.calibration.formats.validate_tilt_table`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point.
     """
     grouped = frame.groupby(["series", "position", "angle_deg"], sort=False)
     out = grouped.agg(counts_mean=("counts", "mean"), counts_sd=("counts", "std"),
@@ -65,7 +75,20 @@ def average_readings(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def set_axis_tilt_rad(position: np.ndarray, angle_deg: np.ndarray) -> np.ndarray:
-    """alpha*, the set tilt of the sensitive axis to the horizon, from position and table angle."""
+    """alpha*, the set tilt of the sensitive axis to the horizon, from position and table angle.
+
+    Parameters
+    ----------
+    position : numpy.ndarray
+        "horizontal", "vertical", "up" or "down" per point.
+    angle_deg : numpy.ndarray
+        Set table angle per point, deg.
+
+    Returns
+    -------
+    numpy.ndarray
+        alpha*, rad.
+    """
     position = np.asarray(position)
     a = np.radians(np.asarray(angle_deg, dtype=float))
     return np.select([position == "horizontal", position == "vertical", position == "up",
@@ -74,12 +97,50 @@ def set_axis_tilt_rad(position: np.ndarray, angle_deg: np.ndarray) -> np.ndarray
 
 
 def k_from_up_down(n_up: float, n_down: float, g_m_s2: float) -> float:
-    """Seed step 2: k_H = 2 g / (N_up - N_down), m/s^2 per count."""
+    """Seed step 2: k_H = 2 g / (N_up - N_down), m/s^2 per count.
+
+    Parameters
+    ----------
+    n_up, n_down : float
+        Mean counts with the axis up and down.
+    g_m_s2 : float
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    float
+        k_H, m/s^2 per count.
+    """
     return 2.0 * g_m_s2 / (n_up - n_down)
 
 
 @dataclass
 class SeriesFit:
+    """One tilt-table series fitted by seed eq. (2) (`fit_series`).
+
+    Attributes
+    ----------
+    series : str
+        The series' name.
+    k_updown_m_s2_per_count : float
+        k_H from the up/down readings (seed step 2), m/s^2 per count.
+    reference_scale_m_s2_per_count : float
+        The scale the scale-factor error is relative to (nominal if given, else k_H).
+    estimate, se : dict of str to float
+        `PARAMETERS` -> estimate and standard error (SI; scale factor relative).
+    dof : int
+        Degrees of freedom of the fit.
+    eq3_estimate : dict of str to float
+        The seed's linear eq. (3) solution, same names.
+    points : pandas.DataFrame
+        The averaged points with alpha, the model and the residuals.
+    residual_sd_m_s2 : float
+        Residual SD, m/s^2.
+    stabilisation : pandas.DataFrame
+        The estimates as tilt points accumulate (seed step 5).
+    stable : bool
+        Whether they settled.
+    """
     series: str
     k_updown_m_s2_per_count: float
     reference_scale_m_s2_per_count: float
@@ -93,6 +154,20 @@ class SeriesFit:
     stable: bool
 
     def interval(self, name: str, confidence: float = 0.95) -> tuple[float, float]:
+        """The t interval of one estimate.
+
+        Parameters
+        ----------
+        name : str
+            One of `PARAMETERS`.
+        confidence : float
+            Level.
+
+        Returns
+        -------
+        (float, float)
+            Lower and upper bound, the estimate's unit.
+        """
         q = stats.t.ppf(0.5 + confidence / 2.0, self.dof)
         return self.estimate[name] - q * self.se[name], self.estimate[name] + q * self.se[name]
 
@@ -125,7 +200,24 @@ def _solve(alpha, m, w, g, k_ref, fit_angle, x0):
 
 def eq3_solution(alpha, m, g, k_h):
     """The seed's linear LSQ of eq. (3): y = m k_H - g sin alpha = d_a + g cos alpha d_alpha
-    - g sin alpha (d_k/k_H).  Returns (d_a, d_alpha_rad, d_k/k_H)."""
+    - g sin alpha (d_k/k_H).  Returns (d_a, d_alpha_rad, d_k/k_H).
+
+    Parameters
+    ----------
+    alpha : numpy.ndarray
+        Set tilt per point, rad.
+    m : numpy.ndarray
+        Mean counts per point.
+    g : float
+        Gravity, m/s^2.
+    k_h : float
+        Scale from the up/down readings, m/s^2 per count.
+
+    Returns
+    -------
+    numpy.ndarray
+        (d_a in m/s^2, d_alpha in rad, d_k/k_H).
+    """
     y = m * k_h - g * np.sin(alpha)
     design = np.column_stack([np.ones_like(alpha), g * np.cos(alpha), -g * np.sin(alpha)])
     x, *_ = np.linalg.lstsq(design, y, rcond=None)
@@ -134,7 +226,31 @@ def eq3_solution(alpha, m, g, k_h):
 
 def fit_series(points: pd.DataFrame, g_m_s2: float, k_nominal_m_s2_per_count: float | None = None,
                fit_angle_error: bool = True, name: str = "tilt table") -> SeriesFit:
-    """Fit one series' averaged points (output of :func:`average_readings`, one series)."""
+    """Fit one series' averaged points (output of :func:`average_readings`, one series).
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        One series' averaged points.
+    g_m_s2 : float
+        Gravity, m/s^2.
+    k_nominal_m_s2_per_count : float, optional
+        Nominal scale (the scale-factor error is relative to it; default k_H).
+    fit_angle_error : bool
+        Fit the table-angle error (else fixed at 0).
+    name : str
+        The data's name, for error messages.
+
+    Returns
+    -------
+    SeriesFit
+        The series' fit.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No up or no down readings, up not above down, or too few distinct tilt angles.
+    """
     series = str(points["series"].iloc[0])
     pos = points["position"].to_numpy()
     where = f"{name}: rows {int(points['first_row'].min())}-{int(points['last_row'].max())} (series {series})"
@@ -195,6 +311,26 @@ def fit_series(points: pd.DataFrame, g_m_s2: float, k_nominal_m_s2_per_count: fl
 
 @dataclass
 class TiltTableResult:
+    """A tilt-table calibration (`calibrate_tilt_table`).
+
+    Attributes
+    ----------
+    g_m_s2 : float
+        Gravity used, m/s^2.
+    k_nominal_m_s2_per_count : float or None
+        Nominal scale given by the user.
+    confidence : float
+        Interval level.
+    fits : list of SeriesFit
+        One per series.
+    summary : pandas.DataFrame
+        Per parameter: mean, sd, ci_lo, ci_hi (over series), int_lo, int_hi (intersection),
+        n_series.
+    fit_angle_error : bool
+        Whether the table-angle error was fitted.
+    notes : list of str
+        What the processing noticed.
+    """
     g_m_s2: float
     k_nominal_m_s2_per_count: float | None
     confidence: float
@@ -204,7 +340,13 @@ class TiltTableResult:
     notes: list = field(default_factory=list)
 
     def parameters(self) -> dict:
-        """``{NAME: {"estimate", "ci95", "unit"}}`` with the interval over series (step 4)."""
+        """``{NAME: {"estimate", "ci95", "unit"}}`` with the interval over series (step 4).
+
+        Returns
+        -------
+        dict
+            As above (SI; the scale factor relative).
+        """
         out = {}
         for p in PARAMETERS:
             row = self.summary.loc[p]
@@ -213,7 +355,13 @@ class TiltTableResult:
         return out
 
     def table1(self) -> str:
-        """The seed's Table 1 layout: one row per series, then mean, SD, intervals."""
+        """The seed's Table 1 layout: one row per series, then mean, SD, intervals.
+
+        Returns
+        -------
+        str
+            A text table.
+        """
         def fmt(p, v):
             return f"{v * 100:.4f}" if p == "scale_factor_error_rel" else f"{v:.5f}"
         head = ["", "zero offset, m/s2", "table angle error, deg", "scale-factor error, %"]
@@ -242,6 +390,31 @@ def calibrate_tilt_table(frame: pd.DataFrame, g_m_s2: float = STANDARD_GRAVITY_M
     """DIGEST §2 processing steps 1-5 on a validated tilt-table frame (see :mod:`formats`).
 
     ``fit_angle_error=False`` fixes d_alpha = 0 (to show what ignoring the table error does).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Validated tilt-table data.
+    g_m_s2 : float
+        Gravity at the table, m/s^2.
+    k_nominal_m_s2_per_count : float, optional
+        Nominal scale, m/s^2 per count.
+    confidence : float
+        Interval level.
+    fit_angle_error : bool
+        Fit the table-angle error.
+    name : str
+        The data's name, for error messages.
+
+    Returns
+    -------
+    TiltTableResult
+        Per-series fits and the summary over series.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Fewer than two series (no interval over series), or a series that cannot be fitted.
     """
     points = average_readings(frame)
     fits = [fit_series(group, g_m_s2, k_nominal_m_s2_per_count, fit_angle_error, name)
