@@ -25,7 +25,27 @@ OUTLIER_ALPHA = 0.01
 class NoiseModel:
     """Residual covariance: bias instability (AR(1), coefficient ``phi`` per point) with variance
     fraction ``signal`` of the total, plus white noise (fraction 1 - signal); ``variance`` the
-    total.  Fitted by :func:`fit_noise`, which also gives the spectral structure tests."""
+    total.  Fitted by :func:`fit_noise`, which also gives the spectral structure tests.
+
+    Attributes
+    ----------
+    phi : float
+        AR(1) coefficient per point.
+    signal : float
+        Bias-instability fraction of the variance (0-1).
+    phi_max : float
+        Upper bound of `phi` in the fit.
+    spacing : float
+        Median time between points (the dataset's time unit).
+    variance : float
+        Total variance.
+    time_unit : str
+        The dataset's time unit.
+    low_frequency_p : float
+        p-value of the excess power below the fitted band (steps, drifts, slow cycles).
+    periodicity_p : float
+        p-value of the largest periodogram ordinate (a periodic disturbance).
+    """
 
     phi: float
     signal: float
@@ -38,18 +58,39 @@ class NoiseModel:
 
     @property
     def at_bound(self) -> bool:
+        """Whether the bias instability's correlation sits at the fit's upper bound `phi_max`."""
         return self.signal > 0.05 and self.phi >= self.phi_max - 1e-6
 
     @property
     def correlation_points(self) -> float:
+        """Correlation length of the bias instability, points (-1 / ln phi; inf for phi = 1)."""
         return float("inf") if self.phi >= 1 else (-1.0 / math.log(self.phi) if self.phi > 0 else 0.0)
 
     def spectrum(self, omega: np.ndarray) -> np.ndarray:
-        """Expected periodogram ordinate |FFT|^2 / m at angular frequency ``omega`` (rad/point)."""
+        """Expected periodogram ordinate |FFT|^2 / m at angular frequency ``omega`` (rad/point).
+
+        Parameters
+        ----------
+        omega : numpy.ndarray
+            Angular frequencies, rad per point.
+
+        Returns
+        -------
+        numpy.ndarray
+            Expected ordinates, the residual's unit squared.
+        """
         s2, w2 = self.variance * self.signal, self.variance * (1.0 - self.signal)
         return s2 * (1.0 - self.phi ** 2) / np.abs(1.0 - self.phi * np.exp(-1j * omega)) ** 2 + w2
 
     def as_dict(self) -> dict:
+        """The model as JSON data.
+
+        Returns
+        -------
+        dict
+            ar_per_point, bias_instability_fraction, variance, correlation_time (and its maximum),
+            time_unit, at_bound, low_frequency_p, periodicity_p.
+        """
         return {"ar_per_point": self.phi, "bias_instability_fraction": self.signal, "variance": self.variance,
                 "correlation_time": self.correlation_points * self.spacing, "time_unit": self.time_unit,
                 "at_bound": self.at_bound,
@@ -58,14 +99,38 @@ class NoiseModel:
 
 
 def segments(seg: np.ndarray) -> list[slice]:
-    """Slices of the contiguous runs of equal labels in ``seg``."""
+    """Slices of the contiguous runs of equal labels in ``seg``.
+
+    Parameters
+    ----------
+    seg : numpy.ndarray
+        Label per point.
+
+    Returns
+    -------
+    list of slice
+        One per run, in order.
+    """
     edges = np.flatnonzero(np.diff(seg)) + 1
     bounds = np.concatenate([[0], edges, [len(seg)]])
     return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def periodogram(resid: np.ndarray, seg: np.ndarray):
-    """Pooled periodogram ordinates of the segments: (omega, ordinate, is_low)."""
+    """Pooled periodogram ordinates of the segments: (omega, ordinate, is_low).
+
+    Parameters
+    ----------
+    resid : numpy.ndarray
+        Residual per point.
+    seg : numpy.ndarray
+        Segment label per point.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (omega in rad per point, ordinate, is_low: below the fitted band).
+    """
     om, ii, low = [], [], []
     for s in segments(seg):
         r = resid[s] - resid[s].mean()
@@ -85,7 +150,24 @@ def fit_noise(resid: np.ndarray, seg: np.ndarray, spacing: float = 1.0, time_uni
     periods up to half the segment (slow structure -- a step, a drift, a slow
     cycle -- lives below, and would otherwise be absorbed as "noise"); then two tests of the
     periodogram against the fitted spectrum (ordinates / spectrum are Exp(1) under the model):
-    the low band's excess power (chi^2) and the largest ordinate over all frequencies."""
+    the low band's excess power (chi^2) and the largest ordinate over all frequencies.
+
+    Parameters
+    ----------
+    resid : numpy.ndarray
+        Residual per point.
+    seg : numpy.ndarray
+        Segment label per point.
+    spacing : float
+        Median time between points.
+    time_unit : str
+        Its unit, for reports.
+
+    Returns
+    -------
+    NoiseModel
+        The fitted model with the two test p-values.
+    """
     from scipy.optimize import minimize
 
     slices = segments(seg)
@@ -158,7 +240,15 @@ class Whitener:
 
     Computed with the Kalman filter of the state-space form (bias s_t = phi s_(t-1) + e_t,
     reading s_t + w_t): the standardised innovations are exactly L^-1 v, in O(n) -- a dense
-    Cholesky of a 720-window record costs 100x more on a loaded 2-core machine."""
+    Cholesky of a 720-window record costs 100x more on a loaded 2-core machine.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+        The fitted noise model.
+    seg : numpy.ndarray
+        Segment label per point (the filter restarts at each segment).
+    """
 
     def __init__(self, noise: NoiseModel, seg: np.ndarray):
         self.slices = segments(seg)

@@ -31,7 +31,13 @@ MAX_POWER = 9
 
 @dataclass(frozen=True)
 class Product:
-    """A product of variables with positive integer powers; ``()`` is the constant ``1``."""
+    """A product of variables with positive integer powers; ``()`` is the constant ``1``.
+
+    Attributes
+    ----------
+    factors : tuple of (str, int)
+        ((name, power), ...).
+    """
 
     factors: tuple = ()          # ((name, power), ...) sorted by name
 
@@ -42,11 +48,30 @@ class Product:
 
     @property
     def variables(self) -> tuple:
+        """The variables of the product, in its order."""
         return tuple(n for n, _ in self.factors)
 
 
 def split_terms(text: str, where: str = "--model") -> list[str]:
-    """The ``+``-separated terms of ``text``, stripped; an empty term is an error."""
+    """The ``+``-separated terms of ``text``, stripped; an empty term is an error.
+
+    Parameters
+    ----------
+    text : str
+        A model such as "1 + tau + dtau".
+    where : str
+        The option it came from, for the message.
+
+    Returns
+    -------
+    list of str
+        The terms.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An empty expression or an empty term.
+    """
     text = str(text)
     if not text.strip():
         raise InputError(where, "empty expression; give terms joined by '+', e.g. '1 + tau + dtau'")
@@ -59,7 +84,25 @@ def split_terms(text: str, where: str = "--model") -> list[str]:
 
 def parse_product(term: str, where: str = "--model") -> Product:
     """One term -> :class:`Product`.  Factor order is kept as written for the label; a
-    repeated variable multiplies out (``tau*tau`` is ``tau^2``)."""
+    repeated variable multiplies out (``tau*tau`` is ``tau^2``).
+
+    Parameters
+    ----------
+    term : str
+        One term: ``1`` or NAME^k factors joined by ``*``.
+    where : str
+        The option it came from, for the message.
+
+    Returns
+    -------
+    Product
+        The product.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A factor that is not NAME or NAME^k, or a power outside 1..`MAX_POWER`.
+    """
     raw = str(term).strip()
     text = raw.replace("**", "^").replace(" ", "")
     if text == "1":
@@ -81,7 +124,29 @@ def evaluate(product: Product, variables: dict, where: str = "--model", term: st
     """The column(s) of ``product`` over ``variables`` (name -> array of one length n).
 
     A variable may be 2-D (n x k, a categorical such as the tilt-table series as indicator
-    columns); it then stands alone with power 1 and gives k columns.  Returns n x k."""
+    columns); it then stands alone with power 1 and gives k columns.  Returns n x k.
+
+    Parameters
+    ----------
+    product : Product
+        The term.
+    variables : dict
+        Name -> (n,) or (n, k) array.
+    where : str
+        The option the model came from, for the message.
+    term : str, optional
+        The term as written, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, k) columns.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A variable the data do not have, or a categorical variable in a product.
+    """
     n = len(np.asarray(next(iter(variables.values()))))
     col = np.ones((n, 1))
     label = term or product.label
