@@ -79,23 +79,50 @@ UNITS: dict[str, dict[str, float]] = {
 
 @dataclass(frozen=True)
 class FmuSource:
+    """One FMU's source folder, ``fmus/<Name>/``.
+
+    Attributes
+    ----------
+    name : str
+        The FMU's name (``Aircraft``).
+    folder : pathlib.Path
+        Its folder.
+    """
     name: str
     folder: Path
 
     @property
     def adapter(self) -> Path:
+        """The folder's one pythonfmu adapter, ``navloop_*_fmu.py`` (FileNotFoundError if not one)."""
         scripts = sorted(self.folder.glob("navloop_*_fmu.py"))
         if len(scripts) != 1:
             raise FileNotFoundError(f"{self.folder}: expected one navloop_*_fmu.py adapter, found {len(scripts)}")
         return scripts[0]
 
     def variables(self):
-        """The adapter's VARIABLES table (imports the adapter module)."""
+        """The adapter's VARIABLES table (imports the adapter module).
+
+        Returns
+        -------
+        list
+            The `navloop_models.interface.Var` rows.
+        """
         return load_adapter(self.adapter).VARIABLES
 
 
 def load_adapter(path: Path):
-    """Import an adapter script by path, with its folder importable (as pythonfmu does)."""
+    """Import an adapter script by path, with its folder importable (as pythonfmu does).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The adapter script.
+
+    Returns
+    -------
+    module
+        The imported module.
+    """
     folder = str(path.parent)
     if folder not in sys.path:
         sys.path.insert(0, folder)
@@ -106,7 +133,20 @@ def load_adapter(path: Path):
 
 
 def fmu_sources(root: Path | None = None, names: tuple[str, ...] = FMU_NAMES) -> list[FmuSource]:
-    """The FMU source folders that exist and hold an adapter, in loop order."""
+    """The FMU source folders that exist and hold an adapter, in loop order.
+
+    Parameters
+    ----------
+    root : pathlib.Path, optional
+        Where ``fmus/`` is (default: `navloop.authoring.sources.source_root`).
+    names : tuple of str
+        The FMUs wanted.
+
+    Returns
+    -------
+    list of FmuSource
+        Those found.
+    """
     root = source_root() if root is None else root
     return [FmuSource(n, root / "fmus" / n) for n in names
             if (root / "fmus" / n).is_dir() and any((root / "fmus" / n).glob("navloop_*_fmu.py"))]
@@ -136,7 +176,35 @@ def patch_model_description(xml_bytes: bytes, variables, content_digest: str, st
                             initial_dependencies: dict | None = None,
                             default_experiment: dict | None = None, initial_constants=()) -> bytes:
     """Units, starts, ModelStructure dependencies, DefaultExperiment, options and a
-    deterministic GUID (see module docstring)."""
+    deterministic GUID (see module docstring).
+
+    Parameters
+    ----------
+    xml_bytes : bytes
+        pythonfmu's modelDescription.xml.
+    variables : list
+        The adapter's VARIABLES rows (units, ranges, meaning).
+    content_digest : str
+        Hash of the FMU's contents, made into the GUID.
+    starts : dict, optional
+        Variable -> start value (the SSP's component-level defaults).
+    initial_dependencies : dict, optional
+        Output -> inputs it depends on during initialisation.
+    default_experiment : dict, optional
+        DefaultExperiment attributes.
+    initial_constants : iterable of str
+        Variables declared constant during initialisation.
+
+    Returns
+    -------
+    bytes
+        The patched XML.
+
+    Raises
+    ------
+    ValueError
+        An initial dependency on a variable that is not an input.
+    """
     root = ET.fromstring(xml_bytes)
     by_name = {v.name: v for v in variables}
     used: set[str] = set()
@@ -279,7 +347,20 @@ def _runtime_html(name: str, requirements: dict[str, str], navloop_runtime: bool
 
 
 def build_fmu(src: FmuSource, out_dir: Path) -> Path:
-    """Build `out_dir/<Name>.fmu` from `src` and return its path."""
+    """Build `out_dir/<Name>.fmu` from `src` and return its path.
+
+    Parameters
+    ----------
+    src : FmuSource
+        The FMU's sources.
+    out_dir : pathlib.Path
+        Where it goes.
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU (reproducible bytes).
+    """
     from pythonfmu.builder import FmuBuilder
 
     from navloop.authoring.build_runtime import install_runtime
@@ -338,7 +419,22 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
 
 
 def pack_ssp(fmu_paths: list[Path], target: Path, ssp_dir: Path | None = None) -> Path:
-    """Pack `ssp/` (SSDs at the root, parameter sets) and the FMUs under resources/."""
+    """Pack `ssp/` (SSDs at the root, parameter sets) and the FMUs under resources/.
+
+    Parameters
+    ----------
+    fmu_paths : list of pathlib.Path
+        The FMUs.
+    target : pathlib.Path
+        The .ssp to write.
+    ssp_dir : pathlib.Path, optional
+        The SSP sources (default ``ssp/`` of the source root).
+
+    Returns
+    -------
+    pathlib.Path
+        `target`.
+    """
     ssp_dir = source_root() / "ssp" if ssp_dir is None else ssp_dir
     entries: dict[str, bytes] = {}
     for ssd in sorted(ssp_dir.glob("*.ssd")):
@@ -356,7 +452,22 @@ def pack_ssp(fmu_paths: list[Path], target: Path, ssp_dir: Path | None = None) -
 
 
 def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES, progress=None) -> dict:
-    """Build every FMU into `out_dir/fmus/` and pack `out_dir/NavLoop.ssp`."""
+    """Build every FMU into `out_dir/fmus/` and pack `out_dir/NavLoop.ssp`.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The build folder.
+    names : tuple of str
+        The FMUs to build.
+    progress : callable, optional
+        Called with each FMU's name as its build starts.
+
+    Returns
+    -------
+    dict
+        fmus (paths), ssp, and runtime_skipped / vendor / vendor_skipped where they apply.
+    """
     fmus = []
     for src in fmu_sources(names=names):
         fmus.append(build_fmu(src, out_dir / "fmus"))
@@ -379,7 +490,18 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
 
 
 def interface_markdown(variables) -> str:
-    """The README interface table of an FMU from its VARIABLES rows."""
+    """The README interface table of an FMU from its VARIABLES rows.
+
+    Parameters
+    ----------
+    variables : list
+        The adapter's VARIABLES rows.
+
+    Returns
+    -------
+    str
+        A Markdown table (name, causality, unit, meaning, seed equation).
+    """
     rows = ["| name | causality | unit | meaning | seed eq. |", "|---|---|---|---|---|"]
     for v in variables:
         rows.append(f"| `{v.name}` | {v.causality} | {v.unit} | {v.description} | "
@@ -388,7 +510,13 @@ def interface_markdown(variables) -> str:
 
 
 def refresh_readme_tables(names: tuple[str, ...] = FMU_NAMES) -> None:
-    """Rewrite the '## Interface' section of each FMU README from its VARIABLES."""
+    """Rewrite the '## Interface' section of each FMU README from its VARIABLES.
+
+    Parameters
+    ----------
+    names : tuple of str
+        The FMUs whose READMEs are rewritten.
+    """
     for src in fmu_sources(names=names):
         readme = src.folder / "README.md"
         text = readme.read_text(encoding="utf-8")

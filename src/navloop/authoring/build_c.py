@@ -33,7 +33,20 @@ def _c_double(value: float) -> str:
 
 
 def model_header(md_root: ET.Element, guid: str) -> str:
-    """`model.h`: value references, start values and index arrays from a model description."""
+    """`model.h`: value references, start values and index arrays from a model description.
+
+    Parameters
+    ----------
+    md_root : xml.etree.ElementTree.Element
+        The Python Compensator's modelDescription root.
+    guid : str
+        The GUID the C FMU declares.
+
+    Returns
+    -------
+    str
+        The header's C text.
+    """
     from navloop_models.sensor_parameters import AXES, MISALIGNMENT_PAIRS, TERM_NAMES
 
     svs = list(md_root.iter("ScalarVariable"))
@@ -77,7 +90,25 @@ def model_header(md_root: ET.Element, guid: str) -> str:
 
 
 def build_c_compensator(python_fmu: Path, out_dir: Path) -> Path:
-    """Compile `out_dir/CCompensator.fmu` with the interface of the built Python Compensator."""
+    """Compile `out_dir/CCompensator.fmu` with the interface of the built Python Compensator.
+
+    Parameters
+    ----------
+    python_fmu : pathlib.Path
+        The built Python Compensator (its interface is copied).
+    out_dir : pathlib.Path
+        Where the C FMU goes.
+
+    Returns
+    -------
+    pathlib.Path
+        The C FMU.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No C compiler, or a compile error (its first line).
+    """
     import fmpy
 
     compiler = shutil.which("gcc") or shutil.which("cc")

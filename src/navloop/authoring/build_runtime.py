@@ -26,6 +26,9 @@ from pathlib import Path
 
 from navloop.authoring.sources import source_root
 
+__all__ = ["CFLAGS", "LINUX_BINARY_DIR", "RUNTIME_SOURCE", "RuntimeUnavailable", "compile_runtime", "install_runtime",
+           "runtime_binary", "runtime_skipped"]
+
 RUNTIME_SOURCE = source_root() / "runtime" / "navloop_fmi_runtime.c"
 #: -fvisibility=hidden: only the FMI functions (FMI2_Export) leave the library;
 #: no -lpython: the host's interpreter is used (see the module docstring)
@@ -38,7 +41,25 @@ class RuntimeUnavailable(Exception):
 
 
 def compile_runtime(target: Path, source: Path = RUNTIME_SOURCE) -> Path:
-    """Compile `source` into the shared library `target`; RuntimeUnavailable if it cannot."""
+    """Compile `source` into the shared library `target`; RuntimeUnavailable if it cannot.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The shared library to write.
+    source : pathlib.Path
+        The C source (`RUNTIME_SOURCE`).
+
+    Returns
+    -------
+    pathlib.Path
+        `target` (the same source gives the same bytes).
+
+    Raises
+    ------
+    RuntimeUnavailable
+        No C compiler, no Python or FMI headers, no source, or a compile error (its first line).
+    """
     import fmpy
 
     compiler = shutil.which("gcc") or shutil.which("cc")
@@ -68,7 +89,13 @@ def compile_runtime(target: Path, source: Path = RUNTIME_SOURCE) -> Path:
 
 @functools.lru_cache(maxsize=1)
 def runtime_binary() -> bytes:
-    """The compiled runtime's bytes, compiled once per process (RuntimeUnavailable if it cannot)."""
+    """The compiled runtime's bytes, compiled once per process (RuntimeUnavailable if it cannot).
+
+    Returns
+    -------
+    bytes
+        The shared library.
+    """
     with tempfile.TemporaryDirectory(prefix="navloop_runtime_out_") as tmp:
         return compile_runtime(Path(tmp) / "runtime.so").read_bytes()
 
@@ -77,7 +104,18 @@ def install_runtime(entries: dict[str, bytes]) -> str | None:
     """Replace the Linux binary of an FMU's zip `entries` (name -> bytes) with NavLoop's runtime.
 
     Returns None when done, or the one-line reason why pythonfmu's binary was kept.  Binaries
-    for other platforms (pythonfmu's win64 DLL) are left as they are."""
+    for other platforms (pythonfmu's win64 DLL) are left as they are.
+
+    Parameters
+    ----------
+    entries : dict of str to bytes
+        The FMU's zip entries, changed in place.
+
+    Returns
+    -------
+    str or None
+        None, or the reason.
+    """
     names = [n for n in entries if n.startswith(LINUX_BINARY_DIR) and n.endswith(".so")]
     if not names:
         return "the FMU has no Linux binary to replace"
@@ -91,7 +129,13 @@ def install_runtime(entries: dict[str, bytes]) -> str | None:
 
 
 def runtime_skipped() -> str | None:
-    """None if the runtime compiles here, else why the FMUs keep pythonfmu's binary."""
+    """None if the runtime compiles here, else why the FMUs keep pythonfmu's binary.
+
+    Returns
+    -------
+    str or None
+        None, or the reason (one line).
+    """
     try:
         runtime_binary()
     except RuntimeUnavailable as exc:

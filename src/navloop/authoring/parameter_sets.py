@@ -24,14 +24,26 @@ def default_estimates() -> dict[str, float]:
     """The Compensator estimates of the virtual calibration laboratory (qualified names):
     the seed's tilt-table, thermal-chamber (200 Hz, 12 h) and turntable experiments run on
     the IMUErrors model and processed by the seed's estimators; the factory calibration
-    (truth + documented uncertainty) for what those methods do not estimate."""
+    (truth + documented uncertainty) for what those methods do not estimate.
+
+    Returns
+    -------
+    dict of str to float
+        "Compensator.<name>" -> SI value.
+    """
     from navloop.calibration.virtual_lab import virtual_lab_estimates
 
     return virtual_lab_estimates(thermal_rate_hz=200.0)
 
 
 def regenerate_maneuvers(ssp_dir: Path | None = None) -> None:
-    """Rewrite `ssp/parameters/maneuver_NN.ssv`."""
+    """Rewrite `ssp/parameters/maneuver_NN.ssv`.
+
+    Parameters
+    ----------
+    ssp_dir : pathlib.Path, optional
+        The SSP sources (default: the checkout's ``ssp/``).
+    """
     from navloop.study.maneuvers import all_maneuvers, parameter_set
 
     out = (source_root() / "ssp" if ssp_dir is None else ssp_dir) / "parameters"
@@ -40,7 +52,13 @@ def regenerate_maneuvers(ssp_dir: Path | None = None) -> None:
 
 
 def regenerate_modes(ssp_dir: Path | None = None) -> None:
-    """Rewrite `ssp/modes/*.ssv`, `ssp/calibration/estimates.ssv` and `ssp/components/*.ssv`."""
+    """Rewrite `ssp/modes/*.ssv`, `ssp/calibration/estimates.ssv` and `ssp/components/*.ssv`.
+
+    Parameters
+    ----------
+    ssp_dir : pathlib.Path, optional
+        The SSP sources (default: the checkout's ``ssp/``).
+    """
     from navloop.study.export import COMPONENT_SET_NAME  # one name for all five (ecos applies sets by name)
     from navloop.study.maneuvers import maneuver, parameter_set
     from navloop.study.modes import MODE_SWITCHES

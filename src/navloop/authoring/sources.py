@@ -15,7 +15,13 @@ __all__ = ["models_dir", "source_root"]
 
 
 def source_root() -> Path:
-    """The folder holding `fmus/`, `ssp/`, `vendor/` and `runtime/`."""
+    """The folder holding `fmus/`, `ssp/`, `vendor/` and `runtime/`.
+
+    Returns
+    -------
+    pathlib.Path
+        The checkout's root, or the package data of an installed wheel.
+    """
     packaged = Path(__file__).resolve().with_name("sources")
     if (packaged / "fmus").is_dir():
         return packaged
@@ -23,7 +29,13 @@ def source_root() -> Path:
 
 
 def models_dir() -> Path:
-    """The `navloop_models` package directory (bundled whole into every FMU)."""
+    """The `navloop_models` package directory (bundled whole into every FMU).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+    """
     import navloop_models
 
     return Path(navloop_models.__file__).resolve().parent

@@ -37,7 +37,13 @@ _INCREMENTS = ("dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad", "dv_x_m_s", "dv_y
 
 
 def full_loop() -> dict:
-    """Aircraft -> IMUErrors -> Compensator -> StrapdownINS -> PursuitGuidance -> Aircraft."""
+    """Aircraft -> IMUErrors -> Compensator -> StrapdownINS -> PursuitGuidance -> Aircraft.
+
+    Returns
+    -------
+    dict
+        components (names, in loop order) and connections ("Component.variable" pairs).
+    """
     from navloop.authoring.build import fmu_sources, load_adapter
 
     # the sensor chain's names live with its FMUs (the Compensator adapter's IMU_LINKS)
@@ -58,6 +64,25 @@ def _q(prefix: str, tag: str) -> str:
 
 
 def system_structure(name: str, layout: dict, stop_time_s: float, step_s: float = DEFAULT_STEP_S) -> ET.Element:
+    """An SSD of the loop: the components with their connectors (from the adapters'
+    VARIABLES), the connections, the component-level parameter bindings and a DefaultExperiment.
+
+    Parameters
+    ----------
+    name : str
+        The SSD's name.
+    layout : dict
+        components (names, in order) and connections ((from, to) pairs), as `full_loop` gives.
+    stop_time_s : float
+        DefaultExperiment stop time, s.
+    step_s : float
+        Communication step, s.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+        The SystemStructureDescription.
+    """
     from navloop.authoring.build import fmu_sources
 
     sources = {s.name: s for s in fmu_sources(names=layout["components"])}
@@ -107,11 +132,26 @@ def system_structure(name: str, layout: dict, stop_time_s: float, step_s: float 
 
 
 def write(path: Path, root: ET.Element) -> None:
+    """Write an SSD (UTF-8, XML declaration, trailing newline).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    root : xml.etree.ElementTree.Element
+        What `system_structure` returned.
+    """
     path.write_bytes(ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n")
 
 
 def regenerate(ssp_dir: Path | None = None) -> None:
-    """Rewrite the two SSDs of `ssp_dir` (default: the checkout's ssp/)."""
+    """Rewrite the two SSDs of `ssp_dir` (default: the checkout's ssp/).
+
+    Parameters
+    ----------
+    ssp_dir : pathlib.Path, optional
+        The SSP sources.
+    """
     ssp_dir = source_root() / "ssp" if ssp_dir is None else ssp_dir
     from navloop.study.maneuvers import maneuver, parameter_set
 
