@@ -42,7 +42,8 @@ def full_loop() -> dict:
     Returns
     -------
     dict
-        components (names, in loop order) and connections ("Component.variable" pairs).
+        components (names, in loop order) and connections ((component, variable, component,
+        variable) tuples, source first).
     """
     from navloop.authoring.build import fmu_sources, load_adapter
 
@@ -72,7 +73,7 @@ def system_structure(name: str, layout: dict, stop_time_s: float, step_s: float 
     name : str
         The SSD's name.
     layout : dict
-        components (names, in order) and connections ((from, to) pairs), as `full_loop` gives.
+        components and connections, as `full_loop` gives them.
     stop_time_s : float
         DefaultExperiment stop time, s.
     step_s : float
