@@ -53,9 +53,9 @@ from navloop.errors import InputError
 from navloop_models.sensor_parameters import TERM_NAMES  # seed eq. (4): K_ij multiplies tau^i dtau^j
 
 __all__ = ["average_windows", "calibrate_thermal", "calibrate_thermal_units", "design_matrix", "estimate_shift_se",
-           "fit_model", "held_out_rms", "model_name",
+           "fit_model", "held_out_rms", "model_name", "model_statistics",
            "OPTIONAL_COLUMNS", "parse_model", "REFERENCE_TEMPERATURE_C", "reject_window_outliers", "SEED_MODELS",
-           "selection_table", "term_label", "TERM_POWERS", "ThermalFit", "ThermalResult", "ThermalUnitsResult",
+           "selection_from_statistics", "selection_table", "term_label", "TERM_POWERS", "ThermalFit", "ThermalResult", "ThermalUnitsResult",
            "WINDOW_S"]
 
 TERM_POWERS = {name: (int(name[1]), int(name[2])) for name in TERM_NAMES}
@@ -473,10 +473,32 @@ def estimate_shift_se(windows: pd.DataFrame, fit: ThermalFit) -> float:
                      for t, b in zip(fit.terms, beta)))
 
 
-def _model_statistics(windows: pd.DataFrame, number: int, ci: str) -> dict:
-    """The selection statistics of one seed model on one unit's windows."""
+def model_statistics(windows: pd.DataFrame, number: int, ci: str = "arma", fit: ThermalFit | None = None) -> dict:
+    """The selection statistics of one seed model on one unit's windows (a row of
+    `selection_table` before the units are pooled).
+
+    Parameters
+    ----------
+    windows : pandas.DataFrame
+        One unit's window table.
+    number : int
+        Seed model (4)-(9).
+    ci : str
+        Interval method of the fit (`fit_model`).
+    fit : ThermalFit, optional
+        A fit of this model on these windows with this `ci` already made (`calibrate_thermal`
+        fits the requested model before the selection): used instead of fitting again.  Only
+        the estimates, standard errors, residuals and likelihood are used, which do not
+        depend on the fit's confidence level.
+
+    Returns
+    -------
+    dict
+        terms, n, rss, adj_r2, t (|t| per term), shift_se, aic, bic, held_out_rms_deg_h.
+    """
     terms = SEED_MODELS[number]
-    fit = fit_model(windows, terms, ci=ci)
+    if not (fit is not None and tuple(fit.terms) == tuple(terms) and fit.ci_method == ci):
+        fit = fit_model(windows, terms, ci=ci)
     y = windows.loc[windows["ok"], "rate_deg_h"].to_numpy()
     r = fit.residuals
     k = len(terms)
@@ -487,7 +509,8 @@ def _model_statistics(windows: pd.DataFrame, number: int, ci: str) -> dict:
             "held_out_rms_deg_h": held_out_rms(windows, terms)}
 
 
-def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progress=None) -> pd.DataFrame:
+def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progress=None,
+                    known_fits=None) -> pd.DataFrame:
     """One row per seed model (4)-(9): fit statistics, stability, AIC/BIC, held-out error.
 
     ``windows`` is one unit's window table, or a list of them: several units of one gyro type
@@ -509,6 +532,9 @@ def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progre
         Seed model numbers to compare.
     progress : callable, optional
         Called with 1 after each fit.
+    known_fits : sequence of ThermalFit or None, optional
+        Per unit, a fit already made on its windows (`model_statistics`): the model it is
+        of is not fitted again.
 
     Returns
     -------
@@ -517,13 +543,33 @@ def selection_table(windows, ci: str = "arma", models=tuple(SEED_MODELS), progre
         held_out_rms_deg_h, selected (one True).
     """
     units = [windows] if isinstance(windows, pd.DataFrame) else list(windows)
-    rows = []
+    known = list(known_fits) if known_fits is not None else [None] * len(units)
+    statistics = {}
     for number in models:
-        per = []
-        for w in units:
-            per.append(_model_statistics(w, number, ci))
+        statistics[number] = []
+        for w, fit in zip(units, known):
+            statistics[number].append(model_statistics(w, number, ci, fit))
             if progress is not None:
                 progress(1)
+    return selection_from_statistics(statistics)
+
+
+def selection_from_statistics(statistics: dict) -> pd.DataFrame:
+    """The selection table from per-unit statistics (what `selection_table` pools; see there).
+
+    Parameters
+    ----------
+    statistics : dict
+        Seed model number -> list of `model_statistics`, one per unit (the same units, in the
+        same order, for every model).
+
+    Returns
+    -------
+    pandas.DataFrame
+        As `selection_table`.
+    """
+    rows = []
+    for number, per in statistics.items():
         k, n = per[0]["terms"], sum(u["n"] for u in per)
         joint_t = {name: math.sqrt(np.mean([u["t"][name] ** 2 for u in per])) for name in SEED_MODELS[number]}
         rows.append({"model": f"({number})", "terms": k,
@@ -647,7 +693,7 @@ def calibrate_thermal(frame: pd.DataFrame, model="8", ci: str = "arma", confiden
     fit = fit_model(windows, terms, ci=ci, confidence=confidence)
     if progress is not None:
         progress(1)
-    table = selection_table(windows, ci=ci, progress=progress) if select else None
+    table = selection_table(windows, ci=ci, progress=progress, known_fits=[fit]) if select else None
     notes = []
     n_rej = int((~windows["ok"]).sum())
     if n_rej:
@@ -752,5 +798,6 @@ def calibrate_thermal_units(frames, model="8", ci: str = "arma", confidence: flo
             if int(r.windows["ok"].sum()) < len(TERM_NAMES) + 5:
                 raise InputError(name, f"only {int(r.windows['ok'].sum())} usable windows; the selection over "
                                        f"(4)-(9) needs at least {len(TERM_NAMES) + 5}")
-    table = (selection_table([r.windows for _, r in units], ci=ci, progress=progress) if select else None)
+    table = (selection_table([r.windows for _, r in units], ci=ci, progress=progress,
+                             known_fits=[r.fit for _, r in units]) if select else None)
     return ThermalUnitsResult(units, table)

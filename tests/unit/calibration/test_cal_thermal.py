@@ -11,8 +11,10 @@ from navloop.calibration.thermal import (
     average_windows,
     calibrate_thermal,
     fit_model,
+    model_statistics,
     parse_model,
     reject_window_outliers,
+    selection_from_statistics,
     selection_table,
 )
 
@@ -97,13 +99,18 @@ def _table2_units():
 
 
 def _picks_over_replications(replications, models):
-    """Picks of unit 1 alone and of the four Table 2 units pooled, at the seed's noise."""
+    """Picks of unit 1 alone and of the four Table 2 units pooled, at the seed's noise.
+
+    Each unit's fit of each model is made once: unit 1 alone is the pooled selection's first
+    unit, so its statistics are shared (`selection_table` is `model_statistics` per unit, then
+    `selection_from_statistics`; the same numbers as two `selection_table` calls)."""
     alone, pooled = [], []
     for r in range(replications):
         windows = [_windows(_params(u, **SEED_UNIT_NOISE), seed=1000 + 10 * r + i)
                    for i, u in enumerate(_table2_units())]
-        for picks, data in ((alone, windows[0]), (pooled, windows)):
-            table = selection_table(data, models=models)
+        statistics = {m: [model_statistics(w, m, "arma") for w in windows] for m in models}
+        for picks, per in ((alone, {m: s[:1] for m, s in statistics.items()}), (pooled, statistics)):
+            table = selection_from_statistics(per)
             picks.append(table.index[table["selected"]][0])
     return alone, pooled
 
@@ -133,25 +140,39 @@ def test_selection_picks_true_structure(number, coefficients):
     assert picked == f"({number})", table
 
 
-def test_default_noise_hides_table2_k11():
+#: seeds of the unit tier's coverage check (the slow tier's are 2000-2099)
+FAST_COVERAGE_SEEDS = range(8)
+
+
+@pytest.fixture(scope="module")
+def default_noise_fits():
+    """Model (8) (ARMA intervals) fitted once per seed of `FAST_COVERAGE_SEEDS` on unit 1 of
+    Table 2 at the IMUErrors default noise, through `calibrate_thermal` (the same windows and
+    the same fit as `fit_model(_windows(...))`); shared by the coverage check and the
+    detection-limit check, which would otherwise fit seed 3 twice."""
+    p = _params(TABLE2_UNIT1)
+    return {seed: calibrate_thermal(formats.validate_thermal(lab.run_thermal(p, seed=seed)), "8", select=False).fit
+            for seed in FAST_COVERAGE_SEEDS}
+
+
+def test_default_noise_hides_table2_k11(default_noise_fits):
     """Honest limit: with the IMUErrors default noise K11 = 0.02 deg/h is inside the noise."""
-    r = calibrate_thermal(formats.validate_thermal(lab.run_thermal(_params(TABLE2_UNIT1), seed=3)), "8",
-                          select=False)
-    lo, hi = r.fit.ci["K11"]
+    lo, hi = default_noise_fits[3].ci["K11"]
     assert lo < 0 < hi and lo < 0.02 < hi
+
+
+def _covered(fit, p):
+    return [fit.ci[k][0] <= p[k] <= fit.ci[k][1] for k in SEED_MODELS[8]]
 
 
 def _coverage(seeds, ci="arma"):
     p = _params(TABLE2_UNIT1)
-    hits = []
-    for seed in seeds:
-        fit = fit_model(_windows(p, seed), SEED_MODELS[8], ci=ci)
-        hits.append([fit.ci[k][0] <= p[k] <= fit.ci[k][1] for k in SEED_MODELS[8]])
-    return np.mean(hits, axis=0)
+    return np.mean([_covered(fit_model(_windows(p, seed), SEED_MODELS[8], ci=ci), p) for seed in seeds], axis=0)
 
 
-def test_coverage_fast():
-    assert _coverage(range(8)).mean() >= 0.75
+def test_coverage_fast(default_noise_fits):
+    p = _params(TABLE2_UNIT1)
+    assert np.mean([_covered(default_noise_fits[s], p) for s in FAST_COVERAGE_SEEDS], axis=0).mean() >= 0.75
 
 
 @pytest.mark.slow
@@ -159,3 +180,24 @@ def test_coverage_100_seeds():
     cov = _coverage(range(2000, 2100))
     print("thermal coverage per coefficient", dict(zip(SEED_MODELS[8], cov)))
     assert 0.90 <= cov.mean() <= 0.99
+
+
+def test_selection_from_shared_statistics_is_the_selection_table():
+    """Sharing fits changes no number: the table pooled from per-unit statistics, with a fit
+    passed in (`calibrate_thermal` reuses its fit of the requested model), equals
+    `selection_table`'s own (OLS intervals: cheap; the ARMA path shares the same code)."""
+    import pandas as pd
+
+    units = [_windows(_params(TABLE2_UNIT1, **QUIET), seed=s) for s in (5, 6)]
+    models = (8, 9)
+    direct = selection_table(units, ci="ols", models=models)
+    known = [fit_model(w, SEED_MODELS[8], ci="ols", confidence=0.9) for w in units]
+    shared = selection_from_statistics({m: [model_statistics(w, m, "ols", f) for w, f in zip(units, known)]
+                                        for m in models})
+    pd.testing.assert_frame_equal(direct, shared, check_exact=True)
+    pd.testing.assert_frame_equal(direct, selection_table(units, ci="ols", models=models, known_fits=known),
+                                  check_exact=True)
+    # a fit of another model or another interval method is not taken for the model's own
+    wrong = [fit_model(w, SEED_MODELS[9], ci="ols") for w in units]
+    stats = model_statistics(units[0], 8, "ols", wrong[0])
+    assert stats == model_statistics(units[0], 8, "ols")

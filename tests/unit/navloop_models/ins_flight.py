@@ -96,6 +96,13 @@ def run_ins(flight: Flight, **overrides) -> InsRun:
     return out
 
 
+@functools.cache
+def ideal_run(n: int, step_s: float = 0.1) -> InsRun:
+    """`run_ins(fly(n, step_s))` with no overrides, computed once per test process: several
+    tests read the same ideal-increment run of a maneuver (callers must not change it)."""
+    return run_ins(fly(n, step_s))
+
+
 def local_distance_m(a, b) -> float:
     """Distance between two nearby geodetic points through the local radii of curvature (m);
     exact to far below a millimetre for separations of metres, and free of pymap3d's cost."""

@@ -95,7 +95,7 @@ def test_pyins_integrator_agrees_with_ours(flight):
     truth = _trajectory_frame(flight, time_s)
     integrator = strapdown.Integrator(truth.iloc[0].copy())
     theirs = integrator.integrate(strapdown.compute_increments_from_imu(imu, "increment"))
-    ours = _trajectory_frame(ins_flight.run_ins(flight), time_s)
+    ours = _trajectory_frame(ins_flight.ideal_run(MANEUVER), time_s)  # `flight` is fly(MANEUVER)
     diff = transform.compute_state_difference(theirs, ours).abs().max()
     assert max(diff["north"], diff["east"]) < 0.5
     assert diff["down"] < 1.5

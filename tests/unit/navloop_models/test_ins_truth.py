@@ -24,7 +24,7 @@ FACTOR = 2.5
 
 def _check(n: int):
     flight = ins_flight.fly(n)
-    run = ins_flight.run_ins(flight)
+    run = ins_flight.ideal_run(n)
     worst = max(run.position_error_m)
     assert worst < FACTOR * MEASURED_M[n], f"maneuver {n}: INS position error {worst:.4f} m"
     v_err = max(math.dist(a, b) for a, b in zip(run.velocity_ned, flight.velocity_ned))
@@ -34,14 +34,19 @@ def _check(n: int):
     return worst
 
 
-@pytest.mark.parametrize("n", [10, 4])
+#: maneuvers the unit tier checks (`make test` runs both tiers: each maneuver is checked once)
+FAST_MANEUVERS = (10, 4)
+
+
+@pytest.mark.parametrize("n", FAST_MANEUVERS)
 def test_ideal_increments_reproduce_truth(n):
     _check(n)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n", range(1, 13))
-def test_every_maneuver_reproduces_truth(n):
+@pytest.mark.parametrize("n", [n for n in range(1, 13) if n not in FAST_MANEUVERS])
+def test_every_other_maneuver_reproduces_truth(n):
+    """The ten maneuvers the unit tier does not check (together: all twelve of Table 3)."""
     _check(n)
 
 
@@ -49,6 +54,6 @@ def test_error_is_the_algorithms_dt_squared_term():
     """Halving the step cuts the error at least fourfold: it is the integration algorithm's
     truncation error, not noise or a model mismatch between truth and INS (which would not
     shrink with the step)."""
-    coarse = max(ins_flight.run_ins(ins_flight.fly(4, 0.1)).position_error_m)
-    fine = max(ins_flight.run_ins(ins_flight.fly(4, 0.05)).position_error_m)
+    coarse = max(ins_flight.ideal_run(4, 0.1).position_error_m)      # the run _check(4) reads too
+    fine = max(ins_flight.ideal_run(4, 0.05).position_error_m)
     assert coarse / fine > 3.5
