@@ -5,9 +5,10 @@ section when it takes arguments (``Parameters`` or ``Attributes`` for a class), 
 classes follow the same rules.  Found by reading the source (ast), so nothing is imported but
 the modules themselves.
 
-Not covered here: `navloop.cosim` (documented with the master's split), `navloop.flight`,
-`navloop.cli` (its help text is its documentation), `navloop_models`, and the discovery modules
-the lead engineer is editing (`calibration.catalog`, `calibration.discover*`).
+Covered: `navloop.cosim`, `study`, `analysis`, `calibration`, `authoring`, `outputs`, `errors` and
+`navloop_models`.  Not covered: `navloop.cli` (its help text is its documentation) and, until
+their sections are written, `navloop.flight` and the discovery modules (`calibration.catalog`,
+`calibration.discover*`).
 """
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ import textwrap
 
 import pytest
 
-PACKAGES = ("navloop.study", "navloop.analysis", "navloop.calibration", "navloop.authoring")
+PACKAGES = ("navloop.cosim", "navloop.study", "navloop.analysis", "navloop.calibration", "navloop.authoring",
+            "navloop_models")
 MODULES = ("navloop.outputs", "navloop.errors")
 #: modules left out (see the module docstring)
 EXCLUDED = re.compile(r"^navloop\.calibration\.(catalog|discover\w*)$")
@@ -134,6 +136,13 @@ def _module_problems(name: str) -> list[str]:
         elif node is not None:
             problems += _function_problems(node, f"{name}.{n}")
     return problems
+
+
+def test_every_package_has_modules_to_check():
+    """An empty parametrisation would pass silently: each package contributes modules of its own."""
+    names = _public_modules()
+    for package in PACKAGES:
+        assert sum(n.startswith(package + ".") for n in names) >= 3, package
 
 
 @pytest.mark.parametrize("name", _public_modules())
