@@ -23,6 +23,7 @@ Examples:
   navloop discover chamber.csv --kind thermal --model 1+tau+dtau --candidate "cubic=tau^3*dtau^2"
   navloop discover tilt.csv --kind accel --model "bias + scale_factor" --k-nominal 0.012
   navloop discover turntable.csv --kind magnetic --model "1 + Bx + By" --bn 19.5 --be 1.5 --bh -45.5
+  navloop discover flight.csv --kind flight --calibration none --add gyro_scale_z --report rep/
 
 --json prints {"kind", "model", "rms", "verdict", "ranking": [{"term", "effect", "p_value",
 "rms_if_added", "cv_rms_if_added", ...}], "aliased": [...], ...}, ranking best first.
@@ -30,23 +31,31 @@ Verdicts: adequate | missing: TERM | unexplained.  Bad input: one line, exit sta
 """
 
 
+def _epilog() -> str:
+    from navloop.cli.discover_flight import EPILOG as FLIGHT
+
+    return EPILOG + "\n" + FLIGHT
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "discover", help="find the physical effect a sensor model is missing, from lab data",
+        "discover", help="find the physical effect a sensor model is missing, from lab data or a flight record",
         description="Fit a sensor-error model to laboratory data with autocorrelation-robust inference, "
                     "test its residuals, rank the catalog's candidate effects (each added alone, "
                     "orthogonalised, Holm-corrected, checked on held-out contiguous blocks) and give a "
                     "verdict: adequate, missing: TERM, or unexplained.",
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("data", metavar="DATA", help="laboratory CSV (formats: docs/calibration.md)")
-    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic"))
+        epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", metavar="DATA", help="laboratory CSV (formats: docs/calibration.md) or flight record "
+                                                "(docs/flight-record.md)")
+    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic", "flight"))
     p.add_argument("--target", default=None, help="thermal: the column the model explains (default rate_deg_h)")
     p.add_argument("--model", default=None, metavar="TERMS",
                    help="the model, e.g. \"1 + tau + dtau + tau*dtau\" (default: the kind's calibration model)")
     p.add_argument("--candidate", action="append", default=[], metavar="NAME=EXPR",
                    help="an extra candidate effect, e.g. gsens=tau^2*dtau (repeatable)")
     p.add_argument("--add", action="append", default=[], metavar="TERM",
-                   help="refit with this term added (repeatable, in order: the RMS waterfall)")
+                   help="refit with this term added (repeatable, in order: the RMS waterfall); flight: "
+                        "EFFECT[=VALUE] added to the Compensator and replayed")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--report", metavar="DIR", help="write plots and index.html into DIR")
     p.add_argument("--out", metavar="FILE.ssv", help="write (merge into) the Compensator set of the final model")
@@ -65,6 +74,9 @@ def register(subparsers) -> None:
     p.add_argument("--date", default=None, help="magnetic: for IGRF, YYYY-MM-DD or decimal year")
     p.add_argument("--rate-hz", type=float, default=10.0, help="magnetic: sample rate of the file (for t)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from navloop.cli.discover_flight import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -126,6 +138,10 @@ def summary_text(res: dict) -> str:
 
 
 def run(args) -> int:
+    if args.kind == "flight":
+        from navloop.cli.discover_flight import run as run_flight
+
+        return run_flight(args)
     from tqdm import tqdm
 
     from navloop.calibration import catalog

@@ -32,7 +32,7 @@ from navloop.flight import record as fr
 from navloop.flight.replay import ERROR_COLUMNS, error_model_parameter_names, replay_many
 
 __all__ = ["signature_steps", "PHASES", "TURN_RATE_DEG_S", "CLIMB_RATE_M_S", "DEFAULT_DELTAS", "flight_phases", "noise_envelope",
-           "phase_report", "error_signatures", "default_delta", "Signature"]
+           "phase_report", "error_signatures", "default_delta", "Signature", "compensator_estimates"]
 
 PHASES = ("straight", "turn", "climb")
 #: |ground-track rate| above this is a turn: a third of a standard-rate (3 deg/s) turn; a
@@ -48,6 +48,7 @@ DEFAULT_DELTAS = {
     "_zero_offset_m_s2": 1e-3,       # 0.1 mg
     "_scale_factor_error": 1e-4,     # 100 ppm
     "_rad_s_T": 1e-2,                # ~0.002 deg/h per uT
+    "_rad_s_per_m_s2": 1e-7,         # 0.2 deg/h/g (gyro g-sensitivity)
     "_rad_s": 1e-7,                  # ~0.02 deg/h (gyro drift terms K_ij)
     "_rad": 1e-4,                    # 0.34 arcmin (misalignments)
 }
@@ -174,7 +175,7 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
         return {}
     # the estimate each perturbation starts from: the calibration's (or 0 with none, which then
     # also needs the compensations on, or the Compensator would ignore the perturbed estimate)
-    base_values = _estimates(record, calibration, overrides, ssp, [n for n, _ in items])
+    base_values = compensator_estimates(record, calibration, overrides, ssp, [n for n, _ in items])
     extra = ()
     if calibration is not None and str(calibration).lower() == "none":
         extra = (("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True))
@@ -199,7 +200,7 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
     return out
 
 
-def _estimates(record, calibration, overrides, ssp, names) -> dict[str, float]:
+def compensator_estimates(record, calibration, overrides, ssp, names) -> dict[str, float]:
     """The value each named Compensator parameter has in the replay (calibration, --set),
     0 where nothing sets it (the FMU's defaults are zero, fmus/Compensator/README.md)."""
     from navloop.cosim.ssp import SspPackage, read_ssd

@@ -1,0 +1,134 @@
+"""`navloop discover FLIGHT.csv --kind flight`: which sensor effect the flight's error model
+lacks (engine: navloop.flight.discover; record format: docs/flight-record.md)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+EPILOG = """\
+Flight records (--kind flight): candidates are the per-axis effects of navloop_models.effects
+(accel_bias_x, accel_scale_y, accel_misalign_xz, gyro_K00_z, gyro_scale_z, gyro_misalign_yx,
+gyro_gsens_x, gyro_mag_xy, gyro_K10_x, ...); --candidates takes effect or family names or 'all'.
+  navloop discover flight.csv --kind flight --calibration none
+  navloop discover flight.csv --kind flight --add gyro_scale_z --report rep/ --out fixed.ssv
+  navloop discover flight.csv --kind flight --add accel_bias_x=2.9e-3 --json
+  navloop discover flight.csv --kind flight --candidates gyro_scale,accel_bias --noise-seeds 10 \\
+      --set IMUErrors.accel_bias_instability_m_s2=2e-4
+--json (flight) prints {"kind": "flight", "verdict", "reasons", "ranking": [{"effect", "gain", "threshold",
+"selected", ...}], "fit": {"effects": [{"effect", "estimate", "ci95", "estimate_datasheet", ...}], ...},
+"aliased", "unobservable", "phases", "rms_before", "rms_after", ...}.
+"""
+
+
+def add_arguments(p) -> None:
+    """The options only `--kind flight` reads."""
+    from navloop.flight.discover import NOISE_SEEDS
+
+    g = p.add_argument_group("flight records (--kind flight)")
+    g.add_argument("--calibration", default=None, metavar="FILE.ssv|none",
+                   help="Compensator set the flight is replayed with (default: the SSP's estimates); 'none': the "
+                        "Compensator applies nothing and every effect in the record is a candidate")
+    g.add_argument("--candidates", action="append", default=None, metavar="NAMES",
+                   help="candidate effects, comma-separated effect or family names or 'all' (default: bias, "
+                        "scale factor, misalignment of both triads, gyro g-sensitivity: 27 effects)")
+    g.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter of the replay, e.g. the IMUErrors noise parameters of the envelope")
+    g.add_argument("--noise-seeds", type=int, default=NOISE_SEEDS, metavar="N",
+                   help=f"noise realisations for the envelope and the null (default {NOISE_SEEDS})")
+    g.add_argument("--reference-sigma", default="0,0,0", metavar="M,M_S,DEG",
+                   help="white noise of the reference: position m, velocity m/s, attitude deg (default 0,0,0)")
+    g.add_argument("--max-effects", type=int, default=None, metavar="K",
+                   help="more effects than this at once: unexplained (default 3)")
+    g.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="SSP whose FMUs replay (default build)")
+
+
+def run(args) -> int:
+    from navloop.cli.run import parse_overrides
+    from navloop.errors import InputError
+    from navloop.flight import discover as fd
+    from navloop.flight.record import read_record
+
+    for option, value in (("--model", args.model), ("--target", args.target), ("--axis", args.axis)):
+        if value is not None:
+            raise InputError(option, "is for laboratory data; a flight has no such option")
+    if args.candidate:
+        raise InputError("--candidate", "is for laboratory data; use --candidates with effect names")
+    candidates = fd.resolve_candidates(args.candidates)
+    additions = fd.parse_additions(args.add)
+    overrides = parse_overrides(args.overrides)
+    try:
+        ref_sigma = [float(v) for v in args.reference_sigma.split(",")]
+    except ValueError:
+        raise InputError("--reference-sigma", f"{args.reference_sigma!r} is not three numbers M,M_S,DEG") from None
+    if args.out and not args.out.endswith(".ssv"):
+        raise InputError("--out", f"'{args.out}' is not an .ssv file")
+    if args.out and not additions:
+        raise InputError("--out", "writes the Compensator set with the --add effects; give --add")
+    record = read_record(args.data)
+    progress = not (args.json or args.no_progress) and sys.stderr.isatty()
+    result = fd.discover_flight(record, args.calibration, candidates, additions, overrides, args.ssp,
+                                args.noise_seeds, ref_sigma, max_effects=args.max_effects or fd.MAX_EFFECTS,
+                                progress=progress)
+    res = result.as_dict()
+    if args.out:
+        from navloop.calibration import compensator_set
+
+        values = {f"Compensator.{a['parameter']}": a["compensator_value"] for a in result.added}
+        compensator_set.write_ssv(values, args.out, description="navloop discover --kind flight")
+        res["ssv"] = {"file": args.out, "parameters": values}
+    if args.report:
+        from navloop.flight.discover_report import write_flight_report
+
+        res["report"] = write_flight_report(result, args.report)
+    if args.json:
+        from navloop.cli.discover import _json_default
+
+        print(json.dumps(res, indent=2, default=_json_default))
+        return 0
+    print(summary_text(res))
+    if args.out:
+        print(f"wrote {len(res['ssv']['parameters'])} Compensator parameters to {args.out}")
+    if args.report:
+        print(f"report: {res['report'][-1]}")
+    return 0
+
+
+def summary_text(res: dict) -> str:
+    fit = res["fit"]
+    lines = [f"navloop discover: {res['record']} (flight, {fit['rows']} weighted points at {fit['signature_step_s']:g}"
+             f" s, {fit['noise_seeds']} noise seeds)",
+             f"horizontal RMS error {res['rms_before']:.4g} m, final {res['final_horizontal_error_before_m']:.4g} m"]
+    lines.append(f"{'phase':<10}{'from s':>9}{'to s':>9}{'growth m':>12}{'max/3sigma':>12}{'beyond':>8}")
+    for ph in res["phases"]:
+        ratio = ph.get("max_error_over_k_sigma")
+        frac = ph.get("fraction_beyond_k_sigma")
+        lines.append(f"{ph['phase']:<10}{ph['start_s']:>9.1f}{ph['end_s']:>9.1f}"
+                     f"{ph['horizontal_error_growth_m'] or 0.0:>12.4g}"
+                     f"{'-' if ratio is None else format(ratio, '.3g'):>12}"
+                     f"{'-' if frac is None else format(100 * frac, '.0f') + '%':>8}")
+    lines.append("candidates (gain: weighted squared error explained; threshold: the noise's "
+                 f"{fit['method'].split('the ')[1].split(' quantile')[0]} level):")
+    for r in res["ranking"][:10]:
+        mark = "*" if r["selected"] else " "
+        lines.append(f" {mark}{r['effect']:<20} gain {r['gain']:>11.4g}  threshold {r['threshold']:>10.4g}  "
+                     f"{r['meaning']}")
+    if len(res["ranking"]) > 10:
+        lines.append(f"  ... {len(res['ranking']) - 10} more (--json)")
+    for e in fit["effects"]:
+        lines.append(f"fit: {e['effect']} = {e['estimate_datasheet']:.4g} {e['datasheet_unit']} (95 % "
+                     f"{e['ci95_datasheet'][0]:.4g} .. {e['ci95_datasheet'][1]:.4g}) = {e['estimate']:.4g} "
+                     f"{e['unit']}")
+    for a in res["aliased"]:
+        lines.append(f"  aliased: {' ~ '.join(a['effects'])}: {a['reason']}"
+                     + (f"; separated by {a['separated_by']}" if a.get("separated_by") else ""))
+    if res["unobservable"]:
+        lines.append(f"  unobservable on this flight: {', '.join(u['effect'] for u in res['unobservable'])}")
+    for a in res["added"]:
+        lines.append(f"added {a['effect']} = {a['value_datasheet']:.4g} {a['datasheet_unit']} "
+                     f"(Compensator.{a['parameter']} = {a['compensator_value']:.6g})")
+    if res["rms_after"] is not None:
+        lines.append(f"horizontal RMS error: before {res['rms_before']:.4g} m, after {res['rms_after']:.4g} m "
+                     f"({res['rms_after_from']})")
+    lines.append(f"verdict: {res['verdict']} -- {'; '.join(res['reasons'])}")
+    return "\n".join(lines)

@@ -1,0 +1,525 @@
+"""Which sensor effect a flight's error model lacks (`navloop discover FLIGHT.csv --kind flight`).
+
+1. **Where it fails.**  The record is replayed through the Compensator and StrapdownINS FMUs
+   (`replay.replay_many`) at its own rate; the INS-minus-reference error is set against the error
+   the sensor *noise* alone makes on this flight: Monte Carlo over `noise_seeds` noise seeds
+   through a noise-only IMUErrors in front of the Compensator (white noise and Gauss-Markov bias
+   instability at the IMUErrors noise parameters, which `--set` changes), each realisation minus
+   the plain replay; their RMS is the 1-sigma envelope (as `signatures.noise_envelope`), per
+   row, channel and flight phase (`signatures.flight_phases`, `signatures.phase_report`).
+2. **Candidates** are the per-axis effects of `navloop_models.effects` (`accel_bias_x`,
+   `gyro_scale_z`, `accel_misalign_xz`, `gyro_gsens_x`, ...; default `DEFAULT_FAMILIES`).  Their
+   error signatures come through the FMUs (`signatures.error_signatures`: the Compensator's
+   estimate moved by +-delta, replayed, central difference).  Signatures and noise realisations
+   are computed on the record *decimated* to `SIGNATURE_STEP_S` (increments summed over blocks
+   of rows, `decimate`): every effect of seed eq. (1), (4) and the additive ones is linear in
+   the increments, so the sum carries it exactly; what summing drops is the coning and sculling
+   inside a block, second order in the step, the same in the +delta and -delta replays, and
+   gone from their difference (tests/e2e/flight/test_flight_discover_e2e.py checks a decimated
+   signature against the full-rate one).  The measured error is the full-rate replay's, at the
+   decimated rows.
+3. **Sparse fit: forward selection (orthogonal matching pursuit) with a Monte-Carlo null.**
+   Each error channel at each row is divided by its envelope sigma (in quadrature with the
+   reference's noise, `reference_sigma`), so every channel counts in units of what the noise
+   explains.  The noise errors are strongly correlated in time (a bias-instability realisation
+   over a 10-minute flight *is* an almost constant bias), so the weighted residual sum of squares
+   is no chi-square and no information criterion with independent residuals applies (AIC/BIC
+   would name a bias in almost every flight).  Instead the noise realisations themselves are the
+   null: at each step the candidate that lowers the weighted sum of squares most, by
+   `gain`, enters only if `gain` exceeds the (1 - `FALSE_ALARM`) quantile of a gamma distribution
+   fitted (scipy.stats) to the best gain the same step finds in each noise realisation - a random
+   bias realisation the noise model explains is, by construction, not a discovery.  After the
+   last step the weighted residual is tested the same way against the realisations' residuals
+   after the same projection: beyond the quantile, structure is left that no candidate explains.
+4. **Magnitudes** are the least-squares coefficients of the selected signatures; their
+   uncertainty is the spread of the same fit over the noise realisations (the noise the
+   measured error holds, drawn again), a t interval with `noise_seeds - 1` degrees of freedom,
+   quoted in the family's datasheet unit.
+5. **Verdict:** `adequate` (nothing enters, nothing left), `missing: A[, B]` (the entered
+   effects, at most `MAX_EFFECTS`), `unexplained` (more than `MAX_EFFECTS` enter, or the residual
+   stays beyond the noise: a wrong name is never given).  Candidates whose signature on this
+   flight is zero are `unobservable`; candidates whose signature is the same shape as another's
+   (|cosine| > 1 - `IDENTICAL_COS`, e.g. gyro_K10 and gyro_K00 at a constant temperature) are
+   `aliased` with it; a runner-up whose gain falls short of the entered effect's by less than the
+   noise threshold is `aliased` too (this flight cannot tell them apart), with the maneuver
+   that would separate them where `separating_maneuver` knows one.
+6. **Add it:** `additions` ((effect, SI value or None for the fitted value)) are added to the
+   Compensator's estimates (the Compensator removes an effect by subtracting its estimate, seed
+   eq. (1)) and the full-rate record is replayed again: the error before and after.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from navloop.errors import InputError
+from navloop.flight import record as fr
+from navloop.flight import signatures as sg
+from navloop.flight.replay import ERROR_COLUMNS, error_summary, replay_many
+from navloop_models import effects as fx
+
+__all__ = ["DEFAULT_FAMILIES", "FALSE_ALARM", "IDENTICAL_COS", "MAX_EFFECTS", "NOISE_SEEDS", "SIGNATURE_STEP_S",
+           "FlightDiscovery", "FlightModel", "decimate", "prepare_flight", "discover_flight", "horizontal_rms_m", "parse_additions",
+           "resolve_candidates", "separating_maneuver"]
+
+#: the families a flight separates and the default candidates (27 per-axis effects): bias,
+#: scale factor and misalignment of both triads, and the gyro g-sensitivity.  The thermal drift
+#: terms other than K00 need a temperature that varies, the magnetic ones field columns; ask for
+#: them with --candidates (a family name, an effect name, or "all")
+DEFAULT_FAMILIES = ("accel_bias", "accel_scale", "accel_misalign", "gyro_K00", "gyro_scale", "gyro_misalign",
+                    "gyro_gsens")
+SIGNATURE_STEP_S = 0.1
+NOISE_SEEDS = 20
+#: the false-alarm probability of one selection step (and of the residual test)
+FALSE_ALARM = 0.01
+MAX_EFFECTS = 3
+IDENTICAL_COS = 1e-6
+#: rows whose envelope sigma is below this fraction of the channel's largest are left out of the
+#: fit: there the noise model predicts (almost) nothing and the replay's own truncation error,
+#: which the envelope does not hold, would weigh without bound (row 0's error is exactly zero)
+ENVELOPE_FLOOR = 0.01
+
+
+def resolve_candidates(names=None) -> list[fx.SensorEffect]:
+    """Candidate effects from names: effect names (`gyro_scale_z`), family names (`gyro_scale`:
+    its three axes), Compensator parameter names, or `all`; None: `DEFAULT_FAMILIES`."""
+    if names is None:
+        names = DEFAULT_FAMILIES
+    out: list[fx.SensorEffect] = []
+    for raw in names:
+        for name in str(raw).replace(",", " ").split():
+            if name == "all":
+                chosen = list(fx.sensor_effects())
+            elif fx.family(name) is not None:
+                chosen = [e for e in fx.sensor_effects() if e.family.family == name]
+            elif fx.sensor_effect(name) is not None:
+                chosen = [fx.sensor_effect(name)]
+            else:
+                raise InputError(f"--candidates {name}", "not a sensor effect (e.g. gyro_scale_z, accel_bias_x, "
+                                                         "accel_misalign_xz, a family such as gyro_scale, or all; "
+                                                         "list: navloop describe effects)")
+            out += [e for e in chosen if e.name not in {o.name for o in out}]
+    if not out:
+        raise InputError("--candidates", "no candidate effects given")
+    return out
+
+
+def parse_additions(items) -> list[tuple[fx.SensorEffect, float | None]]:
+    """`EFFECT` or `EFFECT=VALUE` (VALUE in the parameter's SI unit) -> [(effect, value or None)]."""
+    out = []
+    for item in items:
+        name, sep, value = str(item).partition("=")
+        effect = fx.sensor_effect(name.strip())
+        if effect is None:
+            raise InputError(f"--add {item}", f"'{name.strip()}' is not a sensor effect (e.g. gyro_scale_z, "
+                                              "accel_bias_x=1e-3)")
+        number = None
+        if sep:
+            try:
+                number = float(value)
+            except ValueError:
+                raise InputError(f"--add {item}", f"{value!r} is not a number (the value in {effect.family.unit})") \
+                    from None
+            if not np.isfinite(number):
+                raise InputError(f"--add {item}", f"{value!r} must be finite")
+        out.append((effect, number))
+    return out
+
+
+def decimate(record: fr.FlightRecord, factor: int) -> fr.FlightRecord:
+    """The record at `factor` times its step: increments summed over each block of `factor`
+    rows (the increment over the block's interval, exactly), the other columns (temperature,
+    baro height, field, reference) at the block's last row; rows beyond the last whole block
+    are dropped.  `factor` 1: the record itself."""
+    if factor <= 1:
+        return record
+    f = record.frame
+    n_blocks = (len(f) - 1) // factor
+    if n_blocks < 2:
+        return record
+    keep = np.arange(0, n_blocks * factor + 1, factor)
+    out = f.iloc[keep].reset_index(drop=True).copy()
+    for c in fr.INCREMENTS:
+        v = f[c].to_numpy()[1: n_blocks * factor + 1]
+        out.loc[1:, c] = v.reshape(n_blocks, factor).sum(axis=1)
+    return fr.FlightRecord(out, record.step_s * factor, f"{record.path} (decimated x{factor})")
+
+
+def horizontal_rms_m(frame) -> float | None:
+    """RMS of the horizontal position error over the rows with a reference."""
+    h = np.hypot(frame["error_north_m"].to_numpy(), frame["error_east_m"].to_numpy())
+    ok = np.isfinite(h)
+    return float(np.sqrt(np.mean(h[ok] ** 2))) if ok.any() else None
+
+
+#: pairs of families a flight separates only with a particular maneuver
+_SEPARATIONS = {
+    frozenset(("gyro_K00", "gyro_gsens")): "turns at 30 deg bank or more, or a pull-up: they change the specific "
+                                           "force along the gyro's axis, a bias does not follow it",
+    frozenset(("accel_bias", "accel_misalign")): "turns at 30 deg bank or more and pull-ups (the specific force "
+                                                 "along the other axis changes; a bias does not)",
+    frozenset(("accel_bias", "accel_scale")): "speed changes or pull-ups (the specific force along the axis "
+                                              "changes)",
+    frozenset(("gyro_K00", "gyro_scale")): "turns both ways (the rate about the axis changes sign; a bias does "
+                                           "not)",
+    frozenset(("gyro_K00", "gyro_misalign")): "turns both ways and rolls (the rate about the other axis changes)",
+    frozenset(("accel_bias", "gyro_K00")): "heading changes: a 90 deg or 180 deg turn (in straight flight an "
+                                           "accelerometer bias and the tilt a gyro bias builds are one Schuler "
+                                           "signature)",
+}
+
+
+def separating_maneuver(a: fx.SensorEffect, b: fx.SensorEffect) -> str | None:
+    """A maneuver that separates `a` and `b`, if the pair of families has a known one."""
+    return _SEPARATIONS.get(frozenset((a.family.family, b.family.family)))
+
+
+@dataclass
+class FlightDiscovery:
+    """What `discover_flight` found; `as_dict()` is the `--json` payload."""
+
+    record: str
+    verdict: str
+    reasons: list
+    ranking: list
+    fit: dict
+    aliased: list
+    unobservable: list
+    phases: list
+    rms_before: float | None
+    rms_after: float | None
+    rms_after_from: str
+    summary_before: dict
+    summary_after: dict | None
+    added: list
+    frames: dict = field(default_factory=dict)     # "before", "after": replay frames; "envelope"
+    signatures: dict = field(default_factory=dict)
+    timing: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"kind": "flight", "record": self.record, "verdict": self.verdict, "reasons": self.reasons,
+                "ranking": self.ranking, "fit": self.fit, "aliased": self.aliased, "unobservable": self.unobservable,
+                "phases": self.phases, "rms_before": self.rms_before, "rms_after": self.rms_after,
+                "rms_after_from": self.rms_after_from, "added": self.added,
+                "final_horizontal_error_before_m": self.summary_before["final_horizontal_error_m"],
+                "final_horizontal_error_after_m": (self.summary_after or {}).get("final_horizontal_error_m"),
+                "timing": self.timing}
+
+
+def _gamma_quantile(values, q: float) -> float:
+    """The q-quantile of a gamma distribution (location 0) fitted to non-negative `values`."""
+    from scipy import stats
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if len(v) < 2 or not (v > 0).any():
+        return float(v.max()) if len(v) else 0.0
+    v = np.maximum(v, 1e-12 * v.max())
+    shape, _, scale = stats.gamma.fit(v, floc=0.0)
+    return float(stats.gamma.ppf(q, shape, loc=0.0, scale=scale))
+
+
+def _gains(basis, columns, residuals):
+    """Decrease of the sum of squares of each residual (columns of `residuals`) when each
+    candidate column is added to the span of `basis` (orthonormal): (candidates x residuals)."""
+    perp = columns - basis @ (basis.T @ columns) if basis.shape[1] else columns
+    norm2 = np.einsum("ij,ij->j", perp, perp)
+    ok = norm2 > 1e-20 * max(float(np.max(norm2)), 1e-300)
+    proj = perp.T @ residuals
+    gains = np.where(ok[:, None], proj ** 2 / np.where(ok, norm2, 1.0)[:, None], 0.0)
+    return gains
+
+
+@dataclass
+class FlightModel:
+    """What the fit needs besides the measured error, all through the FMUs on the decimated
+    record: the plain replay `base`, the noise-only realisations `runs` (one per seed), the
+    `signatures` per Compensator parameter; `rows`: the full-rate row of each decimated row.
+    It depends on the flight (trajectory, calibration, noise parameters), not on the record's
+    own noise at first order, so records of one trajectory may share it (the tests do)."""
+
+    coarse: fr.FlightRecord
+    rows: np.ndarray
+    step_s: float
+    base: object
+    runs: list
+    signatures: dict
+    timing: dict
+
+
+def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, overrides=(), ssp=None,
+                   noise_seeds: int = NOISE_SEEDS, signature_step_s: float = SIGNATURE_STEP_S,
+                   progress=False) -> FlightModel:
+    """The noise realisations and the candidates' signatures of `record` (module docstring, 1-2)."""
+    import time
+
+    effects = resolve_candidates(None) if effects is None else list(effects)
+    if noise_seeds < 2:
+        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least 2 seeds")
+    factor = max(1, int(round(signature_step_s / record.step_s)))
+    coarse = decimate(record, factor)
+    rows = np.arange(len(coarse.frame)) * (factor if coarse is not record else 1)
+    t1 = time.perf_counter()
+    base_c = replay_many(coarse, [()], calibration, overrides, ssp)[0].frame
+    runs = replay_many(coarse, [(("IMUErrors.seed", int(s)),) for s in range(1, noise_seeds + 1)], calibration,
+                       overrides, ssp, imu_noise=True, progress=progress)
+    timing = {"noise_s": time.perf_counter() - t1}
+    t2 = time.perf_counter()
+    sigs = sg.error_signatures(coarse, {e.parameter: None for e in effects}, calibration, overrides, ssp,
+                               progress=progress)
+    timing["signatures_s"] = time.perf_counter() - t2
+    timing["replays_decimated"] = 1 + noise_seeds + 1 + 2 * len(effects)
+    return FlightModel(coarse, rows, record.step_s, base_c, runs, sigs, timing)
+
+
+def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, additions=(), overrides=(),
+                    ssp=None, noise_seeds: int = NOISE_SEEDS, reference_sigma=(0.0, 0.0, 0.0),
+                    signature_step_s: float = SIGNATURE_STEP_S, max_effects: int = MAX_EFFECTS,
+                    progress=False, model: FlightModel | None = None) -> FlightDiscovery:
+    """Find the sensor effects the Compensator's model lacks on `record` (module docstring).
+    `reference_sigma`: the reference's white noise, (position m, velocity m/s, attitude deg);
+    `model`: a `prepare_flight` result to reuse (else it is computed from `record`)."""
+    import time
+
+    import pandas as pd
+    from scipy import stats
+
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    effects = resolve_candidates(candidates)
+    if noise_seeds < 2:
+        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least 2 seeds")
+    if max_effects < 1:
+        raise InputError("--max-effects", f"{max_effects}: at least 1")
+    ref_sigma = [float(s) for s in reference_sigma]
+    if len(ref_sigma) != 3 or not all(np.isfinite(s) and s >= 0 for s in ref_sigma):
+        raise InputError("--reference-sigma", f"{reference_sigma!r}: three non-negative numbers (m, m/s, deg)")
+    if model is None:
+        model = prepare_flight(record, calibration, effects, overrides, ssp, noise_seeds, signature_step_s, progress)
+    elif model.step_s != record.step_s or len(model.rows) and model.rows[-1] >= len(record.frame):
+        raise InputError(record.path, "the prepared flight model is for another record (step or length differ)")
+    coarse, rows, base_c, runs, sigs = model.coarse, model.rows, model.base, model.runs, model.signatures
+    noise_seeds = len(runs)
+    missing = [e.name for e in effects if e.parameter not in sigs]
+    if missing:
+        raise InputError("--candidates", f"the prepared flight model has no signature of {', '.join(missing)}")
+    timing = dict(model.timing)
+    t0 = time.perf_counter()
+    measured = replay_many(record, [()], calibration, overrides, ssp, progress=False)[0]
+    timing["replay_s"] = time.perf_counter() - t0
+
+    # 2. envelope, weights, whitened vectors (rows x channels, flattened channel-major)
+    measured_c = measured.frame.iloc[rows].reset_index(drop=True)
+    channel_ref_sigma = [ref_sigma[0]] * 3 + [ref_sigma[1]] * 3 + [ref_sigma[2]] * 3
+    rng = np.random.default_rng(12345)  # the reference-noise draws of the null: fixed, so runs repeat
+    y_parts, z_parts, null_parts = [], [], []
+    envelope = pd.DataFrame({fr.TIME: base_c[fr.TIME].to_numpy()})
+    for c, s_ref in zip(ERROR_COLUMNS, channel_ref_sigma):
+        d = np.column_stack([r.frame[c].to_numpy() - base_c[c].to_numpy() for r in runs])
+        sigma_noise = np.sqrt(np.mean(d ** 2, axis=1))
+        envelope[f"sigma_{c}"] = sigma_noise
+        sigma = np.sqrt(sigma_noise ** 2 + s_ref ** 2)
+        y = measured_c[c].to_numpy()
+        use = np.isfinite(y) & (sigma > ENVELOPE_FLOOR * np.nanmax(sigma)) if np.nanmax(sigma) > 0 else \
+            np.zeros(len(y), bool)
+        if not use.any():
+            continue
+        w = 1.0 / sigma[use]
+        y_parts.append(y[use] * w)
+        z_parts.append(np.column_stack([sigs[e.parameter].per_unit[c].to_numpy()[use] * w for e in effects]))
+        null = d[use] + s_ref * rng.standard_normal(d[use].shape)
+        null_parts.append(null * w[:, None])
+    if not y_parts:
+        raise InputError(record.path, "no row has both a reference and a non-zero noise envelope to fit")
+    dn = np.column_stack([r.frame["error_north_m"].to_numpy() - base_c["error_north_m"].to_numpy() for r in runs])
+    de = np.column_stack([r.frame["error_east_m"].to_numpy() - base_c["error_east_m"].to_numpy() for r in runs])
+    envelope["sigma_horizontal_m"] = np.sqrt(np.mean(dn ** 2 + de ** 2, axis=1))
+    y = np.concatenate(y_parts)
+    z = np.vstack(z_parts)
+    null = np.vstack(null_parts)
+
+    # 3. observability and identical shapes
+    norms = np.linalg.norm(z, axis=0)
+    deltas = np.array([sigs[e.parameter].delta for e in effects])
+    unobservable, aliased, active = [], [], []
+    for j, e in enumerate(effects):
+        if not norms[j] * deltas[j] > 1e-9:  # a +-delta step moves no error by a noise sigma's 1e-9
+            unobservable.append({"effect": e.name, "meaning": e.meaning,
+                                 "reason": "its signature on this flight is zero"})
+            continue
+        twin = next((k for k in active if abs(z[:, j] @ z[:, k]) / (norms[j] * norms[k]) > 1.0 - IDENTICAL_COS),
+                    None)
+        if twin is not None:
+            aliased.append({"effects": [effects[twin].name, e.name], "reason": "the same signature on this flight "
+                            "(e.g. a temperature term at a constant temperature)", "separated_by":
+                            separating_maneuver(effects[twin], e)})
+            continue
+        active.append(j)
+    zu = z[:, active] / norms[active]
+
+    # 4. forward selection against the noise null
+    selected: list[int] = []           # positions in `active`
+    basis = np.zeros((len(y), 0))
+    resid_y, resid_null = y.copy(), null.copy()
+    steps = []
+    last_gains = None
+    while True:
+        free = [k for k in range(len(active)) if k not in selected]
+        if not free:
+            break
+        g_y = _gains(basis, zu[:, free], resid_y[:, None])[:, 0]
+        g_null = _gains(basis, zu[:, free], resid_null).max(axis=0)
+        threshold = _gamma_quantile(g_null, 1.0 - FALSE_ALARM)
+        best = int(np.argmax(g_y))
+        last_gains = (free, g_y, threshold)
+        steps.append({"effect": effects[active[free[best]]].name, "gain": float(g_y[best]),
+                      "threshold": threshold, "null_gain_max": float(g_null.max())})
+        if g_y[best] <= threshold or len(selected) > max_effects:
+            break
+        selected.append(free[best])
+        q, _ = np.linalg.qr(zu[:, selected])
+        basis = q
+        resid_y = y - basis @ (basis.T @ y)
+        resid_null = null - basis @ (basis.T @ null)
+    residual_energy = float(resid_y @ resid_y)
+    null_residual = np.einsum("ij,ij->j", resid_null, resid_null)
+    residual_threshold = _gamma_quantile(null_residual, 1.0 - FALSE_ALARM)
+
+    # 5. magnitudes, with the noise realisations' spread
+    fit = {"method": "forward selection (orthogonal matching pursuit) on the envelope-weighted error; an effect "
+                     f"enters when its gain exceeds the {100 * (1 - FALSE_ALARM):g} % quantile of the gains the "
+                     f"noise realisations give ({noise_seeds} seeds)", "effects": [], "steps": steps,
+           "residual_energy": residual_energy, "residual_threshold": residual_threshold,
+           "total_energy": float(y @ y), "rows": int(len(y)), "noise_seeds": noise_seeds,
+           "signature_step_s": coarse.step_s}
+    estimates = {}
+    if selected:
+        cols = z[:, [active[k] for k in selected]]
+        beta, *_ = np.linalg.lstsq(cols, y, rcond=None)
+        beta_null, *_ = np.linalg.lstsq(cols, null, rcond=None)
+        sd = beta_null.std(axis=1, ddof=1)
+        tq = float(stats.t.ppf(0.975, noise_seeds - 1))
+        for k, b, s in zip(selected, beta, sd):
+            e = effects[active[k]]
+            estimates[e.name] = float(b)
+            fit["effects"].append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning,
+                                   "estimate": float(b), "unit": e.family.unit, "ci95": [float(b - tq * s),
+                                                                                           float(b + tq * s)],
+                                   "estimate_datasheet": e.to_datasheet(float(b)),
+                                   "ci95_datasheet": sorted([e.to_datasheet(float(b - tq * s)),
+                                                             e.to_datasheet(float(b + tq * s))]),
+                                   "datasheet_unit": e.family.datasheet_unit, "sd_noise": float(s)})
+
+    # 6. ranking: the entered effects in order, then the others by their gain added to the fit
+    ranking = []
+    for rank, k in enumerate(selected):
+        e = effects[active[k]]
+        ranking.append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning, "selected": True,
+                        "gain": steps[rank]["gain"], "threshold": steps[rank]["threshold"],
+                        "estimate": estimates[e.name], "unit": e.family.unit})
+    if last_gains is not None:
+        free, g_y, threshold = last_gains
+        order = np.argsort(-g_y)
+        for i in order:
+            e = effects[active[free[i]]]
+            if e.name in estimates:
+                continue
+            ranking.append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning, "selected": False,
+                            "gain": float(g_y[i]), "threshold": threshold, "estimate": None, "unit": e.family.unit})
+    # a runner-up at the first step within the noise threshold of the winner: not separable here
+    if selected and len(steps) >= 1:
+        first_free = list(range(len(active)))
+        g0 = _gains(np.zeros((len(y), 0)), zu, y[:, None])[:, 0]
+        win = selected[0]
+        for k in first_free:
+            if k != win and g0[win] - g0[k] < steps[0]["threshold"]:
+                a, b = effects[active[win]], effects[active[k]]
+                aliased.append({"effects": [a.name, b.name], "reason": "this flight cannot tell them apart: the "
+                                f"second explains the error within the noise threshold of the first (gain "
+                                f"{g0[k]:.4g} vs {g0[win]:.4g}, threshold {steps[0]['threshold']:.4g})",
+                                "separated_by": separating_maneuver(a, b)})
+
+    # 7. verdict
+    names = [effects[active[k]].name for k in selected]
+    reasons = []
+    if len(selected) > max_effects:
+        verdict = "unexplained"
+        reasons.append(f"more than {max_effects} effects would be needed ({', '.join(names)}, ...): the error is "
+                       "not one the catalog's effects explain")
+    elif residual_energy > residual_threshold:
+        verdict = "unexplained"
+        reasons.append(f"after {', '.join(names) if names else 'no candidate'} the weighted residual "
+                       f"{residual_energy:.4g} is beyond what the noise leaves ({residual_threshold:.4g}, "
+                       f"{100 * (1 - FALSE_ALARM):g} % level): structure no candidate explains")
+    elif selected:
+        verdict = "missing: " + ", ".join(names)
+        for item in fit["effects"]:
+            reasons.append(f"{item['effect']} = {item['estimate_datasheet']:.4g} {item['datasheet_unit']} "
+                           f"(95 % {item['ci95_datasheet'][0]:.4g} .. {item['ci95_datasheet'][1]:.4g})")
+        reasons.append(f"the rest is inside the noise (residual {residual_energy:.4g} <= {residual_threshold:.4g})")
+    else:
+        verdict = "adequate"
+        reasons.append(f"no candidate explains more than the noise does (best {steps[0]['effect'] if steps else '-'}"
+                       f" gain {steps[0]['gain'] if steps else 0:.4g} <= {steps[0]['threshold'] if steps else 0:.4g})"
+                       f"; residual {residual_energy:.4g} <= {residual_threshold:.4g}")
+    fit["residual_beyond_noise"] = bool(residual_energy > residual_threshold)
+
+    # 8. where it fails: per phase, at the decimated rows with the envelope
+    phases = sg.phase_report(measured_c, sg.flight_phases(coarse), envelope)
+
+    # 9. add and replay
+    added, after, rms_after, rms_after_from, summary_after = [], None, None, "nothing added", None
+    if additions:
+        base_values = sg.compensator_estimates(record, calibration, overrides, ssp, [e.parameter for e, _ in additions])
+        variant = []
+        if calibration is not None and str(calibration).lower() == "none":
+            variant += [("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True)]
+        for e, value in additions:
+            if value is None:
+                if e.name not in estimates:
+                    value = _fit_alone(e, effects, active, selected, z, y)
+                    if value is None:
+                        raise InputError(f"--add {e.name}", "not a candidate with an observable signature on this "
+                                                            "flight; give its value as EFFECT=VALUE")
+                else:
+                    value = estimates[e.name]
+            added.append({"effect": e.name, "parameter": e.parameter, "value": value, "unit": e.family.unit,
+                          "value_datasheet": e.to_datasheet(value), "datasheet_unit": e.family.datasheet_unit,
+                          "compensator_value": base_values[e.parameter] + value})
+            variant.append((f"Compensator.{e.parameter}", base_values[e.parameter] + value))
+        t3 = time.perf_counter()
+        after_run = replay_many(record, [tuple(variant)], calibration, overrides, ssp)[0]
+        timing["add_replay_s"] = time.perf_counter() - t3
+        after = after_run.frame
+        summary_after = error_summary(after)
+        rms_after, rms_after_from = horizontal_rms_m(after), "replay"
+    elif selected:
+        # the linear prediction: the measured error minus the fitted signatures, at the decimated rows
+        pred = measured_c.copy()
+        for item in fit["effects"]:
+            for c in ("error_north_m", "error_east_m"):
+                pred[c] = pred[c] - item["estimate"] * sigs[item["parameter"]].per_unit[c].to_numpy()
+        rms_after, rms_after_from = horizontal_rms_m(pred), "linear prediction (run with --add to replay)"
+    timing["wall_s"] = time.perf_counter() - wall0
+    timing["cpu_s_this_process"] = time.process_time() - cpu0
+    timing["replays_full_rate"] = 1 + (1 if additions else 0)
+    return FlightDiscovery(record.path, verdict, reasons, ranking, fit, aliased, unobservable, phases,
+                           horizontal_rms_m(measured.frame), rms_after, rms_after_from, measured.summary,
+                           summary_after, added,
+                           frames={"before": measured.frame, "after": after, "envelope": envelope,
+                                   "before_decimated": measured_c},
+                           signatures={effects[active[k]].name: sigs[effects[active[k]].parameter]
+                                       for k in selected[:4]}
+                           or {e.name: sigs[e.parameter] for e in
+                               [fx.sensor_effect(r["effect"]) for r in ranking[:2]]},
+                           timing=timing)
+
+
+def _fit_alone(effect, effects, active, selected, z, y):
+    """The coefficient of `effect` fitted together with the selected effects, or None."""
+    idx = next((j for j, e in enumerate(effects) if e.name == effect.name), None)
+    if idx is None or idx not in active:
+        return None
+    cols = z[:, [active[k] for k in selected] + [idx]]
+    beta, *_ = np.linalg.lstsq(cols, y, rcond=None)
+    return float(beta[-1])
