@@ -98,7 +98,8 @@ def summary_text(res: dict) -> str:
     fit = res["fit"]
     lines = [f"navloop discover: {res['record']} (flight, {fit['rows']} weighted points at {fit['signature_step_s']:g}"
              f" s, {fit['noise_seeds']} noise seeds)",
-             f"horizontal RMS error {res['rms_before']:.4g} m, final {res['final_horizontal_error_before_m']:.4g} m"]
+             f"error: {res['rms_before']:.4g} noise sigmas RMS (envelope-weighted, all channels); horizontal RMS "
+             f"{res['horizontal_rms_before_m']:.4g} m, final {res['final_horizontal_error_before_m']:.4g} m"]
     lines.append(f"{'phase':<10}{'from s':>9}{'to s':>9}{'growth m':>12}{'max/3sigma':>12}{'beyond':>8}")
     for ph in res["phases"]:
         ratio = ph.get("max_error_over_k_sigma")
@@ -107,8 +108,8 @@ def summary_text(res: dict) -> str:
                      f"{ph['horizontal_error_growth_m'] or 0.0:>12.4g}"
                      f"{'-' if ratio is None else format(ratio, '.3g'):>12}"
                      f"{'-' if frac is None else format(100 * frac, '.0f') + '%':>8}")
-    lines.append("candidates (gain: weighted squared error explained; threshold: the noise's "
-                 f"{fit['method'].split('the ')[1].split(' quantile')[0]} level):")
+    lines.append("candidates (gain: envelope-weighted squared error explained; threshold: what the noise "
+                 "realisations give at the false-alarm level):")
     for r in res["ranking"][:10]:
         mark = "*" if r["selected"] else " "
         lines.append(f" {mark}{r['effect']:<20} gain {r['gain']:>11.4g}  threshold {r['threshold']:>10.4g}  "
@@ -128,7 +129,8 @@ def summary_text(res: dict) -> str:
         lines.append(f"added {a['effect']} = {a['value_datasheet']:.4g} {a['datasheet_unit']} "
                      f"(Compensator.{a['parameter']} = {a['compensator_value']:.6g})")
     if res["rms_after"] is not None:
-        lines.append(f"horizontal RMS error: before {res['rms_before']:.4g} m, after {res['rms_after']:.4g} m "
-                     f"({res['rms_after_from']})")
+        lines.append(f"error before {res['rms_before']:.4g}, after {res['rms_after']:.4g} noise sigmas RMS; "
+                     f"horizontal RMS before {res['horizontal_rms_before_m']:.4g} m, after "
+                     f"{res['horizontal_rms_after_m']:.4g} m ({res['rms_after_from']})")
     lines.append(f"verdict: {res['verdict']} -- {'; '.join(res['reasons'])}")
     return "\n".join(lines)

@@ -88,6 +88,9 @@ def resolve_candidates(names=None) -> list[fx.SensorEffect]:
         names = DEFAULT_FAMILIES
     out: list[fx.SensorEffect] = []
     for raw in names:
+        if isinstance(raw, fx.SensorEffect):
+            out += [raw] if raw.name not in {o.name for o in out} else []
+            continue
         for name in str(raw).replace(",", " ").split():
             if name == "all":
                 chosen = list(fx.sensor_effects())
@@ -193,6 +196,8 @@ class FlightDiscovery:
     summary_before: dict
     summary_after: dict | None
     added: list
+    horizontal_rms_before_m: float | None = None
+    horizontal_rms_after_m: float | None = None
     frames: dict = field(default_factory=dict)     # "before", "after": replay frames; "envelope"
     signatures: dict = field(default_factory=dict)
     timing: dict = field(default_factory=dict)
@@ -201,7 +206,9 @@ class FlightDiscovery:
         return {"kind": "flight", "record": self.record, "verdict": self.verdict, "reasons": self.reasons,
                 "ranking": self.ranking, "fit": self.fit, "aliased": self.aliased, "unobservable": self.unobservable,
                 "phases": self.phases, "rms_before": self.rms_before, "rms_after": self.rms_after,
-                "rms_after_from": self.rms_after_from, "added": self.added,
+                "rms_after_from": self.rms_after_from, "rms_unit": "noise sigma (envelope-weighted, all channels)",
+                "horizontal_rms_before_m": self.horizontal_rms_before_m,
+                "horizontal_rms_after_m": self.horizontal_rms_after_m, "added": self.added,
                 "final_horizontal_error_before_m": self.summary_before["final_horizontal_error_m"],
                 "final_horizontal_error_after_m": (self.summary_after or {}).get("final_horizontal_error_m"),
                 "timing": self.timing}
@@ -313,6 +320,7 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     channel_ref_sigma = [ref_sigma[0]] * 3 + [ref_sigma[1]] * 3 + [ref_sigma[2]] * 3
     rng = np.random.default_rng(12345)  # the reference-noise draws of the null: fixed, so runs repeat
     y_parts, z_parts, null_parts = [], [], []
+    weights = {}
     envelope = pd.DataFrame({fr.TIME: base_c[fr.TIME].to_numpy()})
     for c, s_ref in zip(ERROR_COLUMNS, channel_ref_sigma):
         d = np.column_stack([r.frame[c].to_numpy() - base_c[c].to_numpy() for r in runs])
@@ -325,6 +333,7 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         if not use.any():
             continue
         w = 1.0 / sigma[use]
+        weights[c] = (use, w)
         y_parts.append(y[use] * w)
         z_parts.append(np.column_stack([sigs[e.parameter].per_unit[c].to_numpy()[use] * w for e in effects]))
         null = d[use] + s_ref * rng.standard_normal(d[use].shape)
@@ -468,12 +477,11 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     phases = sg.phase_report(measured_c, sg.flight_phases(coarse), envelope)
 
     # 9. add and replay
-    added, after, rms_after, rms_after_from, summary_after = [], None, None, "nothing added", None
+    added, after, summary_after = [], None, None
+    rms_after, horizontal_after, rms_after_from = None, None, "nothing added"
     if additions:
         base_values = sg.compensator_estimates(record, calibration, overrides, ssp, [e.parameter for e, _ in additions])
-        variant = []
-        if calibration is not None and str(calibration).lower() == "none":
-            variant += [("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True)]
+        variant = list(sg.none_compensation_variant(calibration))
         for e, value in additions:
             if value is None:
                 if e.name not in estimates:
@@ -492,20 +500,22 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         timing["add_replay_s"] = time.perf_counter() - t3
         after = after_run.frame
         summary_after = error_summary(after)
-        rms_after, rms_after_from = horizontal_rms_m(after), "replay"
+        rms_after = _weighted_rms(after.iloc[rows].reset_index(drop=True), weights)
+        horizontal_after, rms_after_from = horizontal_rms_m(after), "replay"
     elif selected:
         # the linear prediction: the measured error minus the fitted signatures, at the decimated rows
         pred = measured_c.copy()
         for item in fit["effects"]:
-            for c in ("error_north_m", "error_east_m"):
+            for c in ERROR_COLUMNS:
                 pred[c] = pred[c] - item["estimate"] * sigs[item["parameter"]].per_unit[c].to_numpy()
-        rms_after, rms_after_from = horizontal_rms_m(pred), "linear prediction (run with --add to replay)"
+        rms_after, horizontal_after = _weighted_rms(pred, weights), horizontal_rms_m(pred)
+        rms_after_from = "linear prediction (run with --add to replay)"
     timing["wall_s"] = time.perf_counter() - wall0
     timing["cpu_s_this_process"] = time.process_time() - cpu0
     timing["replays_full_rate"] = 1 + (1 if additions else 0)
     return FlightDiscovery(record.path, verdict, reasons, ranking, fit, aliased, unobservable, phases,
-                           horizontal_rms_m(measured.frame), rms_after, rms_after_from, measured.summary,
-                           summary_after, added,
+                           _weighted_rms(measured_c, weights), rms_after, rms_after_from, measured.summary,
+                           summary_after, added, horizontal_rms_m(measured.frame), horizontal_after,
                            frames={"before": measured.frame, "after": after, "envelope": envelope,
                                    "before_decimated": measured_c},
                            signatures={effects[active[k]].name: sigs[effects[active[k]].parameter]
@@ -513,6 +523,15 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
                            or {e.name: sigs[e.parameter] for e in
                                [fx.sensor_effect(r["effect"]) for r in ranking[:2]]},
                            timing=timing)
+
+
+def _weighted_rms(frame, weights) -> float | None:
+    """RMS of every error channel divided by its envelope sigma, over the fitted rows: the
+    error in units of what the noise explains (about 1 when the model is adequate)."""
+    parts = [frame[c].to_numpy()[use] * w for c, (use, w) in weights.items()]
+    v = np.concatenate(parts) if parts else np.zeros(0)
+    v = v[np.isfinite(v)]
+    return float(np.sqrt(np.mean(v ** 2))) if len(v) else None
 
 
 def _fit_alone(effect, effects, active, selected, z, y):

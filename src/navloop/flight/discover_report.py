@@ -24,11 +24,11 @@ def write_flight_report(result, out_dir) -> list[str]:
     frames = result.frames
     files = [str(replay_plot(frames["before_decimated"], os.path.join(out_dir, "before.png"), frames["envelope"],
                              3.0, f"{os.path.basename(result.record)}: INS - reference, with the noise's +-3 sigma "
-                                  f"(horizontal RMS {_fmt(result.rms_before)} m)"))]
+                                  f"(horizontal RMS {_fmt(result.horizontal_rms_before_m)} m)"))]
     if frames.get("after") is not None:
         added = ", ".join(a["effect"] for a in result.added)
         files.append(str(replay_plot(frames["after"], os.path.join(out_dir, "after.png"), None, 3.0,
-                                     f"after adding {added}: horizontal RMS {_fmt(result.rms_after)} m")))
+                                     f"after adding {added}: horizontal RMS {_fmt(result.horizontal_rms_after_m)} m")))
     if result.signatures:
         files.append(str(signature_plot(result.signatures, os.path.join(out_dir, "signatures.png"),
                                         "error signatures through the FMUs (per unit of the sensor parameter)")))
@@ -79,8 +79,9 @@ def _html(result, images, path) -> str:
                   "fraction_beyond_k_sigma"]
     sections = [
         H.section("Verdict", H.paragraph(f"{res['verdict']}: " + "; ".join(res["reasons"])),
-                  H.paragraph(f"horizontal RMS error before {_fmt(res['rms_before'])} m, after "
-                              f"{_fmt(res['rms_after'])} m ({res['rms_after_from']})."),
+                  H.paragraph(f"error before {_fmt(res['rms_before'])}, after {_fmt(res['rms_after'])} noise sigmas "
+                              f"RMS; horizontal RMS before {_fmt(res['horizontal_rms_before_m'])} m, after "
+                              f"{_fmt(res['horizontal_rms_after_m'])} m ({res['rms_after_from']})."),
                   H.paragraph(res["fit"]["method"])),
         H.section("Fitted effects (95 % interval from the noise realisations)",
                   H.table(fit_keys, _rows(res["fit"]["effects"], fit_keys), numeric_columns={2, 3, 5})),

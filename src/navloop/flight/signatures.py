@@ -32,7 +32,8 @@ from navloop.flight import record as fr
 from navloop.flight.replay import ERROR_COLUMNS, error_model_parameter_names, replay_many
 
 __all__ = ["signature_steps", "PHASES", "TURN_RATE_DEG_S", "CLIMB_RATE_M_S", "DEFAULT_DELTAS", "flight_phases", "noise_envelope",
-           "phase_report", "error_signatures", "default_delta", "Signature", "compensator_estimates"]
+           "phase_report", "error_signatures", "default_delta", "Signature", "compensator_estimates",
+           "none_compensation_variant"]
 
 PHASES = ("straight", "turn", "climb")
 #: |ground-track rate| above this is a turn: a third of a standard-rate (3 deg/s) turn; a
@@ -176,9 +177,7 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
     # the estimate each perturbation starts from: the calibration's (or 0 with none, which then
     # also needs the compensations on, or the Compensator would ignore the perturbed estimate)
     base_values = compensator_estimates(record, calibration, overrides, ssp, [n for n, _ in items])
-    extra = ()
-    if calibration is not None and str(calibration).lower() == "none":
-        extra = (("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True))
+    extra = none_compensation_variant(calibration)
     variants = [extra]
     for name, delta in items:
         v0 = base_values[name]
@@ -200,9 +199,22 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
     return out
 
 
+def none_compensation_variant(calibration) -> tuple:
+    """With `calibration` "none": the variant that turns both compensations on with every
+    error-model estimate zero (the SSD binds the default estimates at component level), so a
+    perturbed estimate acts alone; otherwise ()."""
+    if calibration is None or str(calibration).lower() != "none":
+        return ()
+    return (("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True)) + \
+        tuple((f"Compensator.{n}", 0.0) for n in error_model_parameter_names())
+
+
 def compensator_estimates(record, calibration, overrides, ssp, names) -> dict[str, float]:
     """The value each named Compensator parameter has in the replay (calibration, --set),
-    0 where nothing sets it (the FMU's defaults are zero, fmus/Compensator/README.md)."""
+    0 where nothing sets it (the FMU's defaults are zero, fmus/Compensator/README.md) and with
+    `calibration` "none" (`none_compensation_variant`)."""
+    if calibration is not None and str(calibration).lower() == "none":
+        return {n: 0.0 for n in names}
     from navloop.cosim.ssp import SspPackage, read_ssd
     from navloop.flight.replay import replay_parameter_sets
     from navloop.study.runs import DEFAULT_SSP
