@@ -61,6 +61,8 @@ def run(args) -> int:
         ref_sigma = [float(v) for v in args.reference_sigma.split(",")]
     except ValueError:
         raise InputError("--reference-sigma", f"{args.reference_sigma!r} is not three numbers M,M_S,DEG") from None
+    if len(ref_sigma) != 3 or not all(v >= 0 for v in ref_sigma):
+        raise InputError("--reference-sigma", f"{args.reference_sigma!r} is not three non-negative numbers M,M_S,DEG")
     if args.out and not args.out.endswith(".ssv"):
         raise InputError("--out", f"'{args.out}' is not an .ssv file")
     if args.out and not additions:

@@ -40,10 +40,12 @@
    stays beyond the noise: a wrong name is never given).  Candidates whose signature on this
    flight is zero are `unobservable`; candidates whose signature is the same shape as another's
    (|cosine| > 1 - `IDENTICAL_COS`, e.g. gyro_K10 and gyro_K00 at a constant temperature) are
-   `aliased` with it; a runner-up whose gain falls short of the entered effect's by less than the
-   noise threshold is `aliased` too (this flight cannot tell them apart), with the maneuver
-   that would separate them where `separating_maneuver` knows one.
-6. **Add it:** `additions` ((effect, SI value or None for the fitted value)) are added to the
+   `aliased` with it; a runner-up whose gain falls short of the first entered effect's by less
+   than the noise threshold is `aliased` too (this flight cannot tell them apart), with the
+   maneuver that would separate them where `separating_maneuver` knows one.  An entered effect
+   with an alias makes the verdict `unexplained` (as the lab discovery's unstable top term): the
+   flight cannot say which of the two is missing, and a guess would be a wrong name half the time.
+6. **Add it:** `additions` ((effect, SI value or None: fitted, the None ones together)) are added to the
    Compensator's estimates (the Compensator removes an effect by subtracting its estimate, seed
    eq. (1)) and the full-rate record is replayed again: the error before and after.
 """
@@ -455,6 +457,12 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         verdict = "unexplained"
         reasons.append(f"more than {max_effects} effects would be needed ({', '.join(names)}, ...): the error is "
                        "not one the catalog's effects explain")
+    elif selected and (twins := [a for a in aliased if set(a["effects"]) & set(names)]):
+        verdict = "unexplained"
+        for a in twins:
+            reasons.append(f"{' and '.join(a['effects'])} explain the error alike on this flight ({a['reason']}): "
+                           "which one is missing this flight cannot tell"
+                           + (f"; fly {a['separated_by']}" if a.get("separated_by") else ""))
     elif residual_energy > residual_threshold:
         verdict = "unexplained"
         reasons.append(f"after {', '.join(names) if names else 'no candidate'} the weighted residual "
@@ -482,15 +490,10 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     if additions:
         base_values = sg.compensator_estimates(record, calibration, overrides, ssp, [e.parameter for e, _ in additions])
         variant = list(sg.none_compensation_variant(calibration))
+        fitted = _fit_added([e for e, v in additions if v is None], effects, active, z, y)
         for e, value in additions:
             if value is None:
-                if e.name not in estimates:
-                    value = _fit_alone(e, effects, active, selected, z, y)
-                    if value is None:
-                        raise InputError(f"--add {e.name}", "not a candidate with an observable signature on this "
-                                                            "flight; give its value as EFFECT=VALUE")
-                else:
-                    value = estimates[e.name]
+                value = fitted[e.name]
             added.append({"effect": e.name, "parameter": e.parameter, "value": value, "unit": e.family.unit,
                           "value_datasheet": e.to_datasheet(value), "datasheet_unit": e.family.datasheet_unit,
                           "compensator_value": base_values[e.parameter] + value})
@@ -534,11 +537,15 @@ def _weighted_rms(frame, weights) -> float | None:
     return float(np.sqrt(np.mean(v ** 2))) if len(v) else None
 
 
-def _fit_alone(effect, effects, active, selected, z, y):
-    """The coefficient of `effect` fitted together with the selected effects, or None."""
-    idx = next((j for j, e in enumerate(effects) if e.name == effect.name), None)
-    if idx is None or idx not in active:
-        return None
-    cols = z[:, [active[k] for k in selected] + [idx]]
-    beta, *_ = np.linalg.lstsq(cols, y, rcond=None)
-    return float(beta[-1])
+def _fit_added(added, effects, active, z, y) -> dict[str, float]:
+    """The coefficients of the `added` effects (those --add gives no value) fitted together to
+    the weighted error: the model the user asks for, whatever the selection entered."""
+    if not added:
+        return {}
+    index = {e.name: j for j, e in enumerate(effects)}
+    bad = [e.name for e in added if e.name not in index or index[e.name] not in active]
+    if bad:
+        raise InputError(f"--add {bad[0]}", "not a candidate with an observable signature of its own on this flight "
+                                            "(see --candidates, unobservable, aliased); give its value as EFFECT=VALUE")
+    beta, *_ = np.linalg.lstsq(z[:, [index[e.name] for e in added]], y, rcond=None)
+    return {e.name: float(b) for e, b in zip(added, beta)}

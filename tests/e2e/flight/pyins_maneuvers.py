@@ -14,7 +14,6 @@ columns.
 from __future__ import annotations
 
 import numpy as np
-
 from pyins_records import LLA0, to_record
 
 G_M_S2 = 9.80665

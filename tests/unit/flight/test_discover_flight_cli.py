@@ -1,0 +1,55 @@
+"""`navloop discover --kind flight` bad input: one line, exit 2, before any replay (no build
+needed: names, --add values and the record are checked first)."""
+import sys
+from pathlib import Path
+
+import pytest
+
+from navloop.errors import InputError
+from navloop.flight.discover import parse_additions, resolve_candidates
+
+sys.path.insert(0, str(Path(__file__).parents[2]))
+from cli_helpers import assert_one_line_error, navloop  # noqa: E402
+
+
+def test_candidates_from_the_one_effect_catalog():
+    names = [e.name for e in resolve_candidates(None)]
+    assert len(names) == 27 and names[0] == "accel_bias_x" and "gyro_gsens_z" in names
+    assert [e.name for e in resolve_candidates(["gyro_scale", "accel_misalign_xz"])] == \
+        ["gyro_scale_x", "gyro_scale_y", "gyro_scale_z", "accel_misalign_xz"]
+    assert [e.name for e in resolve_candidates(["gyro_z_scale_factor_error"])] == ["gyro_scale_z"]
+    with pytest.raises(InputError, match="gyro_scale_w"):
+        resolve_candidates(["gyro_scale_w"])
+
+
+def test_additions_parse_effect_and_si_value():
+    (e, v), (f, w) = parse_additions(["accel_bias_x=2.9e-3", "gyro_scale_z"])
+    assert (e.parameter, v) == ("accel_x_zero_offset_m_s2", 2.9e-3) and (f.name, w) == ("gyro_scale_z", None)
+    for bad in ("accel_bias_q=1", "accel_bias_x=abc", "accel_bias_x=nan"):
+        with pytest.raises(InputError):
+            parse_additions([bad])
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--candidates", "gyro_scale_w"], "gyro_scale_w"),
+    (["--add", "gyro_scalez"], "gyro_scalez"),
+    (["--add", "gyro_scale_z=3e-4ppm"], "is not a number"),
+    (["--model", "1+tau"], "laboratory"),
+    (["--out", "x.txt", "--add", "gyro_scale_z"], ".ssv"),
+    (["--reference-sigma", "1,2"], "--reference-sigma"),
+])
+def test_bad_arguments_are_one_line(tmp_path, args, needle):
+    record = tmp_path / "f.csv"
+    record.write_text("time_s\n0\n")
+    assert_one_line_error(navloop("discover", record, "--kind", "flight", *args), needle)
+
+
+def test_record_errors_are_one_line(tmp_path):
+    record = tmp_path / "f.csv"
+    cols = ["time_s", "dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad", "dv_x_m_s", "dv_y_m_s", "dv_z_m_s",
+            "temperature_C", "baro_height_m", "ref_latitude_deg", "ref_longitude_deg", "ref_height_m", "ref_vn_m_s",
+            "ref_ve_m_s", "ref_vd_m_s", "ref_roll_deg", "ref_pitch_deg"]  # no ref_heading_deg
+    record.write_text(",".join(cols) + "\n" + "\n".join(",".join(["0.0"] * len(cols)).replace("0.0", str(k * 0.1), 1)
+                                                        for k in range(5)) + "\n")
+    assert_one_line_error(navloop("discover", record, "--kind", "flight"), "ref_heading_deg")
+    assert_one_line_error(navloop("discover", tmp_path / "missing.csv", "--kind", "flight"), "missing.csv")
