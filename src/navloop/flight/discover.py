@@ -40,9 +40,10 @@
    stays beyond the noise: a wrong name is never given).  Candidates whose signature on this
    flight is zero are `unobservable`; candidates whose signature is the same shape as another's
    (|cosine| > 1 - `IDENTICAL_COS`, e.g. gyro_K10 and gyro_K00 at a constant temperature) are
-   `aliased` with it; a runner-up whose gain falls short of the first entered effect's by less
-   than the noise threshold is `aliased` too (this flight cannot tell them apart), with the
-   maneuver that would separate them where `separating_maneuver` knows one.  An entered effect
+   `aliased` with it; a runner-up with at least half the first entered effect's gain, given which
+   the entered effect's own gain is within its noise quantile (the same test on that one
+   direction in the noise realisations), is `aliased` too (this flight cannot tell them apart),
+   with the maneuver that would separate them where `separating_maneuver` knows one.  An entered effect
    with an alias makes the verdict `unexplained` (as the lab discovery's unstable top term): the
    flight cannot say which of the two is missing, and a guess would be a wrong name half the time.
 6. **Add it:** `additions` ((effect, SI value or None: fitted, the None ones together)) are added to the
@@ -437,18 +438,25 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
                 continue
             ranking.append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning, "selected": False,
                             "gain": float(g_y[i]), "threshold": threshold, "estimate": None, "unit": e.family.unit})
-    # a runner-up at the first step within the noise threshold of the winner: not separable here
-    if selected and len(steps) >= 1:
-        first_free = list(range(len(active)))
+    # a runner-up that explains the error nearly as well as the first entered effect: can the
+    # flight tell them apart?  Only if the winner still explains more than the noise does once the
+    # runner-up is in the model (its gain given the runner-up, against the same gain in the noise
+    # realisations - one direction, not the best of many, so its own null)
+    if selected:
         g0 = _gains(np.zeros((len(y), 0)), zu, y[:, None])[:, 0]
         win = selected[0]
-        for k in first_free:
-            if k != win and g0[win] - g0[k] < steps[0]["threshold"]:
+        for k in range(len(active)):
+            if k == win or g0[k] < 0.5 * g0[win]:
+                continue
+            q = zu[:, [k]] / np.linalg.norm(zu[:, k])
+            g_y = float(_gains(q, zu[:, [win]], (y - q @ (q.T @ y))[:, None])[0, 0])
+            g_null = _gains(q, zu[:, [win]], null - q @ (q.T @ null))[0]
+            threshold = _gamma_quantile(g_null, 1.0 - FALSE_ALARM)
+            if g_y <= threshold:
                 a, b = effects[active[win]], effects[active[k]]
-                aliased.append({"effects": [a.name, b.name], "reason": "this flight cannot tell them apart: the "
-                                f"second explains the error within the noise threshold of the first (gain "
-                                f"{g0[k]:.4g} vs {g0[win]:.4g}, threshold {steps[0]['threshold']:.4g})",
-                                "separated_by": separating_maneuver(a, b)})
+                aliased.append({"effects": [a.name, b.name], "reason": "this flight cannot tell them apart: with "
+                                f"the second in the model the first explains no more than the noise does (gain "
+                                f"{g_y:.4g} <= {threshold:.4g})", "separated_by": separating_maneuver(a, b)})
 
     # 7. verdict
     names = [effects[active[k]].name for k in selected]
