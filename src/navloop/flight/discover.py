@@ -52,6 +52,8 @@
 """
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -270,16 +272,38 @@ def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, over
     factor = max(1, int(round(signature_step_s / record.step_s)))
     coarse = decimate(record, factor)
     rows = np.arange(len(coarse.frame)) * (factor if coarse is not record else 1)
-    t1 = time.perf_counter()
-    base_c = replay_many(coarse, [()], calibration, overrides, ssp)[0].frame
-    runs = replay_many(coarse, [(("IMUErrors.seed", int(s)),) for s in range(1, noise_seeds + 1)], calibration,
-                       overrides, ssp, imu_noise=True, progress=progress)
-    timing = {"noise_s": time.perf_counter() - t1}
-    t2 = time.perf_counter()
-    sigs = sg.error_signatures(coarse, {e.parameter: None for e in effects}, calibration, overrides, ssp,
-                               progress=progress)
-    timing["signatures_s"] = time.perf_counter() - t2
-    timing["replays_decimated"] = 1 + noise_seeds + 1 + 2 * len(effects)
+    seeds = [(("IMUErrors.seed", int(s)),) for s in range(1, noise_seeds + 1)]
+
+    def noise_part(extra_effects):
+        t = time.perf_counter()
+        base = replay_many(coarse, [()], calibration, overrides, ssp)[0].frame
+        realisations = replay_many(coarse, seeds, calibration, overrides, ssp, imu_noise=True, progress=progress)
+        out = sg.error_signatures(coarse, {e.parameter: None for e in extra_effects}, calibration, overrides, ssp) \
+            if extra_effects else {}
+        return base, realisations, out, time.perf_counter() - t
+
+    def signature_part(part):
+        t = time.perf_counter()
+        return sg.error_signatures(coarse, {e.parameter: None for e in part}, calibration, overrides, ssp,
+                                   progress=progress), time.perf_counter() - t
+
+    # two child processes at once on a machine with two cores or more (each replay_many is one
+    # child): the noise realisations plus the first signatures in one, the other signatures in the
+    # other, split so both run about as many replays
+    workers = min(2, os.cpu_count() or 1)
+    k = max(1, min(len(effects), (2 * len(effects) - noise_seeds) // 4)) if workers > 1 else len(effects)
+    if 0 < k < len(effects):
+        with ThreadPoolExecutor(2) as pool:
+            a = pool.submit(noise_part, effects[:k])
+            b = pool.submit(signature_part, effects[k:])
+            base_c, runs, sigs, noise_s = a.result()
+            more, sig_s = b.result()
+        sigs = {**sigs, **more}
+    else:
+        base_c, runs, sigs, noise_s = noise_part(effects)
+        sig_s = 0.0
+    timing = {"noise_and_first_signatures_s": noise_s, "other_signatures_s": sig_s, "workers": workers,
+              "replays_decimated": 1 + noise_seeds + (2 if 0 < k < len(effects) else 1) + 2 * len(effects)}
     return FlightModel(coarse, rows, record.step_s, base_c, runs, sigs, timing)
 
 
