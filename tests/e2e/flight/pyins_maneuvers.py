@@ -63,4 +63,6 @@ def maneuver_flight(duration_s: float = 300.0, step_s: float = 0.1, speed0_m_s: 
 def maneuver_record(duration_s: float = 300.0, step_s: float = 0.1, **kwargs):
     """The record (a DataFrame in the flight-record columns) of `maneuver_flight`."""
     trajectory, imu = maneuver_flight(duration_s, step_s, **kwargs)
-    return to_record(trajectory, imu)
+    record = to_record(trajectory, imu)
+    record["ref_heading_deg"] = record["ref_heading_deg"] % 360.0  # the format's range; pyins' is continuous
+    return record
