@@ -7,7 +7,7 @@ and 60 deg bank, climbs, descents, speed changes), the tests' white noise and Ga
 ramp of 15 -> 35 degC (so the K10 terms are observable).  Candidates: the 27 defaults plus
 gyro_K10 on three axes = 30; 20 noise seeds; `--add gyro_scale_z` (one more full-rate replay).
 The command is timed end to end in a child process (reading the CSV included): wall time, and
-CPU seconds of the command and of its children (getrusage), since the machine is shared.
+CPU seconds of the command and of every process under it (psutil), since the machine is shared.
 
 With --seeds N it also runs the full-rate detection rates (no cache: each record's own
 noise realisations and signatures), N seeds each of: no effect, gyro_scale_z, accel_bias_x,
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 import tempfile
@@ -57,15 +56,31 @@ def make_record(path, duration_s, step_s, seed, effect=None, value=0.0, temperat
 
 
 def timed(cmd):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    """(JSON output, wall s, CPU s of the command and every process under it).  The replays run in
+    children of multiprocessing's forkserver, whose CPU time getrusage(RUSAGE_CHILDREN) never
+    sees, so the process tree is polled (psutil) and each process's last CPU time summed."""
+    import psutil
+
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    root = psutil.Process(proc.pid)
+    cpu_by_pid = {}
+    while proc.poll() is None:
+        try:
+            for p in [root, *root.children(recursive=True)]:
+                try:
+                    t = p.cpu_times()
+                    cpu_by_pid[p.pid] = t.user + t.system
+                except psutil.Error:
+                    pass
+        except psutil.Error:
+            pass
+        time.sleep(0.2)
+    stdout, stderr = proc.communicate()
     wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if proc.returncode != 0:
-        raise SystemExit(proc.stderr)
-    return json.loads(proc.stdout), wall, cpu
+        raise SystemExit(stderr)
+    return json.loads(stdout), wall, sum(cpu_by_pid.values())
 
 
 def discover_cmd(path, *extra):
