@@ -102,14 +102,17 @@ def summary_text(res: dict) -> str:
              f" s, {fit['noise_seeds']} noise seeds)",
              f"error: {res['rms_before']:.4g} noise sigmas RMS (envelope-weighted, all channels); horizontal RMS "
              f"{res['horizontal_rms_before_m']:.4g} m, final {res['final_horizontal_error_before_m']:.4g} m"]
-    lines.append(f"{'phase':<10}{'from s':>9}{'to s':>9}{'growth m':>12}{'max/3sigma':>12}{'beyond':>8}")
+    lines.append(f"{'phase':<10}{'from s':>9}{'to s':>9}{'growth m':>12}{'max/3sigma':>12}{'beyond':>8}"
+                 "   worst channel (max/3sigma)")
     for ph in res["phases"]:
         ratio = ph.get("max_error_over_k_sigma")
         frac = ph.get("fraction_beyond_k_sigma")
         lines.append(f"{ph['phase']:<10}{ph['start_s']:>9.1f}{ph['end_s']:>9.1f}"
                      f"{ph['horizontal_error_growth_m'] or 0.0:>12.4g}"
                      f"{'-' if ratio is None else format(ratio, '.3g'):>12}"
-                     f"{'-' if frac is None else format(100 * frac, '.0f') + '%':>8}")
+                     f"{'-' if frac is None else format(100 * frac, '.0f') + '%':>8}"
+                     + (f"   {ph['worst_channel']} ({ph['worst_channel_over_k_sigma']:.3g})"
+                        if ph.get("worst_channel") else ""))
     lines.append("candidates (gain: envelope-weighted squared error explained; threshold: what the noise "
                  "realisations give at the false-alarm level):")
     for r in res["ranking"][:10]:

@@ -106,7 +106,7 @@ def resolve_candidates(names=None) -> list[fx.SensorEffect]:
             else:
                 raise InputError(f"--candidates {name}", "not a sensor effect (e.g. gyro_scale_z, accel_bias_x, "
                                                          "accel_misalign_xz, a family such as gyro_scale, or all; "
-                                                         "list: navloop describe effects)")
+                                                         "the list: src/navloop_models/effects.py)")
             out += [e for e in chosen if e.name not in {o.name for o in out}]
     if not out:
         raise InputError("--candidates", "no candidate effects given")
@@ -514,7 +514,9 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     fit["residual_beyond_noise"] = bool(residual_energy > residual_threshold)
 
     # 8. where it fails: per phase, at the decimated rows with the envelope
-    phases = sg.phase_report(measured_c, sg.flight_phases(coarse), envelope)
+    labels = sg.flight_phases(coarse)
+    phases = sg.phase_report(measured_c, labels, envelope)
+    _channel_ratios(phases, measured_c, envelope, labels)
 
     # 9. add and replay
     added, after, summary_after = [], None, None
@@ -558,6 +560,25 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
                            or {e.name: sigs[e.parameter] for e in
                                [fx.sensor_effect(r["effect"]) for r in ranking[:2]]},
                            timing=timing)
+
+
+def _channel_ratios(phases, frame, envelope, labels, k_sigma: float = 3.0) -> None:
+    """Add to each phase of `phases` (`signatures.phase_report`, same segments) the error channel
+    farthest outside the envelope: `worst_channel` and its largest |error| / (k sigma) - the
+    horizontal position can stay inside while the heading has long left (a gyro scale factor)."""
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    bounds = np.r_[0, change, len(labels)]
+    for item, a, b in zip(phases, bounds[:-1], bounds[1:]):
+        worst, worst_ratio = None, None
+        for c in ERROR_COLUMNS:
+            e = frame[c].to_numpy()[a:b]
+            sigma = envelope[f"sigma_{c}"].to_numpy()[a:b]
+            use = np.isfinite(e) & (sigma > ENVELOPE_FLOOR * max(float(np.nanmax(envelope[f"sigma_{c}"])), 1e-300))
+            if use.any():
+                r = float(np.max(np.abs(e[use]) / (k_sigma * sigma[use])))
+                if worst_ratio is None or r > worst_ratio:
+                    worst, worst_ratio = c, r
+        item["worst_channel"], item["worst_channel_over_k_sigma"] = worst, worst_ratio
 
 
 def _weighted_rms(frame, weights) -> float | None:

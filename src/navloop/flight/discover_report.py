@@ -76,7 +76,7 @@ def _html(result, images, path) -> str:
     fit_keys = ["effect", "meaning", "estimate_datasheet", "ci95_datasheet", "datasheet_unit", "estimate", "unit"]
     rank_keys = ["effect", "meaning", "selected", "gain", "threshold", "estimate", "unit"]
     phase_keys = ["phase", "start_s", "end_s", "horizontal_error_growth_m", "max_error_over_k_sigma",
-                  "fraction_beyond_k_sigma"]
+                  "fraction_beyond_k_sigma", "worst_channel", "worst_channel_over_k_sigma"]
     sections = [
         H.section("Verdict", H.paragraph(f"{res['verdict']}: " + "; ".join(res["reasons"])),
                   H.paragraph(f"error before {_fmt(res['rms_before'])}, after {_fmt(res['rms_after'])} noise sigmas "
@@ -86,7 +86,7 @@ def _html(result, images, path) -> str:
         H.section("Fitted effects (95 % interval from the noise realisations)",
                   H.table(fit_keys, _rows(res["fit"]["effects"], fit_keys), numeric_columns={2, 3, 5})),
         H.section("Where it fails: per flight phase, against 3 sigma of the noise envelope",
-                  H.table(phase_keys, _rows(res["phases"], phase_keys), numeric_columns={1, 2, 3, 4, 5})),
+                  H.table(phase_keys, _rows(res["phases"], phase_keys), numeric_columns={1, 2, 3, 4, 5, 7})),
         H.section("Candidates, best first", H.table(rank_keys, _rows(res["ranking"], rank_keys),
                                                     numeric_columns={3, 4, 5})),
         H.section("Aliased: this flight cannot separate them",
