@@ -67,6 +67,9 @@ def run(args) -> int:
         raise InputError("--out", f"'{args.out}' is not an .ssv file")
     if args.out and not additions:
         raise InputError("--out", "writes the Compensator set with the --add effects; give --add")
+    if args.noise_seeds < fd.MIN_NOISE_SEEDS:
+        raise InputError("--noise-seeds", f"{args.noise_seeds}: the envelope and the null need at least "
+                                          f"{fd.MIN_NOISE_SEEDS} seeds")
     record = read_record(args.data)
     progress = not (args.json or args.no_progress) and sys.stderr.isatty()
     result = fd.discover_flight(record, args.calibration, candidates, additions, overrides, args.ssp,

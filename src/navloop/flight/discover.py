@@ -64,7 +64,7 @@ from navloop.flight import signatures as sg
 from navloop.flight.replay import ERROR_COLUMNS, error_summary, replay_many
 from navloop_models import effects as fx
 
-__all__ = ["DEFAULT_FAMILIES", "FALSE_ALARM", "IDENTICAL_COS", "MAX_EFFECTS", "NOISE_SEEDS", "SIGNATURE_STEP_S",
+__all__ = ["DEFAULT_FAMILIES", "FALSE_ALARM", "IDENTICAL_COS", "MAX_EFFECTS", "MIN_NOISE_SEEDS", "NOISE_SEEDS", "SIGNATURE_STEP_S",
            "FlightDiscovery", "FlightModel", "decimate", "prepare_flight", "discover_flight", "horizontal_rms_m", "parse_additions",
            "resolve_candidates", "separating_maneuver"]
 
@@ -76,6 +76,9 @@ DEFAULT_FAMILIES = ("accel_bias", "accel_scale", "accel_misalign", "gyro_K00", "
                     "gyro_gsens")
 SIGNATURE_STEP_S = 0.1
 NOISE_SEEDS = 20
+#: fewer realisations than this give no credible 99 % level of the null (with 4, a 0.045 mg bias
+#: of a 0.02 mg bias-instability noise entered)
+MIN_NOISE_SEEDS = 10
 #: the false-alarm probability of one selection step (and of the residual test)
 FALSE_ALARM = 0.01
 MAX_EFFECTS = 3
@@ -267,8 +270,9 @@ def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, over
     import time
 
     effects = resolve_candidates(None) if effects is None else list(effects)
-    if noise_seeds < 2:
-        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least 2 seeds")
+    if noise_seeds < MIN_NOISE_SEEDS:
+        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least "
+                                          f"{MIN_NOISE_SEEDS} seeds")
     factor = max(1, int(round(signature_step_s / record.step_s)))
     coarse = decimate(record, factor)
     rows = np.arange(len(coarse.frame)) * (factor if coarse is not record else 1)
@@ -321,8 +325,9 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
     effects = resolve_candidates(candidates)
-    if noise_seeds < 2:
-        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least 2 seeds")
+    if noise_seeds < MIN_NOISE_SEEDS:
+        raise InputError("--noise-seeds", f"{noise_seeds}: the envelope and the null need at least "
+                                          f"{MIN_NOISE_SEEDS} seeds")
     if max_effects < 1:
         raise InputError("--max-effects", f"{max_effects}: at least 1")
     ref_sigma = [float(s) for s in reference_sigma]

@@ -12,8 +12,11 @@ The flight model (noise realisations and signatures, `prepare_flight`) depends o
 not on the record's noise (to first order), so the 20-seed rate tests compute it once from the
 noise-free record and share it (the CLI test and the benchmark compute it per record).
 
-Measured on 2026-12-15 (20 seeds each, seeds 101-120): see the RATES printed by the test and
-README "Flight records"; the bounds are the issue's (adequate >= 95 %, named first >= 90 %).
+Measured on 2026-12-15 (20 seeds each, seeds 101-120; printed as RATES): adequate 20/20;
+gyro_scale_z 300 ppm, accel_bias_x 3 mg, accel_misalign_xz 3 mrad each named first and alone
+20/20 (fitted / true 0.91-1.10, 0.986-1.023, 0.978-1.013); the sign-switching disturbance
+unexplained 5/5.  The bounds are the issue's (adequate >= 95 %, named first >= 90 %); a rate
+measured at 100 % leaves no room for "2-3x the measured value" on a rate, so the issue's are kept.
 """
 import json
 import subprocess
@@ -110,7 +113,7 @@ def test_gyro_bias_and_g_sensitivity_are_aliased_in_level_flight(built_ssp):
                                    amplitude_m_s=(0.0, 0.0, 0.0))
     frame = add_effect(add_noise(to_record(trajectory, imu), STEP_S, 7, **NOISE), "gyro_K00_z", 5e-5, STEP_S)
     r = discover_flight(record_from_frame(frame), "none", ["gyro_K00", "gyro_gsens", "accel_bias"], overrides=NOISE_SET,
-                        ssp=built_ssp, noise_seeds=8)
+                        ssp=built_ssp, noise_seeds=10)
     pairs = [set(a["effects"]) for a in r.aliased]
     print(r.verdict, r.aliased)
     assert {"gyro_K00_z", "gyro_gsens_z"} in pairs
@@ -146,7 +149,7 @@ def test_cli_names_the_effect_adds_it_and_the_error_falls(built_ssp, tmp_path):
     path = write_record(frame, tmp_path / "flight.csv")
     sets = [a for name, value in NOISE_SET for a in ("--set", f"{name}={value}")]
     proc = subprocess.run([sys.executable, "-m", "navloop.cli", "discover", str(path), "--kind", "flight",
-                           "--calibration", "none", "--noise-seeds", "8", "--add", "gyro_scale_z", "--ssp",
+                           "--calibration", "none", "--noise-seeds", "10", "--add", "gyro_scale_z", "--ssp",
                            str(built_ssp), "--report", str(tmp_path / "rep"), "--out", str(tmp_path / "fixed.ssv"),
                            "--json", *sets], capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr

@@ -37,6 +37,7 @@ def test_additions_parse_effect_and_si_value():
     (["--model", "1+tau"], "laboratory"),
     (["--out", "x.txt", "--add", "gyro_scale_z"], ".ssv"),
     (["--reference-sigma", "1,2"], "--reference-sigma"),
+    (["--noise-seeds", "4"], "at least 10"),
 ])
 def test_bad_arguments_are_one_line(tmp_path, args, needle):
     record = tmp_path / "f.csv"
