@@ -174,6 +174,8 @@ _SEPARATIONS = {
                                               "changes)",
     frozenset(("gyro_K00", "gyro_scale")): "turns both ways (the rate about the axis changes sign; a bias does "
                                            "not)",
+    frozenset(("gyro_scale", "gyro_misalign")): "turns at two different bank angles (in a coordinated turn the "
+                                                "rates about y and z keep the ratio tan(bank))",
     frozenset(("gyro_K00", "gyro_misalign")): "turns both ways and rolls (the rate about the other axis changes)",
     frozenset(("accel_bias", "gyro_K00")): "heading changes: a 90 deg or 180 deg turn (in straight flight an "
                                            "accelerometer bias and the tilt a gyro bias builds are one Schuler "
