@@ -107,8 +107,8 @@ def main() -> int:
           "noise sigmas RMS")
     if args.seeds:
         rates = {}
-        for effect, value in ((None, 0.0), ("gyro_scale_z", 3e-4), ("accel_bias_x", 1e-3 * G),
-                              ("accel_misalign_xz", 1e-3)):
+        for effect, value in ((None, 0.0), ("gyro_scale_z", 3e-4), ("accel_bias_x", 3e-3 * G),
+                              ("accel_misalign_xz", 3e-3)):
             hits = []
             for seed in range(101, 101 + args.seeds):
                 p = make_record(tmp / "rate.csv", 300.0, 0.1, seed, effect, value)
