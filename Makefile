@@ -69,6 +69,7 @@ check-wheel: setup
 bench: build
 	$(BIN)/python benchmarks/run_benchmarks.py --quick
 	$(BIN)/python benchmarks/speed.py --json benchmarks/speed_results.json
+	$(BIN)/python benchmarks/flight_discover_benchmark.py
 
 # Refresh the lock: resolve the newest versions pyproject.toml allows, with every extra.
 lock:
