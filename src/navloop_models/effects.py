@@ -90,6 +90,9 @@ class EffectFamily:
     seed: str = ""
     regressor: str | None = None
     lab: tuple = ()
+    #: plausible values of one medium-class unit, (lo, hi) in ``datasheet_unit``, or None where
+    #: docs/sensor-specifications.md has no value (see ``_SPEC_3SIGMA``)
+    datasheet_range: tuple | None = None
 
     def parameter_name(self, axis: str) -> str:
         return self.parameter.format(a=axis)
@@ -124,22 +127,38 @@ _MG = 1.0 / (1e-3 * STANDARD_GRAVITY_M_S2)
 _DEG_H = 1.0 / DEG_H_TO_RAD_S
 
 
+#: Medium-class datasheet ranges, docs/sensor-specifications.md: a datasheet 1 sigma s of the
+#: population gives (-3 s, +3 s) for one unit (accelerometer bias 1 mg and scale factor 300 ppm,
+#: HG1700AG58; gyro bias 1 deg/h, HG1700 cross-check; gyro scale factor 150 ppm, HG1700;
+#: misalignments 1 mrad = 3.44 arcmin, STIM300); the seed's own measurements give their
+#: envelope (thermal K10, K01, K11: Table 2 units 1-4; magnetic mu: |mu| <= 0.012 deg/h per uT, §4).
+_MRAD_ARCMIN = 1e-3 / ARCMIN_RAD
+_SPEC_3SIGMA = {"accel_bias": (-3.0, 3.0), "accel_scale": (-900.0, 900.0),
+                "accel_misalign": (-3 * _MRAD_ARCMIN, 3 * _MRAD_ARCMIN), "gyro_K00": (-3.0, 3.0),
+                "gyro_K10": (-0.063, 0.065), "gyro_K01": (-1.199, 0.949), "gyro_K11": (-0.07, 0.06),
+                "gyro_mag": (-0.012, 0.012), "gyro_scale": (-450.0, 450.0),
+                "gyro_misalign": (-3 * _MRAD_ARCMIN, 3 * _MRAD_ARCMIN)}
+
+
 def _thermal(k: str, meaning: str, expression: str) -> EffectFamily:
     return EffectFamily(
         f"gyro_{k}", "gyro", f"gyro_{{a}}_{k}_rad_s", AXES, "rad/s", "deg/h", _DEG_H, meaning, "seed eq. (4)",
-        lab=(LabAppearance("thermal", expression, expression, "deg/h", DEG_H_TO_RAD_S, k),))
+        lab=(LabAppearance("thermal", expression, expression, "deg/h", DEG_H_TO_RAD_S, k),),
+        datasheet_range=_SPEC_3SIGMA.get(f"gyro_{k}"))
 
 
 #: every effect family, in the order the FMUs declare their parameters
 FAMILIES = (
     EffectFamily("accel_bias", "accel", "accel_{a}_zero_offset_m_s2", AXES, "m/s2", "mg", _MG,
                  "zero offset d_a of the accelerometer", "seed eq. (1), (2)",
-                 lab=(LabAppearance("accel", "bias", "1", "m/s2", 1.0, "d_a"),)),
+                 lab=(LabAppearance("accel", "bias", "1", "m/s2", 1.0, "d_a"),),
+                 datasheet_range=_SPEC_3SIGMA["accel_bias"]),
     EffectFamily("accel_scale", "accel", "accel_{a}_scale_factor_error", AXES, "1", "ppm", _PPM,
-                 "accelerometer scale-factor error dM", "seed eq. (1), (2)"),
+                 "accelerometer scale-factor error dM", "seed eq. (1), (2)",
+                 datasheet_range=_SPEC_3SIGMA["accel_scale"]),
     EffectFamily("accel_misalign", "accel", "accel_misalignment_{a}_rad", MISALIGNMENT_PAIRS, "rad", "arcmin",
                  1.0 / ARCMIN_RAD, "accelerometer misalignment: sensitive axis {i} towards base axis {j}",
-                 "seed eq. (1)"),
+                 "seed eq. (1)", datasheet_range=_SPEC_3SIGMA["accel_misalign"]),
     _thermal("K00", "drift at 20 degC and zero temperature rate (Earth rate included in the chamber; "
                     "in flight the gyro bias)", "1"),
     _thermal("K10", "drift proportional to the temperature offset from 20 degC", "tau"),
@@ -155,11 +174,12 @@ FAMILIES = (
     EffectFamily("gyro_mag", "gyro", "gyro_mu_{a}_rad_s_T", _MU_PAIRS, "rad/(s.T)", "deg/h per uT",
                  1.0 / DEG_H_PER_UT_TO_RAD_S_PER_T,
                  "magnetic sensitivity of the gyro (Faraday effect in the fibre coil): drift of gyro {i} per "
-                 "tesla of the field along {j}", "seed eq. (11)-(13)"),
+                 "tesla of the field along {j}", "seed eq. (11)-(13)", datasheet_range=_SPEC_3SIGMA["gyro_mag"]),
     EffectFamily("gyro_scale", "gyro", "gyro_{a}_scale_factor_error", AXES, "1", "ppm", _PPM,
-                 "gyro scale-factor error dM", "seed eq. (1)"),
+                 "gyro scale-factor error dM", "seed eq. (1)", datasheet_range=_SPEC_3SIGMA["gyro_scale"]),
     EffectFamily("gyro_misalign", "gyro", "gyro_misalignment_{a}_rad", MISALIGNMENT_PAIRS, "rad", "arcmin",
-                 1.0 / ARCMIN_RAD, "gyro misalignment: sensitive axis {i} towards base axis {j}", "seed eq. (1)"),
+                 1.0 / ARCMIN_RAD, "gyro misalignment: sensitive axis {i} towards base axis {j}", "seed eq. (1)",
+                 datasheet_range=_SPEC_3SIGMA["gyro_misalign"]),
     # -- additive effects: applied generically from their regressor -----------------------------
     EffectFamily("gyro_gsens", "gyro", "gyro_{a}_g_sensitivity_rad_s_per_m_s2", AXES, "rad/s per m/s2",
                  "deg/h/g", STANDARD_GRAVITY_M_S2 / DEG_H_TO_RAD_S,
