@@ -6,6 +6,8 @@ import argparse
 import json
 import math
 
+from navloop.cli.discover_table4 import EPILOG as TABLE4_EPILOG
+from navloop.cli.discover_table4 import add_options as add_table4_options
 from navloop.errors import InputError
 
 EPILOG = """\
@@ -37,9 +39,10 @@ def register(subparsers) -> None:
                     "test its residuals, rank the catalog's candidate effects (each added alone, "
                     "orthogonalised, Holm-corrected, checked on held-out contiguous blocks) and give a "
                     "verdict: adequate, missing: TERM, or unexplained.",
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("data", metavar="DATA", help="laboratory CSV (formats: docs/calibration.md)")
-    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic"))
+        epilog=EPILOG + "\n" + TABLE4_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", metavar="DATA", nargs="?", default=None,
+                   help="laboratory CSV (formats: docs/calibration.md); none for --kind table4")
+    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic", "table4"))
     p.add_argument("--target", default=None, help="thermal: the column the model explains (default rate_deg_h)")
     p.add_argument("--model", default=None, metavar="TERMS",
                    help="the model, e.g. \"1 + tau + dtau + tau*dtau\" (default: the kind's calibration model)")
@@ -65,6 +68,7 @@ def register(subparsers) -> None:
     p.add_argument("--date", default=None, help="magnetic: for IGRF, YYYY-MM-DD or decimal year")
     p.add_argument("--rate-hz", type=float, default=10.0, help="magnetic: sample rate of the file (for t)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_table4_options(p)
     p.set_defaults(func=run)
 
 
@@ -126,6 +130,11 @@ def summary_text(res: dict) -> str:
 
 
 def run(args) -> int:
+    if args.kind == "table4":
+        from navloop.cli.discover_table4 import run as run_table4
+        return run_table4(args)
+    if args.data is None:
+        raise InputError("navloop discover", f"--kind {args.kind} needs a DATA file")
     from tqdm import tqdm
 
     from navloop.calibration import catalog

@@ -1,0 +1,629 @@
+"""Seed Table 4 as a measurement, the campaign as its model: where they disagree, which
+sensor effect of the shared catalog (`navloop_models.effects`) explains it, and how large it
+would have to be.
+
+The reference cells (seed Table 4, or a user's table of the same shape) are terminal errors
+measured once each.  The model of a cell is our campaign run (maneuver of seed Table 3, mode
+of `navloop.study.modes`) through the FMUs; the unknowns are changes ``delta_k`` of the true
+sensor-error parameters of the IMUErrors FMU, the Compensator's estimates staying as
+calibrated (a sensor the calibration did not see).
+
+Model (first order in ``delta``).  The terminal error is the length of the terminal position
+error vector ``e`` (metres, north-east-down at the target; seed eq. (15) unmet).  A small change
+of a true sensor parameter adds to the INS error, to first order, the same vector in every
+sensor mode (compensation subtracts the calibrated estimate, which does not move, and divides
+by ``1 + dM_estimate``, which changes the added term at second order only), so::
+
+    e[m, mode](delta) = e0[m, mode] + sum_k J[k, m] * delta_k
+    J[k, m] = (e[m, both](step_k) - e0[m, both]) / step_k          (forward difference)
+
+computed from campaign runs in the ``both`` mode with ``IMUErrors.<parameter> = default +
+step_k`` (one run per effect and maneuver, cached like every campaign run).  The misfit of a
+cell is the difference of log terminal errors, in units of its standard deviation::
+
+    r[m, mode] = (ln E_ref[m, mode] - ln |e[m, mode](delta)|) / sigma[mode]
+
+``sigma[mode]``: the reference is assumed to be one realisation of an experiment with the same
+run-to-run scatter as ours, and our model value is one realisation too, so
+``sigma = sqrt(2) * s[mode]`` with ``s`` the pooled standard deviation of ln(terminal error) over
+our noise seeds (a Monte Carlo on a few maneuvers, pooled per mode: the scatter is set by the
+sensor noise, which differs by mode far more than by maneuver).  The log-normal form follows
+from the errors being products of many factors (time, speed, attitude) and from the cells
+spanning four decades.
+
+The ideal mode has no sensor errors: its cells are shown, never fitted (their difference is the
+loop's own, i.e. the experiment's).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from navloop.errors import InputError
+from navloop.study.report import SEED_COLUMNS
+from navloop.study.runs import MODES, RunSpec
+
+__all__ = ["DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIGNATURE_MODE", "Table4Settings",
+           "analyse", "candidate_effects", "parse_additions", "reference_table", "screened_out_families"]
+
+SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
+#: the mode whose runs give the signatures (nearest the truth: the linearisation point)
+SIGNATURE_MODE = "both"
+#: maneuvers of the screening step: a straight level flight and the 180-degree turn
+DEFAULT_SCREEN_MANEUVERS = (1, 4)
+#: maneuvers of the noise-seed Monte Carlo (level, turn, climb, reversal)
+DEFAULT_MC_MANEUVERS = (1, 4, 10, 11)
+#: finite-difference steps, datasheet units, for families with no documented medium-class range
+#: (a step is a probe size, not a claim of plausibility): g-sensitivity 1 deg/h/g, higher-order
+#: thermal terms 0.05 deg/h (the size of the seed's K10, K11)
+FD_STEP_DATASHEET = {"gyro_gsens": 1.0, "gyro_K20": 0.05, "gyro_K30": 0.05, "gyro_K02": 0.05, "gyro_K03": 0.05,
+                     "gyro_K21": 0.05, "gyro_K31": 0.05}
+#: families left out before any run (the screening's step 1): the seed selected model (8), so
+#: its own chamber data show no K20, K30, K02, K03, K21, K31; and none has a documented range
+SCREENED_OUT_FAMILIES = ("gyro_K20", "gyro_K30", "gyro_K02", "gyro_K03", "gyro_K21", "gyro_K31")
+_POSITION = ("Aircraft.latitude_rad", "Aircraft.longitude_rad", "Aircraft.height_m")
+
+
+def screened_out_families() -> tuple[str, ...]:
+    return SCREENED_OUT_FAMILIES
+
+
+def candidate_effects(names=None):
+    """The per-axis effects to consider: `names` (effect names of `navloop_models.effects`),
+    else every effect of a family not in SCREENED_OUT_FAMILIES."""
+    from navloop_models import effects
+
+    if names:
+        out = []
+        for n in names:
+            e = effects.sensor_effect(n)
+            if e is None:
+                raise InputError("--candidates", f"unknown effect {n!r} (e.g. gyro_scale_z, accel_bias_x; "
+                                                 "the list: navloop_models.effects.sensor_effects())")
+            out.append(e)
+        return tuple(out)
+    return tuple(e for e in effects.sensor_effects() if e.family.family not in SCREENED_OUT_FAMILIES)
+
+
+def step_datasheet(effect) -> float:
+    """The forward-difference step of `effect`, datasheet units: one datasheet sigma (a sixth of
+    the medium-class range), else FD_STEP_DATASHEET."""
+    rng = effect.family.datasheet_range
+    if rng is not None:
+        return (rng[1] - rng[0]) / 6.0
+    return FD_STEP_DATASHEET[effect.family.family]
+
+
+def true_defaults() -> dict[str, float]:
+    """The IMUErrors FMU's default true values by parameter name (its start values)."""
+    from navloop_models.imu_errors import flat_defaults
+
+    return {k: float(v) for k, v in flat_defaults().items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def parse_additions(items) -> list[tuple[object, float]]:
+    """``["gyro_scale_z=800", "accel_bias_x@cal=2", ...]`` -> [(SensorEffect, change in SI,
+    calibrated)]: VALUE is the change of the true parameter in the effect's datasheet unit (ppm,
+    arcmin, deg/h, mg, ...); with ``@cal`` the Compensator's estimate changes with it."""
+    from navloop_models import effects
+
+    out = []
+    for item in items:
+        name, eq, value = str(item).partition("=")
+        name = name.strip()
+        calibrated = name.endswith(CALIBRATED)
+        e = effects.sensor_effect(name[:-len(CALIBRATED)] if calibrated else name)
+        if not eq or e is None:
+            raise InputError(f"--add {item}", "expected EFFECT=VALUE with EFFECT a per-axis sensor effect "
+                                              "(e.g. gyro_scale_z=800, VALUE in its datasheet unit)")
+        try:
+            v = float(value)
+        except ValueError:
+            raise InputError(f"--add {item}", f"{value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise InputError(f"--add {item}", "the value must be finite")
+        out.append((e, v / e.family.datasheet_per_si, calibrated))
+    return out
+
+
+def reference_table(against: str, maneuvers, modes) -> pd.DataFrame:
+    """The reference terminal errors, metres: index maneuver, one column per mode.
+
+    ``against`` is ``"seed"`` (seed Table 4, tables.json) or a CSV with a ``maneuver`` column
+    and one column per mode (ideal, uncompensated, gyro, accel, both; those of `modes` needed),
+    one row per maneuver (those of `maneuvers` needed): positive finite metres."""
+    if against == "seed":
+        from navloop.study.maneuvers import seed_tables
+
+        seed4 = seed_tables()["table4_terminal_error_m"]
+        return pd.DataFrame({m: [float(seed4[str(n)][SEED_COLUMNS[m]]) for n in maneuvers] for m in modes},
+                            index=pd.Index(list(maneuvers), name="maneuver"))
+    path = Path(against)
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise InputError(str(path), "no such file") from None
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputError(str(path), f"not a readable CSV ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    df.columns = [str(c).strip() for c in df.columns]
+    missing = [c for c in ("maneuver", *modes) if c not in df.columns]
+    if missing:
+        raise InputError(str(path), f"missing column(s) {', '.join(missing)} (need maneuver and one column per "
+                                    f"mode: {', '.join(modes)})")
+    rows = {}
+    for i, row in df.iterrows():
+        where = f"{path}: row {i + 2}"
+        try:
+            n = float(row["maneuver"])
+        except (TypeError, ValueError):
+            raise InputError(where, f"maneuver {row['maneuver']!r} is not a number") from None
+        if not n.is_integer() or not 1 <= n <= 12:
+            raise InputError(where, f"maneuver {row['maneuver']!r} is not one of 1..12")
+        if int(n) in rows:
+            raise InputError(where, f"maneuver {int(n)} appears twice")
+        values = {}
+        for m in modes:
+            try:
+                v = float(row[m])
+            except (TypeError, ValueError):
+                raise InputError(where, f"{m} = {row[m]!r} is not a number") from None
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(where, f"{m} = {row[m]!r}: a terminal error must be a positive finite number of metres")
+            values[m] = v
+        rows[int(n)] = values
+    absent = [n for n in maneuvers if n not in rows]
+    if absent:
+        raise InputError(str(path), f"no row for maneuver(s) {', '.join(map(str, absent))}")
+    return pd.DataFrame([rows[n] for n in maneuvers], index=pd.Index(list(maneuvers), name="maneuver"))[list(modes)]
+
+
+@dataclass
+class Table4Settings:
+    """What one analysis runs.  `out_dir` keeps every run (OUT/runs/, the campaign cache)."""
+
+    maneuvers: tuple = tuple(range(1, 13))
+    modes: tuple = MODES
+    candidates: tuple | None = None
+    mc_seeds: tuple = (2, 3)
+    mc_maneuvers: tuple | None = None
+    screen_maneuvers: tuple | None = None
+    keep_after_screen: int = 8
+    max_effects: int = 3
+    ssp: str = "build/NavLoop.ssp"
+    out_dir: str = "results/table4"
+    workers: int | None = None
+    calibration: str | None = None
+    additions: list = field(default_factory=list)
+
+
+def _target_ecef(n: int):
+    from navloop.study.maneuvers import maneuver
+    from navloop_models import earth
+
+    bc = maneuver(n).boundary_conditions()
+    return bc.latitudeT_rad, bc.longitudeT_rad, earth.geodetic_to_ecef(bc.latitudeT_rad, bc.longitudeT_rad,
+                                                                        bc.heightT_m)
+
+
+def error_vector_ned(n: int, final_state: dict) -> np.ndarray:
+    """Terminal position error (true final position minus the Table 3 target), NED at the target, m;
+    its length is the run's terminal error."""
+    from navloop_models import earth
+
+    lat, lon, target = _target_ecef(n)
+    p = earth.geodetic_to_ecef(*(float(final_state[k]) for k in _POSITION))
+    d = np.subtract(p, target)
+    return np.asarray(earth.dcm_ecef_to_ned(lat, lon)) @ d
+
+
+class _Runner:
+    """Campaign runs through `navloop.study.campaign.run_campaign` (parallel, cached in OUT/runs/)."""
+
+    def __init__(self, s: Table4Settings, progress: bool):
+        self.s, self.progress = s, progress
+        self.runs = self.reused = 0
+        self.wall_s = 0.0
+
+    def spec(self, n, mode, seed=None, overrides=()):
+        return RunSpec(n, mode=mode, seed=seed, calibration=self.s.calibration, overrides=tuple(overrides))
+
+    def __call__(self, specs: list[RunSpec]) -> list[dict]:
+        from navloop.study.campaign import run_campaign
+
+        t0 = time.perf_counter()
+        out = run_campaign(specs, self.s.ssp, Path(self.s.out_dir), workers=self.s.workers, progress=self.progress)
+        self.wall_s += time.perf_counter() - t0
+        self.runs += len(specs)
+        self.reused += out.reused
+        failed = [o for o in out if o.get("status") != "ok"]
+        if failed:
+            o = failed[0]
+            raise InputError(f"run maneuver {o['maneuver']} mode {o.get('mode')}",
+                             f"{o.get('status')}: {(o.get('error') or {}).get('message')} "
+                             f"({len(failed)} of {len(out)} runs failed; the others are kept in {self.s.out_dir}/runs)")
+        return list(out)
+
+
+#: suffix of the calibrated variant of an effect: true value and the Compensator's estimate move together
+CALIBRATED = "@cal"
+
+
+def modes_affected(effect, calibrated: bool, modes) -> tuple[str, ...]:
+    """The sensor modes whose terminal error a change of `effect` moves (to first order).
+
+    Uncalibrated (the true value changes, the Compensator's estimate stays as calibrated): every
+    sensor mode, by the same error vector.  Calibrated (true value and estimate change together):
+    only the modes that do not compensate that sensor block (a gyro effect: uncompensated and
+    accel; an accelerometer effect: uncompensated and gyro) - where it is compensated it cancels."""
+    if not calibrated:
+        return tuple(m for m in modes if m != "ideal")
+    uncompensating = {"gyro": ("uncompensated", "accel"), "accel": ("uncompensated", "gyro")}[effect.family.sensor]
+    return tuple(m for m in modes if m in uncompensating)
+
+
+def compensator_estimates(ssp, calibration) -> dict[str, float]:
+    """The Compensator's calibrated estimates by parameter name, as a run binds them (calibration
+    set, else the SSD's component-level defaults); parameters bound by neither are absent (their
+    FMU start value, 0 for the error terms)."""
+    from navloop.cosim.budget import ResourceBudget
+    from navloop.cosim.ssp import SspPackage, read_ssd
+    from navloop.study.runs import parameter_sets
+
+    out: dict[str, float] = {}
+    with SspPackage(Path(ssp), ResourceBudget()) as package:
+        for comp in read_ssd(package, None).components:
+            if comp.name == "Compensator":
+                for _, p in comp.parameters:
+                    out[p.name] = p.value
+        for _, p in parameter_sets(package, RunSpec(1, mode="both", calibration=calibration)):
+            if p.name.startswith("Compensator."):
+                out[p.name.split(".", 1)[1]] = p.value
+    return {k: float(v) for k, v in out.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def _override(effect, defaults, delta_si):
+    return (f"IMUErrors.{effect.parameter}", defaults.get(effect.parameter, 0.0) + delta_si)
+
+
+def _model_te(e0: np.ndarray, jac: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """|e0 + J delta| per cell: e0 (cells, 3), jac (cells, k, 3), delta (k,)."""
+    if jac.shape[1] == 0:
+        return np.linalg.norm(e0, axis=1)
+    return np.linalg.norm(e0 + np.einsum("ckd,k->cd", jac, delta), axis=1)
+
+
+def _residuals(ln_ref, sigma, e0, jac, delta):
+    return (ln_ref - np.log(np.maximum(_model_te(e0, jac, delta), 1e-9))) / sigma
+
+
+def _fit(ln_ref, sigma, e0, jac, start=None, bounds=None):
+    """Least squares over delta (datasheet-scaled: jac columns per datasheet unit); returns
+    (delta, chi2, covariance or None)."""
+    from scipy.optimize import least_squares
+
+    k = jac.shape[1]
+    if k == 0:
+        r = _residuals(ln_ref, sigma, e0, jac, np.zeros(0))
+        return np.zeros(0), float(r @ r), None
+    lo, hi = bounds if bounds is not None else (-np.inf, np.inf)
+    starts = [np.zeros(k) if start is None else np.asarray(start, float)]
+    if k == 1 and start is None:
+        # |e0 + J d| is not convex in d: try a grid of sizes, both signs (datasheet units)
+        grid = np.concatenate([-np.logspace(-2, 4, 25), np.logspace(-2, 4, 25)])
+        if bounds is not None:
+            grid = np.clip(grid, lo, hi)
+        chi = [float(np.sum(_residuals(ln_ref, sigma, e0, jac, np.array([g])) ** 2)) for g in grid]
+        starts.append(np.array([grid[int(np.argmin(chi))]]))
+    best = None
+    for x0 in starts:
+        if bounds is not None:
+            x0 = np.clip(x0, lo, hi)
+        res = least_squares(lambda d: _residuals(ln_ref, sigma, e0, jac, d), x0, bounds=(lo, hi), method="trf",
+                            x_scale="jac")
+        chi2 = float(res.fun @ res.fun)
+        if best is None or chi2 < best[1]:
+            best = (res.x, chi2, res.jac)
+    delta, chi2, jr = best
+    try:
+        cov = np.linalg.inv(jr.T @ jr)
+    except np.linalg.LinAlgError:
+        cov = None
+    return delta, chi2, cov
+
+
+def analyse(settings: Table4Settings, against: str = "seed", progress: bool = True) -> dict:
+    """The whole analysis (see the module docstring); returns plain JSON data."""
+    from scipy.stats import chi2 as chi2_dist
+
+    s = settings
+    t_wall0, t_cpu0 = time.perf_counter(), _cpu_seconds()
+    modes = tuple(s.modes)
+    for m in modes:
+        if m not in MODES:
+            raise InputError("--modes", f"unknown mode {m!r} (choose from {', '.join(MODES)})")
+    fit_modes = tuple(m for m in modes if m != "ideal")
+    if not fit_modes:
+        raise InputError("--modes", "need at least one sensor mode (uncompensated, gyro, accel, both)")
+    maneuvers = tuple(s.maneuvers)
+    reference = reference_table(against, maneuvers, modes)
+    cands = candidate_effects(s.candidates)
+    additions = list(s.additions)
+    defaults = true_defaults()
+    screen = tuple(n for n in (s.screen_maneuvers or DEFAULT_SCREEN_MANEUVERS) if n in maneuvers) or maneuvers[:1]
+    mc_man = tuple(n for n in (s.mc_maneuvers or DEFAULT_MC_MANEUVERS) if n in maneuvers) or maneuvers
+    do_screen = len(cands) > s.keep_after_screen and set(screen) != set(maneuvers)
+    run = _Runner(s, progress)
+    scale = {e.name: e.family.datasheet_per_si for e in cands}
+    steps_si = {e.name: step_datasheet(e) / scale[e.name] for e in cands}
+
+    # -- stage 1: the base campaign, the noise-seed Monte Carlo, the signatures (screening maneuvers
+    # only when screening) - one campaign call, so that all run in parallel
+    base_specs = [run.spec(n, m) for n in maneuvers for m in modes]
+    mc_specs = [run.spec(n, m, seed=k) for n in mc_man for m in fit_modes for k in s.mc_seeds]
+    sig_man_1 = screen if do_screen else maneuvers
+    sig_specs = [run.spec(n, SIGNATURE_MODE, overrides=[_override(e, defaults, steps_si[e.name])])
+                 for e in cands for n in sig_man_1]
+    base_extra = [run.spec(n, SIGNATURE_MODE) for n in maneuvers if SIGNATURE_MODE not in modes]
+    out = run(base_specs + base_extra + mc_specs + sig_specs)
+    i = 0
+    base = {(o["maneuver"], o["mode"]): o for o in out[:len(base_specs) + len(base_extra)]}
+    i = len(base_specs) + len(base_extra)
+    mc = out[i:i + len(mc_specs)]
+    sig_out = out[i + len(mc_specs):]
+    e0 = {key: error_vector_ned(key[0], o["final_state"]) for key, o in base.items()}
+    signature: dict[str, dict[int, np.ndarray]] = {}
+    for j, e in enumerate(cands):
+        for q, n in enumerate(sig_man_1):
+            o = sig_out[j * len(sig_man_1) + q]
+            signature.setdefault(e.name, {})[n] = (error_vector_ned(n, o["final_state"]) - e0[(n, SIGNATURE_MODE)]) \
+                / steps_si[e.name] / scale[e.name]   # metres per datasheet unit
+
+    # -- the stated uncertainty: pooled SD of ln(terminal error) over noise seeds, per mode
+    ln_by_cell: dict[tuple, list[float]] = {}
+    for o in mc:
+        ln_by_cell.setdefault((o["maneuver"], o["mode"]), []).append(math.log(o["terminal_error_m"]))
+    for n in mc_man:
+        for m in fit_modes:
+            ln_by_cell[(n, m)].append(math.log(base[(n, m)]["terminal_error_m"]))
+    sd_mode = {}
+    for m in fit_modes:
+        ss = sum(float(np.sum((np.array(v) - np.mean(v)) ** 2)) for (n, mm), v in ln_by_cell.items() if mm == m)
+        df = sum(len(v) - 1 for (n, mm), v in ln_by_cell.items() if mm == m)
+        sd_mode[m] = math.sqrt(ss / df) if df > 0 else float("nan")
+    sigma_mode = {m: math.sqrt(2.0) * sd_mode[m] for m in fit_modes}
+
+    cells = [(n, m) for n in maneuvers for m in fit_modes]
+    ln_ref = np.array([math.log(reference.loc[n, m]) for n, m in cells])
+    sig = np.array([sigma_mode[m] for _, m in cells])
+    E0 = np.array([e0[c] for c in cells])
+
+    by_name = {e.name: e for e in cands}
+
+    def column(name, n, m):
+        base_name = name[:-len(CALIBRATED)] if name.endswith(CALIBRATED) else name
+        hit = m in modes_affected(by_name[base_name], name.endswith(CALIBRATED), fit_modes)
+        return signature[base_name][n] if hit else np.zeros(3)
+
+    def jac_of(names, cell_list=cells):
+        return np.stack([np.stack([column(k, n, m) for k in names]) if names else np.zeros((0, 3))
+                         for n, m in cell_list]) if cell_list else np.zeros((0, len(names), 3))
+
+    def variants(names):
+        return [v for k in names for v in (k, k + CALIBRATED)]
+
+    chi2_0 = float(np.sum(_residuals(ln_ref, sig, E0, jac_of([]), np.zeros(0)) ** 2))
+
+    def rank(names, cell_idx):
+        cl = [cells[q] for q in cell_idx]
+        lr, sg, e00 = ln_ref[cell_idx], sig[cell_idx], E0[cell_idx]
+        c0 = float(np.sum(_residuals(lr, sg, e00, jac_of([], cl), np.zeros(0)) ** 2))
+        rows = []
+        for k in names:
+            d, c, cov = _fit(lr, sg, e00, jac_of([k], cl))
+            rows.append({"effect": k, "chi2": c, "explained": 1.0 - c / c0 if c0 > 0 else 0.0,
+                         "delta_datasheet": float(d[0])})
+        return sorted(rows, key=lambda r: r["chi2"])
+
+    screening = None
+    names_all = [e.name for e in cands]
+    if do_screen:
+        idx = [q for q, (n, _) in enumerate(cells) if n in screen]
+        screening = {"maneuvers": list(screen), "ranking": rank(variants(names_all), idx), "kept": []}
+        kept = []
+        for r in screening["ranking"]:
+            k = r["effect"].removesuffix(CALIBRATED)
+            if k not in kept and len(kept) < s.keep_after_screen:
+                kept.append(k)
+        screening["kept"] = kept
+        rest = [n for n in maneuvers if n not in screen]
+        by = {e.name: e for e in cands}
+        specs2 = [run.spec(n, SIGNATURE_MODE, overrides=[_override(by[k], defaults, steps_si[k])])
+                  for k in kept for n in rest]
+        out2 = run(specs2)
+        for j, k in enumerate(kept):
+            for q, n in enumerate(rest):
+                o = out2[j * len(rest) + q]
+                signature[k][n] = (error_vector_ned(n, o["final_state"]) - e0[(n, SIGNATURE_MODE)]) \
+                    / steps_si[k] / scale[k]
+        full = kept
+    else:
+        full = names_all
+    full = variants(full)
+    ranking = rank(full, list(range(len(cells))))
+
+    # -- the best small set: forward selection while BIC falls (delta chi2 > ln(cells) per effect)
+    chosen: list[str] = []
+    chi2_cur, delta_cur, cov_cur = chi2_0, np.zeros(0), None
+    while len(chosen) < s.max_effects:
+        best = None
+        for k in full:
+            if k in chosen:
+                continue
+            trial = chosen + [k]
+            d1, _, _ = _fit(ln_ref, sig, E0, jac_of([k]))
+            d, c, cov = _fit(ln_ref, sig, E0, jac_of(trial), start=np.concatenate([delta_cur, d1]))
+            if best is None or c < best[1]:
+                best = (trial, c, d, cov)
+        if best is None or chi2_cur - best[1] <= math.log(len(cells)):
+            break
+        chosen, chi2_cur, delta_cur, cov_cur = best[0], best[1], best[2], best[3]
+    dof = len(cells) - len(chosen)
+    inflate = max(1.0, chi2_cur / dof) if dof > 0 else 1.0
+    fitted = []
+    for q, k in enumerate(chosen):
+        half = 1.96 * math.sqrt(cov_cur[q, q] * inflate) if cov_cur is not None else float("nan")
+        fitted.append(_effect_row(k, by_name, float(delta_cur[q]), half, defaults, fit_modes))
+    r_fit = _residuals(ln_ref, sig, E0, jac_of(chosen), delta_cur)
+
+    # -- what plausible sensors can do: every kept effect at once, bounded to its medium-class range
+    # (each variant bounded alone: generous, the two together may reach twice a bound - so a cell
+    # called "experiment" is one that even generous sensors cannot reach)
+    def base_of(k):
+        return by_name[k.removesuffix(CALIBRATED)]
+
+    plaus_names = [k for k in full if base_of(k).family.datasheet_range is not None]
+    lo = np.array([base_of(k).family.datasheet_range[0] - base_of(k).to_datasheet(defaults.get(base_of(k).parameter, 0.0))
+                   for k in plaus_names])
+    hi = np.array([base_of(k).family.datasheet_range[1] - base_of(k).to_datasheet(defaults.get(base_of(k).parameter, 0.0))
+                   for k in plaus_names])
+    if plaus_names:
+        d_pl, chi2_pl, _ = _fit(ln_ref, sig, E0, jac_of(plaus_names), bounds=(lo, hi))
+    else:
+        d_pl, chi2_pl = np.zeros(0), chi2_0
+    r_pl = _residuals(ln_ref, sig, E0, jac_of(plaus_names), d_pl)
+    # per cell: the best any plausible combination can do for that cell alone; a cell still
+    # more than 3 sigma off is one no plausible sensor explains
+    r_cell = np.zeros(len(cells))
+    jp = jac_of(plaus_names)
+    for q in range(len(cells)):
+        if plaus_names:
+            _, c2, _ = _fit(ln_ref[q:q + 1], sig[q:q + 1], E0[q:q + 1], jp[q:q + 1], bounds=(lo, hi))
+        else:
+            c2 = float(((ln_ref[q] - math.log(np.linalg.norm(E0[q]))) / sig[q]) ** 2)
+        r_cell[q] = math.sqrt(c2)
+    r0 = _residuals(ln_ref, sig, E0, jac_of([]), np.zeros(0))
+
+    crit0 = float(chi2_dist.ppf(0.95, len(cells)))
+    crit_fit = float(chi2_dist.ppf(0.95, max(dof, 1)))
+    if chi2_0 <= crit0:
+        verdict = "adequate"
+    elif chosen and chi2_cur <= crit_fit:
+        verdict = "explained by: " + ", ".join(chosen)
+    elif chosen:
+        verdict = "partly explained by: " + ", ".join(chosen)
+    else:
+        verdict = "unexplained"
+    outside = [k for k, row in zip(chosen, fitted) if row["plausible"] is False]
+    if outside:
+        verdict += " (outside the medium-class range: " + ", ".join(outside) + ")"
+    fit_te = _model_te(E0, jac_of(chosen), delta_cur)
+    cell_rows = []
+    for n in maneuvers:
+        for m in modes:
+            row = {"maneuver": n, "mode": m, "reference_m": float(reference.loc[n, m]),
+                   "model_m": float(base[(n, m)]["terminal_error_m"])}
+            if m == "ideal":
+                row.update(fitted=False, note="sensors off: the loop's own error (experiment, not sensor)")
+            else:
+                q = cells.index((n, m))
+                row.update(fitted=True, sigma_log=float(sig[q]), spread_factor=math.exp(float(sig[q])),
+                           misfit=float(r0[q]), fit_m=float(fit_te[q]), misfit_after_fit=float(r_fit[q]),
+                           misfit_plausible=float(r_pl[q]), best_plausible_alone=float(r_cell[q]),
+                           experiment=bool(r_cell[q] > 3.0))
+            cell_rows.append(row)
+    result = {
+        "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
+        "uncertainty": {"sd_ln_by_mode": sd_mode, "sigma_ln_by_mode": sigma_mode, "mc_seeds": [1, *s.mc_seeds],
+                        "mc_maneuvers": list(mc_man),
+                        "assumption": "log-normal; reference and model each one realisation with our noise-seed "
+                                      "scatter: sigma = sqrt(2) x pooled SD of ln(terminal error) per mode"},
+        "cells": cell_rows, "chi2": chi2_0, "cells_fitted": len(cells), "chi2_95": crit0,
+        "rms_log_ratio": float(np.sqrt(np.mean((r0 * sig) ** 2))),
+        "screening": screening, "screened_out_families": list(SCREENED_OUT_FAMILIES) if s.candidates is None else [],
+        "ranking": [dict(r, **_effect_row(r["effect"], by_name, r["delta_datasheet"], float("nan"), defaults,
+                                          fit_modes)) for r in ranking],
+        "fit": {"effects": fitted, "chi2": chi2_cur, "dof": dof, "chi2_95": crit_fit,
+                "rms_log_ratio": float(np.sqrt(np.mean((r_fit * sig) ** 2)))},
+        "plausible": {"effects": [_effect_row(k, by_name, float(d_pl[q]), float("nan"), defaults, fit_modes)
+                                  for q, k in enumerate(plaus_names)], "chi2": chi2_pl,
+                      "rms_log_ratio": float(np.sqrt(np.mean((r_pl * sig) ** 2)))},
+        "experiment_cells": [[n, m] for (n, m), rc in zip(cells, r_cell) if rc > 3.0],
+        "verdict": verdict,
+    }
+    if additions:
+        result["added"] = _rerun_with(run, additions, defaults, ln_ref, sig, cells, E0, signature, chi2_0,
+                                      fit_modes)
+    result["cost"] = {"runs": run.runs, "reused": run.reused, "wall_s": time.perf_counter() - t_wall0,
+                      "cpu_s": _cpu_seconds() - t_cpu0, "out_dir": str(s.out_dir)}
+    return result
+
+
+def _effect_row(name: str, by_name, delta_datasheet: float, half_ci: float, defaults, modes) -> dict:
+    calibrated = name.endswith(CALIBRATED)
+    e = by_name[name.removesuffix(CALIBRATED)]
+    default = e.to_datasheet(defaults.get(e.parameter, 0.0))
+    rng = e.family.datasheet_range
+    total = default + delta_datasheet
+    return {"effect": name, "calibrated": calibrated, "modes_affected": list(modes_affected(e, calibrated, modes)),
+            "parameter": e.parameter, "meaning": e.meaning, "unit": e.family.datasheet_unit,
+            "delta_datasheet": delta_datasheet, "ci95_datasheet": half_ci, "default_datasheet": default,
+            "total_datasheet": total, "range_datasheet": list(rng) if rng else None,
+            "plausible": None if rng is None else bool(rng[0] <= total <= rng[1]),
+            "times_range": None if rng is None else abs(total) / max(abs(rng[0]), abs(rng[1]))}
+
+
+def _rerun_with(run, additions, defaults, ln_ref, sig, cells, E0, signature, chi2_0, fit_modes):
+    """`--add`: the campaign rerun with the true parameters changed; misfit before and after."""
+    overrides = {}
+    estimates = compensator_estimates(run.s.ssp, run.s.calibration) if any(c for _, _, c in additions) else {}
+    for e, d_si, calibrated in additions:
+        name, value = _override(e, defaults, d_si)
+        overrides[name] = overrides.get(name, value - d_si) + d_si
+        if calibrated:
+            est = f"Compensator.{e.parameter}"
+            overrides[est] = overrides.get(est, estimates.get(e.parameter, 0.0)) + d_si
+    specs = [run.spec(n, m, overrides=sorted(overrides.items())) for n, m in cells]
+    out = run(specs)
+    te = np.array([o["terminal_error_m"] for o in out])
+    r = (ln_ref - np.log(te)) / sig
+    pred = None
+    if all(e.name in signature and all(n in signature[e.name] for n, _ in cells) for e, _, _ in additions):
+        jac = np.stack([np.stack([signature[e.name][n] if m in modes_affected(e, c, fit_modes) else np.zeros(3)
+                                  for e, _, c in additions]) for n, m in cells])
+        d = np.array([e.to_datasheet(d_si) for e, d_si, _ in additions])
+        pred = float(np.sum(_residuals(ln_ref, sig, E0, jac, d) ** 2))
+    r0 = (ln_ref - np.log(np.linalg.norm(E0, axis=1))) / sig
+    return {"additions": [{"effect": e.name + (CALIBRATED if c else ""), "parameter": e.parameter,
+                           "delta_datasheet": e.to_datasheet(d_si), "unit": e.family.datasheet_unit}
+                          for e, d_si, c in additions],
+            "chi2_before": chi2_0, "chi2_after": float(r @ r), "chi2_predicted": pred,
+            "rms_log_ratio_before": float(np.sqrt(np.mean((r0 * sig) ** 2))),
+            "rms_log_ratio_after": float(np.sqrt(np.mean((r * sig) ** 2))),
+            "cells": [{"maneuver": n, "mode": m, "model_m": float(np.linalg.norm(E0[q])), "after_m": float(te[q]),
+                       "misfit_before": float(r0[q]), "misfit_after": float(r[q])} for q, (n, m) in enumerate(cells)]}
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and every process below it (the forkserver reaps the run
+    processes, so their time is in its children's times)."""
+    import os
+
+    t = os.times()
+    total = t.user + t.system + t.children_user + t.children_system
+    try:
+        import psutil
+
+        for child in psutil.Process().children(recursive=True):
+            try:
+                c = child.cpu_times()
+                total += c.user + c.system + c.children_user + c.children_system
+            except psutil.Error:
+                pass
+    except ImportError:
+        pass
+    return total

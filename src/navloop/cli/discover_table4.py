@@ -1,0 +1,166 @@
+"""`navloop discover --kind table4`: the campaign as a model of seed Table 4 (or of a user's
+table of the same shape): where it fails, which sensor effect explains it, what that implies
+(navloop.calibration.table4)."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from navloop.errors import InputError
+
+__all__ = ["EPILOG", "add_options", "run"]
+
+EPILOG = """\
+--kind table4 (no DATA): the campaign (through the FMUs, runs cached in --runs DIR) against seed
+Table 4 or --against FILE.csv (columns maneuver,ideal,uncompensated,gyro,accel,both; metres):
+  navloop discover --kind table4                                  # against the seed, all 12 x 5
+  navloop discover --kind table4 --add gyro_scale_z=800 --report rep/   # VALUE in datasheet units
+  navloop discover --kind table4 --against flight_test.csv --modes uncompensated,both --maneuvers 1,4,11
+"""
+
+
+def add_options(p) -> None:
+    """The table4 kind's options (the positional DATA is not used by it)."""
+    g = p.add_argument_group("--kind table4")
+    g.add_argument("--against", default="seed", metavar="seed|FILE.csv",
+                   help="reference table: seed Table 4 (default) or a CSV of the same shape")
+    g.add_argument("--modes", default="ideal,uncompensated,gyro,accel,both", metavar="LIST",
+                   help="modes compared (ideal is shown, never fitted)")
+    g.add_argument("--maneuvers", default="1-12", metavar="LIST", help="maneuvers compared (default 1-12)")
+    g.add_argument("--candidates", default=None, metavar="LIST",
+                   help="per-axis effects to consider, e.g. gyro_scale_z,accel_bias_x (default: the catalog, "
+                        "screened)")
+    g.add_argument("--runs", type=Path, default=Path("results") / "table4", metavar="DIR",
+                   help="campaign folder whose runs/ caches every run (default results/table4)")
+    g.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs (default: all cores)")
+    g.add_argument("--ssp", default="build/NavLoop.ssp", metavar="SSP", help="the system (default build/NavLoop.ssp)")
+
+
+def _settings(args):
+    from navloop.calibration.table4 import Table4Settings, candidate_effects, parse_additions
+    from navloop.study.maneuvers import parse_selection
+
+    if args.data is not None:
+        raise InputError(str(args.data), "--kind table4 takes no DATA file (use --against FILE.csv)")
+    if args.model or args.candidate or args.out or args.target:
+        raise InputError("--kind table4", "--model, --candidate, --out and --target are for the laboratory kinds")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"{args.workers}: need at least one worker")
+    modes = tuple(m.strip() for m in args.modes.split(",") if m.strip())
+    if not modes:
+        raise InputError("--modes", "empty list")
+    candidates = tuple(c.strip() for c in args.candidates.split(",") if c.strip()) if args.candidates else None
+    candidate_effects(candidates)  # unknown names: one line, before any run
+    if not Path(args.ssp).exists():
+        raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
+    return Table4Settings(maneuvers=tuple(parse_selection(args.maneuvers)), modes=modes, candidates=candidates,
+                          ssp=str(args.ssp), out_dir=str(args.runs), workers=args.workers,
+                          additions=parse_additions(args.add))
+
+
+def _num(x, digits=3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x:.{digits}g}"
+
+
+def summary_text(res: dict) -> str:
+    from navloop.study.report import format_metres
+
+    u = res["uncertainty"]
+    lines = [f"navloop discover --kind table4: campaign vs {res['reference']} ({len(res['maneuvers'])} maneuvers, "
+             f"modes {', '.join(res['modes'])})",
+             "uncertainty: log-normal, sigma(ln) per mode = sqrt(2) x our noise-seed SD (seeds "
+             f"{','.join(map(str, u['mc_seeds']))} on maneuvers {','.join(map(str, u['mc_maneuvers']))}): "
+             + ", ".join(f"{m} {_num(v, 2)} (x{math.exp(v):.2f})" for m, v in u["sigma_ln_by_mode"].items()),
+             "per cell: reference, ours, misfit (ln ratio / sigma); after the best fit; with plausible sensors",
+             f"  {'#':>2} {'mode':<13} {'reference':>9} {'ours':>8} {'misfit':>7} {'fit':>7} {'plaus.':>7}"]
+    for c in res["cells"]:
+        if c["fitted"]:
+            mark = "  <- experiment" if c["experiment"] else ""
+            lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
+                         f"{format_metres(c['model_m']):>8} {c['misfit']:+7.1f} {c['misfit_after_fit']:+7.1f} "
+                         f"{c['misfit_plausible']:+7.1f}{mark}")
+        else:
+            lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
+                         f"{format_metres(c['model_m']):>8}  (not fitted: {c['note']})")
+    lines.append(f"misfit: chi2 {res['chi2']:.1f} over {res['cells_fitted']} cells (95 % bound {res['chi2_95']:.1f}),"
+                 f" RMS |ln ratio| {res['rms_log_ratio']:.2f} (x{math.exp(res['rms_log_ratio']):.2f})")
+    if res.get("screening"):
+        sc = res["screening"]
+        lines.append(f"screening on maneuvers {','.join(map(str, sc['maneuvers']))}: kept {', '.join(sc['kept'])}"
+                     + (f"; families left out before any run: {', '.join(res['screened_out_families'])}"
+                        if res["screened_out_families"] else ""))
+    lines.append("ranking (each effect alone; share of the misfit explained; change needed, datasheet units; "
+                 "medium-class range). NAME: the true value changes, the Compensator's estimate stays as "
+                 "calibrated (every sensor mode moves); NAME@cal: both change (only the modes that do not "
+                 "compensate that sensor block move):")
+    for r in res["ranking"][:12]:
+        rng = r["range_datasheet"]
+        lines.append(f"  {r['effect']:<20} {100 * r['explained']:5.1f} %  {r['delta_datasheet']:+10.4g} {r['unit']:<13}"
+                     f" total {r['total_datasheet']:+.4g} "
+                     + (f"(range {rng[0]:+.3g}..{rng[1]:+.3g}, {'plausible' if r['plausible'] else 'OUTSIDE'})"
+                        if rng else "(no documented range)"))
+    f = res["fit"]
+    lines.append(f"best small set (forward selection, BIC): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} "
+                 f"(dof {f['dof']}, 95 % bound {f['chi2_95']:.1f}), RMS |ln ratio| {f['rms_log_ratio']:.2f}")
+    for e in f["effects"]:
+        rng = e["range_datasheet"]
+        lines.append(f"  {e['effect']:<20} change {e['delta_datasheet']:+.4g} +- {_num(e['ci95_datasheet'])} "
+                     f"{e['unit']} (95 %), total {e['total_datasheet']:+.4g} {e['unit']}: "
+                     + (f"{'inside' if e['plausible'] else 'OUTSIDE'} the medium-class range {rng[0]:+.3g}..{rng[1]:+.3g}"
+                        f" ({e['times_range']:.2g} x its bound)" if rng else "no documented range")
+                     + f"  [{e['meaning']}]")
+    pl = res["plausible"]
+    lines.append(f"every kept effect within its medium-class range at once: chi2 {pl['chi2']:.1f}, "
+                 f"RMS |ln ratio| {pl['rms_log_ratio']:.2f}")
+    ex = res["experiment_cells"]
+    if ex:
+        lines.append(f"no plausible sensor explains {len(ex)} cell(s) (still > 3 sigma off with every kept effect "
+                     "inside its medium-class range, fitted to that cell alone): " + ", ".join(f"{n} {m}" for n, m in ex)
+                     + " -- the difference is in the experiment (terminal-error definition, trajectory, noise)")
+    ideal = [c for c in res["cells"] if not c["fitted"]]
+    if ideal:
+        ratio = [c["reference_m"] / c["model_m"] for c in ideal if c["model_m"] > 0]
+        lines.append(f"ideal column (no sensor errors): reference / ours {min(ratio):.3g}..{max(ratio):.3g} x: "
+                     "the loop itself differs (experiment)")
+    if "added" in res:
+        a = res["added"]
+        lines.append("added (rerun through the FMUs): " + ", ".join(
+            f"{x['effect']} {x['delta_datasheet']:+g} {x['unit']}" for x in a["additions"])
+            + f": chi2 {a['chi2_before']:.1f} -> {a['chi2_after']:.1f}"
+            + (f" (first-order prediction {a['chi2_predicted']:.1f})" if a["chi2_predicted"] is not None else "")
+            + f", RMS |ln ratio| {a['rms_log_ratio_before']:.2f} -> {a['rms_log_ratio_after']:.2f}")
+        for c in a["cells"]:
+            lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['model_m']):>8} -> "
+                         f"{format_metres(c['after_m']):>8}  misfit {c['misfit_before']:+6.1f} -> {c['misfit_after']:+6.1f}")
+    lines.append(f"verdict: {res['verdict']}")
+    cost = res["cost"]
+    lines.append(f"cost: {cost['runs']} runs ({cost['reused']} reused from {cost['out_dir']}/runs), "
+                 f"{cost['wall_s']:.0f} s wall, {cost['cpu_s']:.0f} s CPU")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from navloop.calibration.table4 import analyse
+    from navloop.outputs import dumps
+
+    settings = _settings(args)
+    if args.report:
+        from navloop.outputs import check_output_dir
+
+        check_output_dir(Path(args.report), "--report")
+    res = analyse(settings, against=args.against, progress=not (args.json or args.no_progress))
+    if args.report:
+        from navloop.calibration.table4_report import write_report
+
+        res["report"] = str(write_report(res, args.report))
+    if args.json:
+        print(dumps(res, indent=1))
+    else:
+        print(summary_text(res))
+        if args.report:
+            print(f"report: {res['report']}")
+    sys.stdout.flush()
+    return 0
