@@ -161,9 +161,9 @@ def reference_table(against: str, maneuvers, modes) -> pd.DataFrame:
         try:
             n = float(row["maneuver"])
         except (TypeError, ValueError):
-            raise InputError(where, f"maneuver {row['maneuver']!r} is not a number") from None
+            raise InputError(where, f"maneuver {row['maneuver']} is not a number") from None
         if not n.is_integer() or not 1 <= n <= 12:
-            raise InputError(where, f"maneuver {row['maneuver']!r} is not one of 1..12")
+            raise InputError(where, f"maneuver {row['maneuver']} is not one of 1..12")
         if int(n) in rows:
             raise InputError(where, f"maneuver {int(n)} appears twice")
         values = {}
@@ -171,9 +171,9 @@ def reference_table(against: str, maneuvers, modes) -> pd.DataFrame:
             try:
                 v = float(row[m])
             except (TypeError, ValueError):
-                raise InputError(where, f"{m} = {row[m]!r} is not a number") from None
+                raise InputError(where, f"{m} = {row[m]} is not a number") from None
             if not (math.isfinite(v) and v > 0):
-                raise InputError(where, f"{m} = {row[m]!r}: a terminal error must be a positive finite number of metres")
+                raise InputError(where, f"{m} = {row[m]}: a terminal error must be a positive finite number of metres")
             values[m] = v
         rows[int(n)] = values
     absent = [n for n in maneuvers if n not in rows]

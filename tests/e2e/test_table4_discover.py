@@ -1,0 +1,71 @@
+"""`navloop discover --kind table4` through the built FMUs (issue 11 acceptance).
+
+Reference tables are made by our own campaign with a *different noise seed* (7) than the model's
+(the FMU default, 1), so the model never sees the reference's noise realisation: one table
+unchanged, one with the true gyro z scale-factor error x10 (150 -> 1500 ppm; the Compensator's
+estimate as calibrated).  Kept small so that the test costs minutes, not tens of minutes: 3
+turning maneuvers (where a gyro z scale factor shows), 2 modes, 5 candidate effects, 51 runs.
+"""
+import csv
+
+import pytest
+
+from navloop.calibration.table4 import Table4Settings, analyse, parse_additions, true_defaults
+from navloop.study.campaign import run_campaign
+from navloop.study.runs import RunSpec
+
+MANEUVERS = (4, 5, 11)
+MODES = ("uncompensated", "both")
+CANDIDATES = ("gyro_scale_z", "gyro_scale_x", "accel_bias_x", "gyro_K00_z", "gyro_misalign_xy")
+PARAM = "gyro_z_scale_factor_error"
+REFERENCE_SEED = 7
+
+
+def _reference_csv(path, built_ssp, out_dir, overrides=()):
+    specs = [RunSpec(n, mode=m, seed=REFERENCE_SEED, overrides=tuple(overrides)) for n in MANEUVERS for m in MODES]
+    outcomes = run_campaign(specs, built_ssp, out_dir, workers=2, progress=False)
+    assert all(o["status"] == "ok" for o in outcomes)
+    cells = {(o["maneuver"], o["mode"]): o["terminal_error_m"] for o in outcomes}
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["maneuver", *MODES])
+        for n in MANEUVERS:
+            w.writerow([n, *(repr(cells[(n, m)]) for m in MODES)])
+    return str(path)
+
+
+def _settings(built_ssp, out_dir, additions=()):
+    return Table4Settings(maneuvers=MANEUVERS, modes=MODES, candidates=CANDIDATES, mc_maneuvers=MANEUVERS,
+                          ssp=str(built_ssp), out_dir=str(out_dir), workers=2,
+                          additions=parse_additions(additions))
+
+
+@pytest.mark.slow
+def test_table4_unchanged_is_adequate_and_scale_x10_is_recovered(built_ssp, tmp_path):
+    runs = tmp_path / "runs"
+    default = true_defaults()[PARAM]
+    assert default == pytest.approx(150e-6)
+    true_change_ppm = 9 * default * 1e6   # x10: +1350 ppm
+
+    # unchanged table (another noise seed): the campaign is an adequate model of it
+    same = _reference_csv(tmp_path / "same.csv", built_ssp, runs)
+    res = analyse(_settings(built_ssp, runs), against=same, progress=False)
+    assert res["verdict"] == "adequate", (res["chi2"], res["chi2_95"], res["uncertainty"])
+    assert res["experiment_cells"] == []
+
+    # gyro z scale factor x10 in the reference: named, recovered within its interval, and adding
+    # it (a rerun through the FMUs) makes the misfit fall
+    x10 = _reference_csv(tmp_path / "x10.csv", built_ssp, runs,
+                         overrides=[(f"IMUErrors.{PARAM}", 10 * default)])
+    res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"]), against=x10,
+                  progress=False)
+    assert res["verdict"] != "adequate"
+    assert res["ranking"][0]["effect"] == "gyro_scale_z", [(r["effect"], r["chi2"]) for r in res["ranking"][:4]]
+    fitted = {e["effect"]: e for e in res["fit"]["effects"]}
+    assert "gyro_scale_z" in fitted, fitted
+    e = fitted["gyro_scale_z"]
+    assert abs(e["delta_datasheet"] - true_change_ppm) <= e["ci95_datasheet"], e
+    assert e["plausible"] is False          # 1500 ppm is outside the medium-class 450 ppm
+    added = res["added"]
+    assert added["chi2_after"] < 0.2 * added["chi2_before"], added
+    assert res["fit"]["chi2"] <= res["fit"]["chi2_95"], res["fit"]

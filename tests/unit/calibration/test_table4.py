@@ -1,0 +1,102 @@
+"""navloop.calibration.table4 without a build: reference tables, bad input, which modes an
+effect moves, the medium-class ranges (the analysis through the FMUs: tests/e2e/test_table4_discover.py)."""
+import pytest
+
+from navloop.calibration.table4 import (
+    CALIBRATED,
+    candidate_effects,
+    modes_affected,
+    parse_additions,
+    reference_table,
+    step_datasheet,
+    true_defaults,
+)
+from navloop.errors import InputError
+from navloop.study.maneuvers import seed_tables
+from navloop.study.runs import MODES
+from navloop_models import effects
+
+from cli_helpers import assert_one_line_error, navloop
+
+
+def test_seed_reference_is_table4_of_tables_json():
+    ref = reference_table("seed", range(1, 13), MODES)
+    seed4 = seed_tables()["table4_terminal_error_m"]
+    assert ref.loc[4, "uncompensated"] == 3928 and ref.loc[1, "both"] == 23
+    for n in range(1, 13):
+        assert ref.loc[n, "ideal"] == seed4[str(n)]["ideal"]
+
+
+def test_csv_reference_of_the_same_shape(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("maneuver,uncompensated,both,extra\n4,3928,122,x\n1,326,23.5,y\n")
+    ref = reference_table(str(p), (1, 4), ("uncompensated", "both"))
+    assert list(ref.index) == [1, 4] and ref.loc[1, "both"] == 23.5 and list(ref.columns) == ["uncompensated", "both"]
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("maneuver,both\n1,23\n", "missing column(s) uncompensated"),
+    ("maneuver,uncompensated,both\n1,326,-3\n", "row 2: both = -3"),
+    ("maneuver,uncompensated,both\n1,326,nan\n", "row 2: both"),
+    ("maneuver,uncompensated,both\n1,326,abc\n", "is not a number"),
+    ("maneuver,uncompensated,both\n13,326,23\n", "not one of 1..12"),
+    ("maneuver,uncompensated,both\n1,326,23\n1,3,2\n", "row 3: maneuver 1 appears twice"),
+    ("maneuver,uncompensated,both\n4,326,23\n", "no row for maneuver(s) 1"),
+    ("", "not a readable CSV"),
+])
+def test_bad_reference_csv_is_one_message(tmp_path, text, needle):
+    p = tmp_path / "t.csv"
+    p.write_text(text)
+    with pytest.raises(InputError) as err:
+        reference_table(str(p), (1, 4) if "no row" in needle else (1,), ("uncompensated", "both"))
+    assert needle in str(err.value)
+    assert str(p) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_additions_in_datasheet_units():
+    (e, d_si, cal), = parse_additions(["gyro_scale_z=800"])
+    assert e.name == "gyro_scale_z" and d_si == pytest.approx(800e-6) and cal is False
+    (e, d_si, cal), = parse_additions([f"accel_bias_x{CALIBRATED}=1"])
+    assert cal is True and d_si == pytest.approx(9.80665e-3)
+    for bad in ("gyro_scale_q=1", "gyro_scale_z", "gyro_scale_z=abc", "gyro_scale_z=inf"):
+        with pytest.raises(InputError):
+            parse_additions([bad])
+
+
+def test_which_modes_an_effect_moves():
+    gyro, accel = effects.sensor_effect("gyro_scale_z"), effects.sensor_effect("accel_bias_x")
+    assert modes_affected(gyro, False, MODES) == ("uncompensated", "gyro", "accel", "both")
+    assert modes_affected(gyro, True, MODES) == ("uncompensated", "accel")
+    assert modes_affected(accel, True, MODES) == ("uncompensated", "gyro")
+
+
+def test_default_candidates_and_steps():
+    names = {e.name for e in candidate_effects()}
+    assert {"gyro_scale_z", "gyro_gsens_x", "accel_misalign_xz", "gyro_K00_z", "gyro_mag_xy"} <= names
+    assert not any(n.startswith(("gyro_K20", "gyro_K31")) for n in names)
+    assert step_datasheet(effects.sensor_effect("gyro_scale_z")) == pytest.approx(150.0)   # 1 sigma
+    with pytest.raises(InputError):
+        candidate_effects(["gyro_scale_q"])
+
+
+def test_our_medium_class_defaults_are_inside_the_medium_class_ranges():
+    """The IMUErrors defaults were taken from the same documents as the ranges."""
+    defaults = true_defaults()
+    for e in effects.sensor_effects():
+        rng = e.family.datasheet_range
+        if rng is not None:
+            assert rng[0] < rng[1]
+            assert rng[0] <= e.to_datasheet(defaults[e.parameter]) <= rng[1], e.name
+
+
+@pytest.mark.parametrize("args, needles", [
+    (["--kind", "table4", "--modes", "both,bogus"], ("--modes", "bogus")),
+    (["--kind", "table4", "--add", "gyro_scale_z"], ("--add gyro_scale_z", "EFFECT=VALUE")),
+    (["--kind", "table4", "--candidates", "nope_x"], ("--candidates", "nope_x")),
+    (["--kind", "table4", "--maneuvers", "0-3"], ()),
+    (["--kind", "table4", "--ssp", "/nonexistent.ssp"], ("/nonexistent.ssp",)),
+    (["data.csv", "--kind", "table4"], ("data.csv", "takes no DATA")),
+    (["--kind", "thermal"], ("needs a DATA file",)),
+])
+def test_cli_bad_input_is_one_line(args, needles):
+    assert_one_line_error(navloop("discover", *args), *needles)
