@@ -66,6 +66,7 @@ check-wheel: setup
 
 bench: build
 	$(BIN)/python benchmarks/run_benchmarks.py
+	$(BIN)/python benchmarks/table4_benchmark.py
 
 # Refresh the lock: resolve the newest versions pyproject.toml allows, with every extra.
 lock:

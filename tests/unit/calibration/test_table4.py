@@ -2,6 +2,7 @@
 effect moves, the medium-class ranges (the analysis through the FMUs: tests/e2e/test_table4_discover.py)."""
 import pytest
 
+from cli_helpers import assert_one_line_error, navloop
 from navloop.calibration.table4 import (
     CALIBRATED,
     candidate_effects,
@@ -15,8 +16,6 @@ from navloop.errors import InputError
 from navloop.study.maneuvers import seed_tables
 from navloop.study.runs import MODES
 from navloop_models import effects
-
-from cli_helpers import assert_one_line_error, navloop
 
 
 def test_seed_reference_is_table4_of_tables_json():
