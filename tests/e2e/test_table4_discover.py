@@ -10,7 +10,7 @@ import csv
 
 import pytest
 
-from navloop.calibration.table4 import Table4Settings, analyse, parse_additions, true_defaults
+from navloop.calibration.table4 import CALIBRATED, Table4Settings, analyse, parse_additions, true_defaults
 from navloop.study.campaign import run_campaign
 from navloop.study.runs import RunSpec
 
@@ -60,10 +60,13 @@ def test_table4_unchanged_is_adequate_and_scale_x10_is_recovered(built_ssp, tmp_
     res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"]), against=x10,
                   progress=False)
     assert res["verdict"] != "adequate"
-    assert res["ranking"][0]["effect"] == "gyro_scale_z", [(r["effect"], r["chi2"]) for r in res["ranking"][:4]]
+    # named: gyro_scale_z, or its calibrated variant (the both cells, 30 % noise spread, barely tell
+    # an estimate that stayed from one that followed; the uncompensated cells carry the size)
+    top = res["ranking"][0]["effect"]
+    assert top.removesuffix(CALIBRATED) == "gyro_scale_z", [(r["effect"], r["chi2"]) for r in res["ranking"][:4]]
     fitted = {e["effect"]: e for e in res["fit"]["effects"]}
-    assert "gyro_scale_z" in fitted, fitted
-    e = fitted["gyro_scale_z"]
+    assert top in fitted, fitted
+    e = fitted[top]
     assert abs(e["delta_datasheet"] - true_change_ppm) <= e["ci95_datasheet"], e
     assert e["plausible"] is False          # 1500 ppm is outside the medium-class 450 ppm
     added = res["added"]

@@ -56,8 +56,8 @@ SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
 SIGNATURE_MODE = "both"
 #: maneuvers of the screening step: a straight level flight and the 180-degree turn
 DEFAULT_SCREEN_MANEUVERS = (1, 4)
-#: maneuvers of the noise-seed Monte Carlo (level, turn, climb, reversal)
-DEFAULT_MC_MANEUVERS = (1, 4, 10, 11)
+#: maneuvers of the noise-seed Monte Carlo (level flight, turn, reversal; with 2 extra seeds: 6 df per mode)
+DEFAULT_MC_MANEUVERS = (1, 4, 11)
 #: finite-difference steps, datasheet units, for families with no documented medium-class range
 #: (a step is a probe size, not a claim of plausibility): g-sensitivity 1 deg/h/g, higher-order
 #: thermal terms 0.05 deg/h (the size of the seed's K10, K11)
@@ -192,7 +192,7 @@ class Table4Settings:
     mc_seeds: tuple = (2, 3)
     mc_maneuvers: tuple | None = None
     screen_maneuvers: tuple | None = None
-    keep_after_screen: int = 8
+    keep_after_screen: int = 6
     max_effects: int = 3
     ssp: str = "build/NavLoop.ssp"
     out_dir: str = "results/table4"
@@ -338,7 +338,7 @@ def _fit(ln_ref, sigma, e0, jac, start=None, bounds=None):
 
 def analyse(settings: Table4Settings, against: str = "seed", progress: bool = True) -> dict:
     """The whole analysis (see the module docstring); returns plain JSON data."""
-    from scipy.stats import chi2 as chi2_dist
+    from scipy.stats import f as f_dist
 
     s = settings
     t_wall0, t_cpu0 = time.perf_counter(), _cpu_seconds()
@@ -390,11 +390,14 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     for n in mc_man:
         for m in fit_modes:
             ln_by_cell[(n, m)].append(math.log(base[(n, m)]["terminal_error_m"]))
-    sd_mode = {}
+    sd_mode, df_mode = {}, {}
     for m in fit_modes:
         ss = sum(float(np.sum((np.array(v) - np.mean(v)) ** 2)) for (n, mm), v in ln_by_cell.items() if mm == m)
         df = sum(len(v) - 1 for (n, mm), v in ln_by_cell.items() if mm == m)
-        sd_mode[m] = math.sqrt(ss / df) if df > 0 else float("nan")
+        if df < 1:
+            raise InputError("--maneuvers", f"no noise-seed Monte Carlo for mode {m}: need a maneuver of "
+                                            f"{', '.join(map(str, mc_man))}")
+        sd_mode[m], df_mode[m] = math.sqrt(ss / df), df
     sigma_mode = {m: math.sqrt(2.0) * sd_mode[m] for m in fit_modes}
 
     cells = [(n, m) for n in maneuvers for m in fit_modes]
@@ -508,8 +511,11 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         r_cell[q] = math.sqrt(c2)
     r0 = _residuals(ln_ref, sig, E0, jac_of([]), np.zeros(0))
 
-    crit0 = float(chi2_dist.ppf(0.95, len(cells)))
-    crit_fit = float(chi2_dist.ppf(0.95, max(dof, 1)))
+    # sigma is estimated (pooled over nu degrees of freedom), so chi2 / cells follows F(cells, nu)
+    # under "the model is adequate", not chi2(cells) / cells
+    nu = min(df_mode.values())
+    crit0 = len(cells) * float(f_dist.ppf(0.95, len(cells), nu))
+    crit_fit = max(dof, 1) * float(f_dist.ppf(0.95, max(dof, 1), nu))
     if chi2_0 <= crit0:
         verdict = "adequate"
     elif chosen and chi2_cur <= crit_fit:
@@ -538,7 +544,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
             cell_rows.append(row)
     result = {
         "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
-        "uncertainty": {"sd_ln_by_mode": sd_mode, "sigma_ln_by_mode": sigma_mode, "mc_seeds": [1, *s.mc_seeds],
+        "uncertainty": {"sd_ln_by_mode": sd_mode, "sigma_ln_by_mode": sigma_mode, "df": nu, "mc_seeds": [1, *s.mc_seeds],
                         "mc_maneuvers": list(mc_man),
                         "assumption": "log-normal; reference and model each one realisation with our noise-seed "
                                       "scatter: sigma = sqrt(2) x pooled SD of ln(terminal error) per mode"},
