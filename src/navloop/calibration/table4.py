@@ -54,10 +54,10 @@ __all__ = ["DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIG
 SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
 #: the mode whose runs give the signatures (nearest the truth: the linearisation point)
 SIGNATURE_MODE = "both"
-#: maneuvers of the screening step: a straight level flight and the 180-degree turn
-DEFAULT_SCREEN_MANEUVERS = (1, 4)
-#: maneuvers of the noise-seed Monte Carlo (level flight, turn, reversal; with 2 extra seeds: 6 df per mode)
-DEFAULT_MC_MANEUVERS = (1, 4, 11)
+#: maneuvers of the screening step: the 180-degree turn (the largest misfit, and the shortest maneuver)
+DEFAULT_SCREEN_MANEUVERS = (4,)
+#: maneuvers of the noise-seed Monte Carlo (the turn and the reversal; with 2 extra seeds: 4 df per mode)
+DEFAULT_MC_MANEUVERS = (4, 11)
 #: finite-difference steps, datasheet units, for families with no documented medium-class range
 #: (a step is a probe size, not a claim of plausibility): g-sensitivity 1 deg/h/g, higher-order
 #: thermal terms 0.05 deg/h (the size of the seed's K10, K11)
@@ -192,7 +192,7 @@ class Table4Settings:
     mc_seeds: tuple = (2, 3)
     mc_maneuvers: tuple | None = None
     screen_maneuvers: tuple | None = None
-    keep_after_screen: int = 6
+    keep_after_screen: int = 5
     max_effects: int = 3
     ssp: str = "build/NavLoop.ssp"
     out_dir: str = "results/table4"
