@@ -525,7 +525,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     else:
         verdict = "unexplained"
     outside = [k for k, row in zip(chosen, fitted) if row["plausible"] is False]
-    if outside:
+    if outside and verdict != "adequate":
         verdict += " (outside the medium-class range: " + ", ".join(outside) + ")"
     fit_te = _model_te(E0, jac_of(chosen), delta_cur)
     cell_rows = []
