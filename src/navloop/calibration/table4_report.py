@@ -53,6 +53,7 @@ def misfit_plot(res: dict, path: Path) -> Path:
     axes[0][0].legend(fontsize=7, loc="lower left")
     if sc is not None:
         fig.colorbar(sc, ax=axes[0].tolist(), label="misfit ln(ref/ours) / sigma", shrink=0.85)
+    fig.subplots_adjust(bottom=0.24, top=0.9)   # room for the caption under the maneuver labels
     add_caption(fig, f"campaign vs {res['reference']}; bars: ours x exp(+-sigma); chi2 {res['chi2']:.0f} over "
                      f"{res['cells_fitted']} cells; verdict: {res['verdict']}")
     return save_figure(fig, path)
