@@ -2,8 +2,10 @@
 
 Reference tables are made by our own campaign with a *different noise seed* (7) than the model's
 (the FMU default, 1), so the model never sees the reference's noise realisation: one table
-unchanged, one with the true gyro z scale-factor error x10 (150 -> 1500 ppm; the Compensator's
-estimate as calibrated).  Kept small so that the test costs minutes, not tens of minutes: 3
+unchanged, one with the true gyro z scale-factor error x100 (150 ppm -> 1.5 %; the Compensator's
+estimate as calibrated).  x10 (+1350 ppm, a 4 mrad heading error after a 180-degree turn) moves
+these terminal errors by less than their noise: the tool called that table "adequate" (chi2 within
+its bound), which is right, so the test uses a change the table can show.  Kept small so that the test costs minutes, not tens of minutes: 3
 turning maneuvers (where a gyro z scale factor shows), 2 modes, 5 candidate effects, 51 runs.
 """
 import csv
@@ -41,11 +43,11 @@ def _settings(built_ssp, out_dir, additions=()):
 
 
 @pytest.mark.slow
-def test_table4_unchanged_is_adequate_and_scale_x10_is_recovered(built_ssp, tmp_path):
+def test_table4_unchanged_is_adequate_and_scale_x100_is_recovered(built_ssp, tmp_path):
     runs = tmp_path / "runs"
     default = true_defaults()[PARAM]
     assert default == pytest.approx(150e-6)
-    true_change_ppm = 9 * default * 1e6   # x10: +1350 ppm
+    true_change_ppm = 99 * default * 1e6   # x100: +14850 ppm
 
     # unchanged table (another noise seed): the campaign is an adequate model of it
     same = _reference_csv(tmp_path / "same.csv", built_ssp, runs)
@@ -53,11 +55,11 @@ def test_table4_unchanged_is_adequate_and_scale_x10_is_recovered(built_ssp, tmp_
     assert res["verdict"] == "adequate", (res["chi2"], res["chi2_95"], res["uncertainty"])
     assert res["experiment_cells"] == []
 
-    # gyro z scale factor x10 in the reference: named, recovered within its interval, and adding
+    # gyro z scale factor x100 in the reference: named, recovered within its interval, and adding
     # it (a rerun through the FMUs) makes the misfit fall
-    x10 = _reference_csv(tmp_path / "x10.csv", built_ssp, runs,
-                         overrides=[(f"IMUErrors.{PARAM}", 10 * default)])
-    res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"]), against=x10,
+    x100 = _reference_csv(tmp_path / "x100.csv", built_ssp, runs,
+                          overrides=[(f"IMUErrors.{PARAM}", 100 * default)])
+    res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"]), against=x100,
                   progress=False)
     assert res["verdict"] != "adequate"
     # named: gyro_scale_z, or its calibrated variant (the both cells, 30 % noise spread, barely tell
@@ -68,7 +70,7 @@ def test_table4_unchanged_is_adequate_and_scale_x10_is_recovered(built_ssp, tmp_
     assert top in fitted, fitted
     e = fitted[top]
     assert abs(e["delta_datasheet"] - true_change_ppm) <= e["ci95_datasheet"], e
-    assert e["plausible"] is False          # 1500 ppm is outside the medium-class 450 ppm
+    assert e["plausible"] is False          # 1.5 % is outside the medium-class 450 ppm
     added = res["added"]
     assert added["chi2_after"] < 0.2 * added["chi2_before"], added
     assert res["fit"]["chi2"] <= res["fit"]["chi2_95"], res["fit"]
