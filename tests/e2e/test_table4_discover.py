@@ -36,10 +36,10 @@ def _reference_csv(path, built_ssp, out_dir, overrides=()):
     return str(path)
 
 
-def _settings(built_ssp, out_dir, additions=()):
+def _settings(built_ssp, out_dir, additions=(), refine=0):
     return Table4Settings(maneuvers=MANEUVERS, modes=MODES, candidates=CANDIDATES, mc_maneuvers=MANEUVERS,
                           ssp=str(built_ssp), out_dir=str(out_dir), workers=2,
-                          additions=parse_additions(additions))
+                          additions=parse_additions(additions), refine=refine)
 
 
 @pytest.mark.slow
@@ -59,7 +59,9 @@ def test_table4_unchanged_is_adequate_and_scale_x100_is_recovered(built_ssp, tmp
     # it (a rerun through the FMUs) makes the misfit fall
     x100 = _reference_csv(tmp_path / "x100.csv", built_ssp, runs,
                           overrides=[(f"IMUErrors.{PARAM}", 100 * default)])
-    res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"]), against=x100,
+    # 100 finite-difference steps away the response is not linear (the first-order fit said 22900
+    # ppm): two secant refinements through the FMUs at the fitted size
+    res = analyse(_settings(built_ssp, runs, additions=[f"gyro_scale_z={true_change_ppm!r}"], refine=2), against=x100,
                   progress=False)
     assert res["verdict"] != "adequate"
     # named: gyro_scale_z, or its calibrated variant (the both cells, 30 % noise spread, barely tell

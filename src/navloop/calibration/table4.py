@@ -199,6 +199,7 @@ class Table4Settings:
     workers: int | None = None
     calibration: str | None = None
     additions: list = field(default_factory=list)
+    refine: int = 0
 
 
 def _target_ecef(n: int):
@@ -407,10 +408,14 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
 
     by_name = {e.name: e for e in cands}
 
+    secant: dict[str, dict[int, np.ndarray]] = {}
+
     def column(name, n, m):
         base_name = name[:-len(CALIBRATED)] if name.endswith(CALIBRATED) else name
         hit = m in modes_affected(by_name[base_name], name.endswith(CALIBRATED), fit_modes)
-        return signature[base_name][n] if hit else np.zeros(3)
+        if not hit:
+            return np.zeros(3)
+        return secant[name][n] if name in secant else signature[base_name][n]
 
     def jac_of(names, cell_list=cells):
         return np.stack([np.stack([column(k, n, m) for k in names]) if names else np.zeros((0, 3))
@@ -475,6 +480,28 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         if best is None or chi2_cur - best[1] <= math.log(len(cells)):
             break
         chosen, chi2_cur, delta_cur, cov_cur = best[0], best[1], best[2], best[3]
+    # -- refinement (`refine` iterations): the signatures of the chosen effects re-measured through
+    # the FMUs at the fitted magnitudes (secant from the model point to the estimate), then refit -
+    # a change far beyond the finite-difference step need not be linear in the terminal error vector
+    refined = 0
+    for _ in range(s.refine if chosen else 0):
+        specs_r, where = [], []
+        for q, k in enumerate(chosen):
+            e = by_name[k.removesuffix(CALIBRATED)]
+            d_ds = float(delta_cur[q])
+            if d_ds == 0.0:
+                continue
+            mode_r = modes_affected(e, k.endswith(CALIBRATED), fit_modes)[0] if k.endswith(CALIBRATED) \
+                else SIGNATURE_MODE
+            for n in maneuvers:
+                specs_r.append(run.spec(n, mode_r, overrides=[_override(e, defaults, d_ds / scale[e.name])]))
+                where.append((k, n, mode_r, d_ds))
+        out_r = run(specs_r)
+        for (k, n, mode_r, d_ds), o in zip(where, out_r):
+            ref_e0 = e0[(n, mode_r)] if (n, mode_r) in e0 else e0[(n, SIGNATURE_MODE)]
+            secant.setdefault(k, {})[n] = (error_vector_ned(n, o["final_state"]) - ref_e0) / d_ds
+        delta_cur, chi2_cur, cov_cur = _fit(ln_ref, sig, E0, jac_of(chosen), start=delta_cur)
+        refined += 1
     dof = len(cells) - len(chosen)
     inflate = max(1.0, chi2_cur / dof) if dof > 0 else 1.0
     fitted = []
@@ -553,7 +580,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         "screening": screening, "screened_out_families": list(SCREENED_OUT_FAMILIES) if s.candidates is None else [],
         "ranking": [dict(r, **_effect_row(r["effect"], by_name, r["delta_datasheet"], float("nan"), defaults,
                                           fit_modes)) for r in ranking],
-        "fit": {"effects": fitted, "chi2": chi2_cur, "dof": dof, "chi2_95": crit_fit,
+        "fit": {"effects": fitted, "chi2": chi2_cur, "dof": dof, "chi2_95": crit_fit, "refined": refined,
                 "rms_log_ratio": float(np.sqrt(np.mean((r_fit * sig) ** 2)))},
         "plausible": {"effects": [_effect_row(k, by_name, float(d_pl[q]), float("nan"), defaults, fit_modes)
                                   for q, k in enumerate(plaus_names)], "chi2": chi2_pl,

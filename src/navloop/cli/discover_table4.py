@@ -35,6 +35,9 @@ def add_options(p) -> None:
                    help="campaign folder whose runs/ caches every run (default results/table4)")
     g.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs (default: all cores)")
     g.add_argument("--ssp", default="build/NavLoop.ssp", metavar="SSP", help="the system (default build/NavLoop.ssp)")
+    g.add_argument("--refine", type=int, default=0, metavar="N",
+                   help="re-measure the fitted effects' signatures at their fitted size N times (runs through the "
+                        "FMUs), for changes far beyond the finite-difference step (default 0)")
 
 
 def _settings(args):
@@ -45,6 +48,8 @@ def _settings(args):
         raise InputError(str(args.data), "--kind table4 takes no DATA file (use --against FILE.csv)")
     if args.model or args.candidate or args.out or args.target:
         raise InputError("--kind table4", "--model, --candidate, --out and --target are for the laboratory kinds")
+    if not 0 <= args.refine <= 5:
+        raise InputError("--refine", f"{args.refine}: choose 0..5 iterations")
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"{args.workers}: need at least one worker")
     modes = tuple(m.strip() for m in args.modes.split(",") if m.strip())
@@ -56,7 +61,7 @@ def _settings(args):
         raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
     return Table4Settings(maneuvers=tuple(parse_selection(args.maneuvers)), modes=modes, candidates=candidates,
                           ssp=str(args.ssp), out_dir=str(args.runs), workers=args.workers,
-                          additions=parse_additions(args.add))
+                          additions=parse_additions(args.add), refine=args.refine)
 
 
 def _num(x, digits=3) -> str:
@@ -103,7 +108,9 @@ def summary_text(res: dict) -> str:
                      + (f"(range {rng[0]:+.3g}..{rng[1]:+.3g}, {'plausible' if r['plausible'] else 'OUTSIDE'})"
                         if rng else "(no documented range)"))
     f = res["fit"]
-    lines.append(f"best small set (forward selection, BIC): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} "
+    lines.append("best small set (forward selection, BIC"
+                 + (f"; signatures re-measured at the fitted size {f['refined']}x" if f.get("refined") else "")
+                 + f"): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} "
                  f"(dof {f['dof']}, 95 % bound {f['chi2_95']:.1f}), RMS |ln ratio| {f['rms_log_ratio']:.2f}")
     for e in f["effects"]:
         rng = e["range_datasheet"]
