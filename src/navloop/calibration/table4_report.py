@@ -51,9 +51,10 @@ def misfit_plot(res: dict, path: Path) -> Path:
         ax.grid(True, which="both", axis="y", alpha=0.3)
     axes[0][0].set_ylabel("terminal error, m")
     axes[0][0].legend(fontsize=7, loc="lower left")
+    # room for the caption under the maneuver labels and for the colour bar right of the panels
+    fig.subplots_adjust(left=0.07, right=0.9, bottom=0.24, top=0.9)
     if sc is not None:
-        fig.colorbar(sc, ax=axes[0].tolist(), label="misfit ln(ref/ours) / sigma", shrink=0.85)
-    fig.subplots_adjust(bottom=0.24, top=0.9)   # room for the caption under the maneuver labels
+        fig.colorbar(sc, cax=fig.add_axes([0.915, 0.24, 0.012, 0.66]), label="misfit ln(ref/ours) / sigma")
     add_caption(fig, f"campaign vs {res['reference']}; bars: ours x exp(+-sigma); chi2 {res['chi2']:.0f} over "
                      f"{res['cells_fitted']} cells; verdict: {res['verdict']}")
     return save_figure(fig, path)
