@@ -12,7 +12,7 @@
   limitation documented in docs/table4-discovery.md, not tested here.
 
 Kept small so that the test costs minutes, not tens of minutes: 3 turning maneuvers (where a gyro z
-scale factor shows), 2 modes, 5 candidate effects, about 45 runs (7 min on 2 cores at load 10).
+scale factor shows), 2 modes, 5 candidate effects, 54 runs (2 min 53 s on 2 cores at load 8).
 """
 import csv
 
