@@ -54,8 +54,9 @@ __all__ = ["DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIG
 SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
 #: the mode whose runs give the signatures (nearest the truth: the linearisation point)
 SIGNATURE_MODE = "both"
-#: maneuvers of the screening step: a level flight and the 180-degree turn (screening on the turn
-#: alone dropped the accelerometer x and gyro y biases, which explain 55 % of the seed's misfit)
+#: maneuvers of the screening step: a level flight and the 180-degree turn (docs/table4-discovery.md:
+#: ranking at any size, this screening still drops the accelerometer x and gyro y biases that
+#: explain 55 % of the seed's misfit inside their ranges; name them with --candidates)
 DEFAULT_SCREEN_MANEUVERS = (1, 4)
 #: maneuvers of the noise-seed Monte Carlo (the turn and the reversal; with 2 extra seeds: 4 df per mode)
 DEFAULT_MC_MANEUVERS = (4, 11)
