@@ -41,7 +41,47 @@ _IDX_INCREMENTS = 11  # state[11:14] = dtheta_b, state[14:17] = dv_b
 
 @dataclass(frozen=True)
 class AircraftParameters:
-    """Declared parameters of the Aircraft FMU (SI; angles in rad)."""
+    """Declared parameters of the Aircraft FMU (SI; angles in rad).
+
+    Attributes
+    ----------
+    airframe : aero.AircraftData
+        Constructive parameters (seed eq. (16)-(17)).
+    thrust_max_N : float
+        Thrust limit, N.
+    alpha_min_rad, alpha_max_rad : float
+        Angle-of-attack limits, rad.
+    bank_max_rad : float
+        Bank limit, rad.
+    thrust_time_constant_s : float
+        First-order lag of the thrust, s.
+    alpha_natural_frequency_rad_s, alpha_damping_ratio : float
+        Second-order response of the angle of attack.
+    bank_natural_frequency_rad_s, bank_damping_ratio : float
+        Second-order response of the bank angle.
+    internal_step_s : float
+        Longest RK4 sub-step, s.
+    bay_setpoint_degC : float
+        Avionics-bay temperature set point, degC.
+    bay_outside_coupling : float
+        Fraction of the outside-air deviation the bay follows.
+    magnetic_date_year : float
+        Date of the IGRF field, decimal year.
+    field_update_interval_s : float
+        Flight time between re-evaluations of the field, s.
+    latitude0_rad, longitude0_rad : float
+        Initial geodetic latitude and longitude, rad.
+    height0_m : float
+        Initial height, m.
+    speed0_m_s : float
+        Initial speed, m/s.
+    flight_path_angle0_rad, heading0_rad : float
+        Initial flight-path angle and heading, rad.
+    thrust0_N : float
+        Initial thrust, N.
+    alpha0_rad, bank0_rad : float
+        Initial angle of attack and bank, rad.
+    """
 
     airframe: aero.AircraftData = field(default_factory=aero.AircraftData)
     thrust_max_N: float = 600000.0
@@ -73,7 +113,13 @@ class AircraftParameters:
 
     def trimmed(self) -> AircraftParameters:
         """The same parameters with thrust0/alpha0/bank0 of steady flight at the initial
-        speed, height and flight-path angle (n_x = sin theta0, n_y = cos theta0, seed eq. (16))."""
+        speed, height and flight-path angle (n_x = sin theta0, n_y = cos theta0, seed eq. (16)).
+
+        Returns
+        -------
+        AircraftParameters
+            A copy with the trimmed initial actuator state.
+        """
         g = earth.normal_gravity_m_s2(self.latitude0_rad, self.height0_m)
         rho = atmosphere.density_kg_m3(self.height0_m)
         thrust, alpha = aero.control_law_16(self.airframe, g * math.sin(self.flight_path_angle0_rad),
@@ -92,6 +138,28 @@ class AircraftModel:
 
     `step(h, thrust_cmd, alpha_cmd, bank_cmd)` advances by h seconds with the commands
     held; afterwards `increments` holds (dtheta_b, dv_b) over that step.
+
+    Parameters
+    ----------
+    params : AircraftParameters
+        The aircraft, its actuator dynamics and its initial state.
+
+    Attributes
+    ----------
+    p : AircraftParameters
+        As given.
+    time_s : float
+        Time since the start, s.
+    state : list of float
+        lat, lon (rad), h (m), v_n, v_e, v_d (m/s), thrust (N), alpha, bank (rad), their
+        rates (rad/s), and the six IMU quadratures (dtheta_b rad, dv_b m/s) of the current step.
+    increments : tuple of float
+        (dtheta_b rad, dv_b m/s) over the last step.
+
+    Raises
+    ------
+    ValueError
+        The airframe's drag polar does not have the 6 coefficients of seed eq. (17).
     """
 
     def __init__(self, params: AircraftParameters):
@@ -109,38 +177,69 @@ class AircraftModel:
         self._field_ned_T = (0.0, 0.0, 0.0)
         self._field_time_s = -math.inf
         self._dcm_cache = None
+        self._kinematics_cache = None
+        # constant per airframe: computed once, as `aero.lift_coefficient` computes them
+        self._lift_slope = params.airframe.lift_slope_per_rad
+        coeffs = tuple(params.airframe.drag_coefficients)
+        if len(coeffs) != 6:  # the inlined Horner sum of `derivatives` is for a0..a5 (seed eq. (17))
+            raise ValueError(f"drag_coefficients: {len(coeffs)} values, the polar of seed eq. (17) has 6")
+        self._drag_coefficients = coeffs
 
     # -- equations of motion ---------------------------------------------------------
     def derivatives(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
-        """d/dt of the state; see the module docstring for the equations."""
+        """d/dt of the state; see the module docstring for the equations.
+
+        This runs 4x per RK4 sub-step, so the shared physics is inlined with the very
+        operations of the functions it stands for (`aero.specific_force_wind`,
+        `earth.navigation_terms`): results are bit-identical to calling them
+        (`derivatives_reference`, tests/unit/navloop_models/test_aircraft_fast.py).
+
+        Parameters
+        ----------
+        x : list of float
+            State, laid out as `state`.
+        cmd : (float, float, float)
+            Commanded thrust (N), angle of attack and bank (rad).
+
+        Returns
+        -------
+        list of float
+            d/dt of each state element.
+        """
         p = self.p
+        af = p.airframe
         lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
         speed = math.sqrt(vn * vn + ve * ve + vd * vd)
         vh = math.hypot(vn, ve)
 
         rho = atmosphere.density_kg_m3(h)
-        f_along, f_normal = aero.specific_force_wind(p.airframe, thrust, alpha, speed, rho)
-        # C_nw = Rz(psi) Ry(theta) Rx(gamma), written out (this runs 4x per RK4 sub-step)
+        # aero.specific_force_wind (seed eq. (17)), its operations in its order
+        q_s = 0.5 * rho * speed * speed * af.wetted_area_m2
+        c_y = self._lift_slope * (alpha - af.zero_lift_aoa_rad)
+        a0, a1, a2, a3, a4, a5 = self._drag_coefficients
+        c_x = ((((((0.0 * c_y + a5) * c_y + a4) * c_y + a3) * c_y + a2) * c_y + a1) * c_y + a0)
+        ang = alpha + af.engine_setting_angle_rad
+        f_along = (thrust * math.cos(ang) - c_x * q_s) / af.mass_kg
+        f_normal = (thrust * math.sin(ang) + c_y * q_s) / af.mass_kg
+        # C_nw = Rz(psi) Ry(theta) Rx(gamma), written out
         s_t, c_t = -vd / speed, vh / speed
         s_p, c_p = ve / vh, vn / vh
         s_g, c_g = math.sin(bank), math.cos(bank)
         s_a, c_a = math.sin(alpha), math.cos(alpha)
-        col0 = (c_p * c_t, s_p * c_t, -s_t)
-        col1 = (-s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g)
-        col2 = (s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g)
+        col00, col01, col02 = c_p * c_t, s_p * c_t, -s_t
+        col10, col11, col12 = -s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g
+        col20, col21, col22 = s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g
         # f_n = C_nw (f_along, 0, -f_normal)
-        f_n = (f_along * col0[0] - f_normal * col2[0], f_along * col0[1] - f_normal * col2[1],
-               f_along * col0[2] - f_normal * col2[2])
+        f_n0 = f_along * col00 - f_normal * col20
+        f_n1 = f_along * col01 - f_normal * col21
+        f_n2 = f_along * col02 - f_normal * col22
 
-        w_ie = earth.earth_rate_ned(lat)
-        w_en = earth.transport_rate_ned(lat, h, vn, ve)
-        g = earth.normal_gravity_m_s2(lat, h)
-        cx, cy, cz = 2.0 * w_ie[0] + w_en[0], 2.0 * w_ie[1] + w_en[1], 2.0 * w_ie[2] + w_en[2]
-        an = f_n[0] - (cy * vd - cz * ve)
-        ae = f_n[1] - (cz * vn - cx * vd)
-        ad = f_n[2] + g - (cx * ve - cy * vn)
-
-        lat_dot, lon_dot, h_dot = earth.position_rates(lat, h, vn, ve, vd)
+        (wie0, wie1, wie2), (wen0, wen1, wen2), g, (lat_dot, lon_dot, h_dot) = earth.navigation_terms(
+            lat, h, vn, ve, vd)
+        cx, cy, cz = 2.0 * wie0 + wen0, 2.0 * wie1 + wen1, 2.0 * wie2 + wen2
+        an = f_n0 - (cy * vd - cz * ve)
+        ae = f_n1 - (cz * vn - cx * vd)
+        ad = f_n2 + g - (cx * ve - cy * vn)
 
         # actuator responses toward the (limited) commands
         thrust_c = min(max(cmd[0], 0.0), p.thrust_max_N)
@@ -161,6 +260,70 @@ class AircraftModel:
         wy = c_g * fpa_dot + s_g * c_t * heading_dot
         wz = -s_g * fpa_dot + c_g * c_t * heading_dot
         # plus omega_in resolved in body axes: Ry(a)^T C_nw^T (omega_ie + omega_en)
+        ix, iy, iz = wie0 + wen0, wie1 + wen1, wie2 + wen2
+        wx += col00 * ix + col01 * iy + col02 * iz
+        wy += col10 * ix + col11 * iy + col12 * iz
+        wz += col20 * ix + col21 * iy + col22 * iz
+        return [lat_dot, lon_dot, h_dot, an, ae, ad, thrust_dot, alpha_dot, bank_dot, alpha_ddot, bank_ddot,
+                c_a * wx - s_a * wz, wy + alpha_dot, s_a * wx + c_a * wz,
+                c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
+
+    def derivatives_reference(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
+        """`derivatives` written on the shared functions (the reference it is tested equal to).
+
+        Parameters
+        ----------
+        x : list of float
+            State, laid out as `state`.
+        cmd : (float, float, float)
+            Commanded thrust (N), angle of attack and bank (rad).
+
+        Returns
+        -------
+        list of float
+            d/dt of each state element.
+        """
+        p = self.p
+        lat, _lon, h, vn, ve, vd, thrust, alpha, bank, alpha_dot, bank_dot = x[:11]
+        speed = math.sqrt(vn * vn + ve * ve + vd * vd)
+        vh = math.hypot(vn, ve)
+
+        rho = atmosphere.density_kg_m3(h)
+        f_along, f_normal = aero.specific_force_wind(p.airframe, thrust, alpha, speed, rho)
+        s_t, c_t = -vd / speed, vh / speed
+        s_p, c_p = ve / vh, vn / vh
+        s_g, c_g = math.sin(bank), math.cos(bank)
+        s_a, c_a = math.sin(alpha), math.cos(alpha)
+        col0 = (c_p * c_t, s_p * c_t, -s_t)
+        col1 = (-s_p * c_g + c_p * s_t * s_g, c_p * c_g + s_p * s_t * s_g, c_t * s_g)
+        col2 = (s_p * s_g + c_p * s_t * c_g, -c_p * s_g + s_p * s_t * c_g, c_t * c_g)
+        f_n = (f_along * col0[0] - f_normal * col2[0], f_along * col0[1] - f_normal * col2[1],
+               f_along * col0[2] - f_normal * col2[2])
+
+        w_ie = earth.earth_rate_ned(lat)
+        w_en = earth.transport_rate_ned(lat, h, vn, ve)
+        g = earth.normal_gravity_m_s2(lat, h)
+        cx, cy, cz = 2.0 * w_ie[0] + w_en[0], 2.0 * w_ie[1] + w_en[1], 2.0 * w_ie[2] + w_en[2]
+        an = f_n[0] - (cy * vd - cz * ve)
+        ae = f_n[1] - (cz * vn - cx * vd)
+        ad = f_n[2] + g - (cx * ve - cy * vn)
+
+        lat_dot, lon_dot, h_dot = earth.position_rates(lat, h, vn, ve, vd)
+
+        thrust_c = min(max(cmd[0], 0.0), p.thrust_max_N)
+        alpha_c = min(max(cmd[1], p.alpha_min_rad), p.alpha_max_rad)
+        bank_c = min(max(cmd[2], -p.bank_max_rad), p.bank_max_rad)
+        thrust_dot = (thrust_c - thrust) / p.thrust_time_constant_s
+        w_a, w_b = p.alpha_natural_frequency_rad_s, p.bank_natural_frequency_rad_s
+        alpha_ddot = w_a * w_a * (alpha_c - alpha) - 2.0 * p.alpha_damping_ratio * w_a * alpha_dot
+        bank_ddot = w_b * w_b * (bank_c - bank) - 2.0 * p.bank_damping_ratio * w_b * bank_dot
+
+        heading_dot = (vn * ae - ve * an) / (vh * vh)
+        fpa_dot = (-ad * vh + vd * (vn * an + ve * ae) / vh) / (speed * speed)
+
+        wx = -s_t * heading_dot + bank_dot
+        wy = c_g * fpa_dot + s_g * c_t * heading_dot
+        wz = -s_g * fpa_dot + c_g * c_t * heading_dot
         ix, iy, iz = w_ie[0] + w_en[0], w_ie[1] + w_en[1], w_ie[2] + w_en[2]
         wx += col0[0] * ix + col0[1] * iy + col0[2] * iz
         wy += col1[0] * ix + col1[1] * iy + col1[2] * iz
@@ -170,20 +333,32 @@ class AircraftModel:
                 c_a * f_along + s_a * f_normal, 0.0, s_a * f_along - c_a * f_normal]
 
     def step(self, h: float, thrust_cmd: float, alpha_cmd: float, bank_cmd: float) -> None:
-        """Advance by h seconds with the commands held (RK4, sub-steps <= internal_step_s)."""
+        """Advance by h seconds with the commands held (RK4, sub-steps <= internal_step_s).
+
+        Parameters
+        ----------
+        h : float
+            Step length, s.
+        thrust_cmd : float
+            Commanded thrust, N (clipped to 0..thrust_max_N).
+        alpha_cmd, bank_cmd : float
+            Commanded angle of attack and bank, rad (clipped to their limits).
+        """
         p = self.p
         cmd = (thrust_cmd, alpha_cmd, bank_cmd)
         x = self.state
         x[11:17] = [0.0] * 6
         n = max(1, int(math.ceil(h / p.internal_step_s - 1e-9)))
         dt = h / n
+        half_dt = 0.5 * dt  # x + 0.5 * dt * k  is  x + (0.5 * dt) * k
+        sixth_dt = dt / 6.0
         f = self.derivatives
         for _ in range(n):
             k1 = f(x, cmd)
-            k2 = f([a + 0.5 * dt * b for a, b in zip(x, k1)], cmd)
-            k3 = f([a + 0.5 * dt * b for a, b in zip(x, k2)], cmd)
+            k2 = f([a + half_dt * b for a, b in zip(x, k1)], cmd)
+            k3 = f([a + half_dt * b for a, b in zip(x, k2)], cmd)
             k4 = f([a + dt * b for a, b in zip(x, k3)], cmd)
-            x = [a + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            x = [a + sixth_dt * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         self.state = x
         self.increments = tuple(x[11:17])
         self.time_s += h
@@ -191,31 +366,53 @@ class AircraftModel:
     # -- outputs ---------------------------------------------------------------------
     @property
     def latitude_rad(self) -> float:
+        """True geodetic latitude, rad."""
         return self.state[0]
 
     @property
     def longitude_rad(self) -> float:
+        """True longitude, rad."""
         return self.state[1]
 
     @property
     def height_m(self) -> float:
+        """True height above the WGS-84 ellipsoid, m."""
         return self.state[2]
 
     @property
     def velocity_ned_m_s(self) -> tuple[float, float, float]:
+        """True velocity relative to the Earth in NED axes, m/s."""
         return self.state[3], self.state[4], self.state[5]
+
+    def speed_path_angle_heading(self) -> tuple[float, float, float]:
+        """Speed (m/s), flight-path angle and heading (rad) of the velocity (computed once per state).
+
+        Returns
+        -------
+        tuple of float
+            (V m/s, theta rad, psi rad).
+        """
+        cached = self._kinematics_cache
+        if cached is not None and cached[0] is self.state:
+            return cached[1]
+        values = earth.speed_path_angle_heading(*self.velocity_ned_m_s)
+        self._kinematics_cache = (self.state, values)
+        return values
 
     @property
     def speed_m_s(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[0]
+        """True speed V, m/s."""
+        return self.speed_path_angle_heading()[0]
 
     @property
     def flight_path_angle_rad(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[1]
+        """True flight-path angle theta, rad."""
+        return self.speed_path_angle_heading()[1]
 
     @property
     def heading_rad(self) -> float:
-        return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[2]
+        """True heading psi of the velocity, rad."""
+        return self.speed_path_angle_heading()[2]
 
     @property
     def actuators(self) -> tuple[float, float, float]:
@@ -223,7 +420,13 @@ class AircraftModel:
         return self.state[6], self.state[7], self.state[8]
 
     def body_dcm(self) -> tuple:
-        """C_nb, body to NED (computed once per state)."""
+        """C_nb, body to NED (computed once per state).
+
+        Returns
+        -------
+        tuple
+            C_nb, row by row.
+        """
         cached = self._dcm_cache
         if cached is not None and cached[0] is self.state:
             return cached[1]
@@ -233,31 +436,77 @@ class AircraftModel:
         return dcm
 
     def attitude_euler_rad(self) -> tuple[float, float, float]:
-        """Body yaw, pitch, roll (3-2-1) relative to NED, rad."""
+        """Body yaw, pitch, roll (3-2-1) relative to NED, rad.
+
+        Returns
+        -------
+        tuple of float
+            (yaw, pitch, roll), rad.
+        """
         return euler_zyx_from_dcm(self.body_dcm())
 
     def attitude_quaternion(self) -> tuple[float, float, float, float]:
+        """q_nb of the true attitude, (w, x, y, z).
+
+        Returns
+        -------
+        tuple of float
+            Unit quaternion.
+        """
         return quat_from_dcm(self.body_dcm())
 
     def outside_air_temperature_degC(self) -> float:
+        """ISA outside air temperature at the true height, degC.
+
+        Returns
+        -------
+        float
+            Temperature, degC.
+        """
         return atmosphere.temperature_K(self.height_m) - 273.15
 
     def ambient_temperature_degC(self) -> float:
         """Air temperature around the IMU: the avionics bay, held at `bay_setpoint_degC` and
         pulled toward the outside air by `bay_outside_coupling` (a modelling choice: the seed
-        is silent; it makes the sensor temperature vary with height, as in flight)."""
+        is silent; it makes the sensor temperature vary with height, as in flight).
+
+        Returns
+        -------
+        float
+            Bay temperature, degC.
+        """
         p = self.p
         return p.bay_setpoint_degC + p.bay_outside_coupling * (self.outside_air_temperature_degC() - p.bay_setpoint_degC)
 
     def static_pressure_Pa(self) -> float:
+        """ISA static pressure at the true height, Pa.
+
+        Returns
+        -------
+        float
+            Pressure, Pa.
+        """
         return atmosphere.pressure_Pa(self.height_m)
 
     def barometric_height_m(self) -> float:
+        """Height a barometric altimeter reads from the static pressure, m.
+
+        Returns
+        -------
+        float
+            ISA pressure altitude, m.
+        """
         return atmosphere.pressure_altitude_m(self.static_pressure_Pa())
 
     def magnetic_field_body_T(self) -> tuple[float, float, float]:
         """IGRF field at the true position resolved in body axes (re-evaluated every
-        `field_update_interval_s` of flight; the body rotation is applied every call)."""
+        `field_update_interval_s` of flight; the body rotation is applied every call).
+
+        Returns
+        -------
+        tuple of float
+            Field along the body axes, T.
+        """
         if self.time_s - self._field_time_s >= self.p.field_update_interval_s:
             self._field_ned_T = geomagnetic.field_ned_T(self.latitude_rad, self.longitude_rad, self.height_m,
                                                         self.p.magnetic_date_year)
@@ -277,7 +526,13 @@ DRAG_NAMES = tuple(f"drag_a{i}" for i in range(6))
 
 def flat_defaults() -> dict[str, float]:
     """Every declared parameter of the FMU with its default, by FMU variable name
-    (the initial actuator state trimmed for the default initial state)."""
+    (the initial actuator state trimmed for the default initial state).
+
+    Returns
+    -------
+    dict of str to float
+        {FMU variable name: default}.
+    """
     p = AircraftParameters().trimmed()
     out = {name: getattr(p.airframe, name) for name in _AIRFRAME_FIELDS}
     out.update(zip(DRAG_NAMES, p.airframe.drag_coefficients))
@@ -286,6 +541,18 @@ def flat_defaults() -> dict[str, float]:
 
 
 def parameters_from_flat(values: dict[str, float]) -> AircraftParameters:
+    """The inverse of `flat_defaults`: parameters from values by FMU variable name.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        Every name `flat_defaults` has.
+
+    Returns
+    -------
+    AircraftParameters
+        The parameters (not trimmed: the values are taken as they are).
+    """
     airframe = aero.AircraftData(**{name: float(values[name]) for name in _AIRFRAME_FIELDS},
                                  drag_coefficients=tuple(float(values[n]) for n in DRAG_NAMES))
     rest = {k: float(values[k]) for k in vars(AircraftParameters()) if k != "airframe"}

@@ -72,12 +72,34 @@ _POSITION = ("Aircraft.latitude_rad", "Aircraft.longitude_rad", "Aircraft.height
 
 
 def screened_out_families() -> tuple[str, ...]:
+    """The families left out before any run (the screening's step 1).
+
+    Returns
+    -------
+    tuple of str
+        Family names of `navloop_models.effects` (SCREENED_OUT_FAMILIES).
+    """
     return SCREENED_OUT_FAMILIES
 
 
 def candidate_effects(names=None):
-    """The per-axis effects to consider: `names` (effect names of `navloop_models.effects`),
-    else every effect of a family not in SCREENED_OUT_FAMILIES."""
+    """The per-axis effects to consider.
+
+    Parameters
+    ----------
+    names : sequence of str or None
+        Effect names of `navloop_models.effects` (``gyro_scale_z``); None: every effect of a
+        family not in SCREENED_OUT_FAMILIES.
+
+    Returns
+    -------
+    tuple of navloop_models.effects.SensorEffect
+
+    Raises
+    ------
+    InputError
+        An unknown name (one line, ``--candidates``).
+    """
     from navloop_models import effects
 
     if names:
@@ -109,9 +131,25 @@ def true_defaults() -> dict[str, float]:
 
 
 def parse_additions(items) -> list[tuple[object, float]]:
-    """``["gyro_scale_z=800", "accel_bias_x@cal=2", ...]`` -> [(SensorEffect, change in SI,
-    calibrated)]: VALUE is the change of the true parameter in the effect's datasheet unit (ppm,
-    arcmin, deg/h, mg, ...); with ``@cal`` the Compensator's estimate changes with it."""
+    """Parse ``--add EFFECT=VALUE`` items.
+
+    Parameters
+    ----------
+    items : sequence of str
+        ``["gyro_scale_z=800", "accel_bias_x@cal=2", ...]``: VALUE is the change of the true
+        parameter in the effect's datasheet unit (ppm, arcmin, deg/h, mg, ...); with ``@cal`` the
+        Compensator's estimate changes with it.
+
+    Returns
+    -------
+    list of (SensorEffect, float, bool)
+        The effect, the change in SI units, whether it is calibrated.
+
+    Raises
+    ------
+    InputError
+        A malformed item, an unknown effect or a non-finite value (one line).
+    """
     from navloop_models import effects
 
     out = []
@@ -134,11 +172,27 @@ def parse_additions(items) -> list[tuple[object, float]]:
 
 
 def reference_table(against: str, maneuvers, modes) -> pd.DataFrame:
-    """The reference terminal errors, metres: index maneuver, one column per mode.
+    """The reference terminal errors, metres.
 
-    ``against`` is ``"seed"`` (seed Table 4, tables.json) or a CSV with a ``maneuver`` column
-    and one column per mode (ideal, uncompensated, gyro, accel, both; those of `modes` needed),
-    one row per maneuver (those of `maneuvers` needed): positive finite metres."""
+    Parameters
+    ----------
+    against : str
+        ``"seed"`` (seed Table 4, tables.json) or a CSV with a ``maneuver`` column and one column
+        per mode (ideal, uncompensated, gyro, accel, both; those of `modes` needed), one row per
+        maneuver (those of `maneuvers` needed): positive finite metres.
+    maneuvers : sequence of int
+    modes : sequence of str
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index maneuver, one column per mode of `modes`.
+
+    Raises
+    ------
+    InputError
+        A missing file or column, a bad or duplicate row (file and row in one line).
+    """
     if against == "seed":
         from navloop.study.maneuvers import seed_tables
 
@@ -186,7 +240,27 @@ def reference_table(against: str, maneuvers, modes) -> pd.DataFrame:
 
 @dataclass
 class Table4Settings:
-    """What one analysis runs.  `out_dir` keeps every run (OUT/runs/, the campaign cache)."""
+    """What one analysis runs.
+
+    Attributes
+    ----------
+    maneuvers, modes : tuple
+        The cells compared (ideal is shown, never fitted).
+    candidates : tuple of str or None
+        Per-axis effects (None: the screened catalog).
+    mc_seeds, mc_maneuvers : tuple
+        The noise-seed Monte Carlo of the stated uncertainty (besides the FMU default seed 1).
+    screen_maneuvers, keep_after_screen : tuple, int
+        The screening step (docs/table4-discovery.md).
+    max_effects : int
+        Largest set the forward selection may choose.
+    ssp, out_dir, workers, calibration : str, str, int or None, str or None
+        The system, the campaign folder whose runs/ caches every run, parallel runs, a calibration set.
+    additions : list
+        ``--add`` items from `parse_additions`.
+    refine : int
+        Secant re-measurements of the fitted effects' signatures.
+    """
 
     maneuvers: tuple = tuple(range(1, 13))
     modes: tuple = MODES
@@ -340,7 +414,27 @@ def _fit(ln_ref, sigma, e0, jac, start=None, bounds=None):
 
 
 def analyse(settings: Table4Settings, against: str = "seed", progress: bool = True) -> dict:
-    """The whole analysis (see the module docstring); returns plain JSON data."""
+    """The whole analysis (see the module docstring and docs/table4-discovery.md).
+
+    Parameters
+    ----------
+    settings : Table4Settings
+    against : str
+        ``"seed"`` or a CSV of the same shape (`reference_table`).
+    progress : bool
+        Progress bars of the campaign runs.
+
+    Returns
+    -------
+    dict
+        Plain JSON data: cells, uncertainty, chi2 and its bound, screening, ranking, fit,
+        plausible fit, experiment cells, verdict, ``added`` (with additions), cost.
+
+    Raises
+    ------
+    InputError
+        Bad settings or reference; a run that fails (the others are kept in the cache).
+    """
     from scipy.stats import f as f_dist
 
     s = settings

@@ -14,13 +14,37 @@ __all__ = ["cells_frame", "misfit_plot", "write_report"]
 
 
 def cells_frame(res: dict) -> pd.DataFrame:
-    """One row per cell: reference, ours, sigma, misfits (the JSON's "cells")."""
+    """One row per cell: reference, ours, sigma, misfits.
+
+    Parameters
+    ----------
+    res : dict
+        The result of `navloop.calibration.table4.analyse`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Its "cells".
+    """
     return pd.DataFrame(res["cells"])
 
 
 def misfit_plot(res: dict, path: Path) -> Path:
     """Terminal error per cell on a log axis, one panel per mode: ours (with the x exp(+-sigma)
-    band) beside the reference, the reference marker coloured by the misfit in sigma."""
+    band) beside the reference, the reference marker coloured by the misfit in sigma.
+
+    Parameters
+    ----------
+    res : dict
+        The result of `navloop.calibration.table4.analyse`.
+    path : pathlib.Path
+        The PNG to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG written.
+    """
     from matplotlib import colors
 
     from navloop.study.plots import MODE_LABELS, add_caption, mode_colour, pyplot, save_figure
@@ -61,7 +85,19 @@ def misfit_plot(res: dict, path: Path) -> Path:
 
 
 def write_report(res: dict, out_dir) -> Path:
-    """`out_dir`/index.html, table4_fit.png, cells.csv, result.json; returns the page's path."""
+    """Write `out_dir`/index.html, table4_fit.png, cells.csv and result.json.
+
+    Parameters
+    ----------
+    res : dict
+        The result of `navloop.calibration.table4.analyse`.
+    out_dir : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+        The page written.
+    """
     from navloop.study import html_report as h
     from navloop.study.plots import plots_available
 

@@ -24,7 +24,13 @@ def exit_process(code: int = 0) -> None:
     finalisation (os._exit after flushing): pythonfmu binaries whose Python objects are torn
     down during finalisation can corrupt the heap at exit ("corrupted double-linked list",
     SIGABRT), turning a finished, successful run into a crash.  Everything worth keeping has
-    been written and flushed by then."""
+    been written and flushed by then.
+
+    Parameters
+    ----------
+    code : int, optional
+        Exit status (default 0).
+    """
     import os
     import sys
 
@@ -47,7 +53,18 @@ def hard_exit_at_shutdown() -> None:
 
 def isolated_context(preload: list[str] | tuple[str, ...] = ()):
     """A multiprocessing context whose children start from a clean, single-threaded server
-    process with the modules `preload` imported ("forkserver"): fast to start, safe to fork."""
+    process with the modules `preload` imported ("forkserver"): fast to start, safe to fork.
+
+    Parameters
+    ----------
+    preload : sequence of str
+        Modules the server imports once (a failing import is skipped by multiprocessing).
+        The server is one per process: the first call's list is the one that counts.
+
+    Returns
+    -------
+    multiprocessing.context.ForkServerContext
+    """
     import multiprocessing
 
     _short_socket_dir()
