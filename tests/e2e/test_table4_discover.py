@@ -12,7 +12,8 @@
   limitation documented in docs/table4-discovery.md, not tested here.
 
 Kept small so that the test costs minutes, not tens of minutes: 3 turning maneuvers (where a gyro z
-scale factor shows), 2 modes, 5 candidate effects, 54 runs (2 min 53 s on 2 cores at load 8).
+scale factor shows), 2 modes, 5 candidate effects, 54 runs (2 min 53 s on 2 cores at load 8; 84 s with the test file of the
+discover CLI after main's speed-up merged).
 """
 import csv
 
