@@ -70,6 +70,7 @@ bench: build
 	$(BIN)/python benchmarks/run_benchmarks.py --quick
 	$(BIN)/python benchmarks/speed.py --json benchmarks/speed_results.json
 	$(BIN)/python benchmarks/flight_discover_benchmark.py
+	$(BIN)/python benchmarks/table4_benchmark.py
 
 # Refresh the lock: resolve the newest versions pyproject.toml allows, with every extra.
 lock:

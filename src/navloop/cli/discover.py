@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from pathlib import Path
 
+from navloop.cli.discover_table4 import EPILOG as TABLE4_EPILOG
+from navloop.cli.discover_table4 import add_options as add_table4_options
 from navloop.errors import InputError
 
 EPILOG = """\
@@ -35,7 +38,7 @@ Verdicts: adequate | missing: TERM | unexplained.  Bad input: one line, exit sta
 def _epilog() -> str:
     from navloop.cli.discover_flight import EPILOG as FLIGHT
 
-    return EPILOG + "\n" + FLIGHT
+    return EPILOG + "\n" + FLIGHT + "\n" + TABLE4_EPILOG
 
 
 def register(subparsers) -> None:
@@ -46,9 +49,10 @@ def register(subparsers) -> None:
                     "orthogonalised, Holm-corrected, checked on held-out contiguous blocks) and give a "
                     "verdict: adequate, missing: TERM, or unexplained.",
         epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("data", metavar="DATA", help="laboratory CSV (formats: docs/calibration.md) or flight record "
-                                                "(docs/flight-record.md)")
-    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic", "flight"))
+    p.add_argument("data", metavar="DATA", nargs="?", default=None,
+                   help="laboratory CSV (formats: docs/calibration.md) or flight record (docs/flight-record.md); "
+                        "none for --kind table4")
+    p.add_argument("--kind", required=True, choices=("thermal", "accel", "magnetic", "flight", "table4"))
     p.add_argument("--target", default=None, help="thermal: the column the model explains (default rate_deg_h)")
     p.add_argument("--model", default=None, metavar="TERMS",
                    help="the model, e.g. \"1 + tau + dtau + tau*dtau\" (default: the kind's calibration model)")
@@ -78,6 +82,15 @@ def register(subparsers) -> None:
     from navloop.cli.discover_flight import add_arguments
 
     add_arguments(p)
+    add_table4_options(p)
+    g = p.add_argument_group("flight records and Table 4 (--kind flight | table4)")
+    g.add_argument("--candidates", action="append", default=None, metavar="NAMES",
+                   help="per-axis effects to consider (navloop_models.effects), comma-separated, e.g. "
+                        "gyro_scale_z,accel_bias_x; flight: also family names or 'all' (default flight: bias, scale "
+                        "factor, misalignment of both triads, gyro g-sensitivity, 27 effects; table4: the catalog, "
+                        "screened)")
+    g.add_argument("--ssp", type=Path, default=None, metavar="FILE",
+                   help="SSP whose FMUs run (default build/NavLoop.ssp)")
     p.set_defaults(func=run)
 
 
@@ -139,6 +152,12 @@ def summary_text(res: dict) -> str:
 
 
 def run(args) -> int:
+    if args.kind == "table4":
+        from navloop.cli.discover_table4 import run as run_table4
+
+        return run_table4(args)
+    if args.data is None:
+        raise InputError("navloop discover", f"--kind {args.kind} needs a DATA file")
     if args.kind == "flight":
         from navloop.cli.discover_flight import run as run_flight
 

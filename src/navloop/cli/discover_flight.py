@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 EPILOG = """\
 Flight records (--kind flight): candidates are the per-axis effects of navloop_models.effects
@@ -29,9 +28,6 @@ def add_arguments(p) -> None:
     g.add_argument("--calibration", default=None, metavar="FILE.ssv|none",
                    help="Compensator set the flight is replayed with (default: the SSP's estimates); 'none': the "
                         "Compensator applies nothing and every effect in the record is a candidate")
-    g.add_argument("--candidates", action="append", default=None, metavar="NAMES",
-                   help="candidate effects, comma-separated effect or family names or 'all' (default: bias, "
-                        "scale factor, misalignment of both triads, gyro g-sensitivity: 27 effects)")
     g.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter of the replay, e.g. the IMUErrors noise parameters of the envelope")
     g.add_argument("--noise-seeds", type=int, default=NOISE_SEEDS, metavar="N",
@@ -40,7 +36,6 @@ def add_arguments(p) -> None:
                    help="white noise of the reference: position m, velocity m/s, attitude deg (default 0,0,0)")
     g.add_argument("--max-effects", type=int, default=None, metavar="K",
                    help="more effects than this at once: unexplained (default 3)")
-    g.add_argument("--ssp", type=Path, default=None, metavar="FILE", help="SSP whose FMUs replay (default build)")
 
 
 def run(args) -> int:
