@@ -49,7 +49,7 @@ from navloop.study.report import SEED_COLUMNS
 from navloop.study.runs import MODES, RunSpec
 
 __all__ = ["DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIGNATURE_MODE", "Table4Settings",
-           "analyse", "candidate_effects", "parse_additions", "reference_table", "screened_out_families"]
+           "analyse", "candidate_effects", "check_modes", "parse_additions", "reference_table", "screened_out_families"]
 
 SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
 #: the mode whose runs give the signatures (nearest the truth: the linearisation point)
@@ -330,6 +330,33 @@ class _Runner:
 CALIBRATED = "@cal"
 
 
+def check_modes(modes) -> tuple[str, ...]:
+    """The compared modes, checked.
+
+    Parameters
+    ----------
+    modes : sequence of str
+        Modes of `MODES`; at least one sensor mode (ideal is shown, never fitted).
+
+    Returns
+    -------
+    tuple of str
+        `modes` as a tuple.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown mode, or no sensor mode (named as ``--modes``).
+    """
+    modes = tuple(modes)
+    for m in modes:
+        if m not in MODES:
+            raise InputError("--modes", f"unknown mode {m!r} (choose from {', '.join(MODES)})")
+    if not any(m != "ideal" for m in modes):
+        raise InputError("--modes", "need at least one sensor mode (uncompensated, gyro, accel, both)")
+    return modes
+
+
 def modes_affected(effect, calibrated: bool, modes) -> tuple[str, ...]:
     """The sensor modes whose terminal error a change of `effect` moves (to first order).
 
@@ -439,13 +466,8 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
 
     s = settings
     t_wall0, t_cpu0 = time.perf_counter(), _cpu_seconds()
-    modes = tuple(s.modes)
-    for m in modes:
-        if m not in MODES:
-            raise InputError("--modes", f"unknown mode {m!r} (choose from {', '.join(MODES)})")
+    modes = check_modes(s.modes)
     fit_modes = tuple(m for m in modes if m != "ideal")
-    if not fit_modes:
-        raise InputError("--modes", "need at least one sensor mode (uncompensated, gyro, accel, both)")
     maneuvers = tuple(s.maneuvers)
     reference = reference_table(against, maneuvers, modes)
     cands = candidate_effects(s.candidates)

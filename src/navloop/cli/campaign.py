@@ -68,9 +68,13 @@ def _run(args) -> int:
         raise InputError("--seeds", f"{args.seeds}: need at least one seed")
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"{args.workers}: need at least one worker")
+    overrides = parse_overrides(args.overrides)
+    if args.calibration:
+        from navloop.cosim.ssp import read_ssv
+
+        read_ssv(Path(args.calibration))  # a bad calibration file: one line, with or without a build
     if not Path(args.ssp).exists():
         raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
-    overrides = parse_overrides(args.overrides)
     seeds = [None] if (args.seeds == 1 or modes == [None]) else list(range(1, args.seeds + 1))
     specs = [RunSpec(n, mode=m, variant=args.variant, step_s=args.step, lead_time_s=args.tau, seed=s,
                      calibration=str(args.calibration) if args.calibration else None, overrides=overrides,

@@ -37,7 +37,7 @@ def add_options(p) -> None:
 
 
 def _settings(args):
-    from navloop.calibration.table4 import Table4Settings, candidate_effects, parse_additions
+    from navloop.calibration.table4 import Table4Settings, candidate_effects, check_modes, parse_additions
     from navloop.study.maneuvers import parse_selection
 
     if args.data is not None:
@@ -51,15 +51,18 @@ def _settings(args):
     modes = tuple(m.strip() for m in args.modes.split(",") if m.strip())
     if not modes:
         raise InputError("--modes", "empty list")
+    check_modes(modes)
     candidates = tuple(c.strip() for text in args.candidates for c in text.split(",") if c.strip()) \
         if args.candidates else None
     candidate_effects(candidates)  # unknown names: one line, before any run
     args.ssp = args.ssp or Path("build") / "NavLoop.ssp"
+    settings = Table4Settings(maneuvers=tuple(parse_selection(args.maneuvers)), modes=modes, candidates=candidates,
+                              ssp=str(args.ssp), out_dir=str(args.runs), workers=args.workers,
+                              additions=parse_additions(args.add), refine=args.refine)
+    # every argument checked first: a bad option is reported the same with or without a build
     if not Path(args.ssp).exists():
         raise InputError(str(args.ssp), "no such SSP; build it with `navloop build`")
-    return Table4Settings(maneuvers=tuple(parse_selection(args.maneuvers)), modes=modes, candidates=candidates,
-                          ssp=str(args.ssp), out_dir=str(args.runs), workers=args.workers,
-                          additions=parse_additions(args.add), refine=args.refine)
+    return settings
 
 
 def _num(x, digits=3) -> str:
