@@ -5,10 +5,9 @@ section when it takes arguments (``Parameters`` or ``Attributes`` for a class), 
 classes follow the same rules.  Found by reading the source (ast), so nothing is imported but
 the modules themselves.
 
-Covered: `navloop.cosim`, `study`, `analysis`, `calibration`, `authoring`, `outputs`, `errors` and
-`navloop_models`.  Not covered: `navloop.cli` (its help text is its documentation) and, until
-their sections are written, `navloop.flight` and the discovery modules (`calibration.catalog`,
-`calibration.discover*`).
+Covered: `navloop.cosim`, `study`, `analysis`, `calibration` (its discovery modules `catalog`,
+`discover*` and `table4*` included), `flight`, `authoring`, `outputs`, `errors` and
+`navloop_models`.  Not covered: `navloop.cli` (its help text is its documentation).
 """
 from __future__ import annotations
 
@@ -21,13 +20,9 @@ import textwrap
 
 import pytest
 
-PACKAGES = ("navloop.cosim", "navloop.study", "navloop.analysis", "navloop.calibration", "navloop.authoring",
-            "navloop_models")
+PACKAGES = ("navloop.cosim", "navloop.study", "navloop.analysis", "navloop.calibration", "navloop.flight",
+            "navloop.authoring", "navloop_models")
 MODULES = ("navloop.outputs", "navloop.errors")
-#: modules left out (see the module docstring)
-EXCLUDED = re.compile(r"^navloop\.calibration\.(catalog|discover\w*)$")
-
-
 def _public_modules() -> list[str]:
     names = list(MODULES)
     for package in PACKAGES:
@@ -35,7 +30,7 @@ def _public_modules() -> list[str]:
         pkg = importlib.import_module(package)
         for info in pkgutil.iter_modules(pkg.__path__, package + "."):
             leaf = info.name.rsplit(".", 1)[1]
-            if not leaf.startswith("_") and not EXCLUDED.match(info.name):
+            if not leaf.startswith("_"):
                 names.append(info.name)
     return sorted(names)
 

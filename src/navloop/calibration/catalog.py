@@ -36,6 +36,34 @@ __all__ = ["CATALOG", "DEFAULT_MODELS", "TARGETS", "VARIABLES", "Effect", "effec
 
 @dataclass(frozen=True)
 class Effect:
+    """One candidate physical effect of the catalog (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        How a user writes it in ``--model`` / ``--add`` and how ``discover`` reports it.
+    kind : str
+        The laboratory experiment whose data carry its regressor: ``"thermal"``, ``"accel"``
+        or ``"magnetic"``.
+    expression : str
+        The regressor in the term language of :mod:`navloop.calibration.terms` (``+`` joins
+        the columns of a multi-column effect).
+    meaning : str
+        The physical mechanism, one line.
+    parameter : str
+        What its coefficient is called.
+    unit : str
+        The coefficient's unit (laboratory units).
+    seed : str
+        Where the seed has it (``"seed eq. (N)"``), empty if it does not.
+    compensator : str or None
+        The Compensator parameter(s) the coefficient becomes (``{a}`` the IMU axis, ``{c}``
+        the field component); ``None`` if the Compensator has none; ``"lab"`` if the effect
+        belongs to the laboratory set-up, not to the sensor.
+    si_per_lab_unit : float or None
+        The factor from the fitted coefficient to that SI Compensator parameter.
+    """
+
     name: str
     kind: str
     expression: str
@@ -143,12 +171,36 @@ CATALOG = _WRITTEN + tuple(
 
 
 def effects(kind: str) -> tuple:
-    """The catalog entries of one kind, in catalog order."""
+    """The catalog entries of one kind, in catalog order.
+
+    Parameters
+    ----------
+    kind : str
+        ``"thermal"``, ``"accel"`` or ``"magnetic"``.
+
+    Returns
+    -------
+    tuple of Effect
+        The entries of `kind` (empty for an unknown kind).
+    """
     return tuple(e for e in CATALOG if e.kind == kind)
 
 
 def lookup(kind: str, name: str):
-    """The entry called ``name`` for ``kind``, or None."""
+    """The entry called ``name`` for ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        ``"thermal"``, ``"accel"`` or ``"magnetic"``.
+    name : str
+        The effect's name, as written in ``--model`` / ``--add``.
+
+    Returns
+    -------
+    Effect or None
+        The first catalog entry of that kind and name, ``None`` if there is none.
+    """
     for e in CATALOG:
         if e.kind == kind and e.name == name:
             return e

@@ -90,8 +90,25 @@ ENVELOPE_FLOOR = 0.01
 
 
 def resolve_candidates(names=None) -> list[fx.SensorEffect]:
-    """Candidate effects from names: effect names (`gyro_scale_z`), family names (`gyro_scale`:
-    its three axes), Compensator parameter names, or `all`; None: `DEFAULT_FAMILIES`."""
+    """Candidate effects from names.
+
+    Parameters
+    ----------
+    names : iterable of str or navloop_models.effects.SensorEffect, optional
+        Effect names (``gyro_scale_z``), family names (``gyro_scale``: its three axes), or
+        ``all``; a string may hold several, separated by commas or spaces.  ``None``:
+        `DEFAULT_FAMILIES`.
+
+    Returns
+    -------
+    list of navloop_models.effects.SensorEffect
+        The candidates, each once, in the order given.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A name is not a sensor effect or family, or no candidate is left.
+    """
     if names is None:
         names = DEFAULT_FAMILIES
     out: list[fx.SensorEffect] = []
@@ -117,7 +134,23 @@ def resolve_candidates(names=None) -> list[fx.SensorEffect]:
 
 
 def parse_additions(items) -> list[tuple[fx.SensorEffect, float | None]]:
-    """`EFFECT` or `EFFECT=VALUE` (VALUE in the parameter's SI unit) -> [(effect, value or None)]."""
+    """Parse ``--add`` items.
+
+    Parameters
+    ----------
+    items : iterable of str
+        ``EFFECT`` (its value fitted) or ``EFFECT=VALUE`` (VALUE in the parameter's SI unit).
+
+    Returns
+    -------
+    list of (navloop_models.effects.SensorEffect, float or None)
+        The effect and its value, ``None`` where it is to be fitted.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An item names no sensor effect, or its value is not a finite number.
+    """
     out = []
     for item in items:
         name, sep, value = str(item).partition("=")
@@ -139,10 +172,26 @@ def parse_additions(items) -> list[tuple[fx.SensorEffect, float | None]]:
 
 
 def decimate(record: fr.FlightRecord, factor: int) -> fr.FlightRecord:
-    """The record at `factor` times its step: increments summed over each block of `factor`
-    rows (the increment over the block's interval, exactly), the other columns (temperature,
-    baro height, field, reference) at the block's last row; rows beyond the last whole block
-    are dropped.  `factor` 1: the record itself."""
+    """The record at `factor` times its step.
+
+    Increments are summed over each block of `factor` rows (the increment over the block's
+    interval, exactly: seed eq. (1) is linear in them); the other columns (temperature, baro
+    height, field, reference) are taken at the block's last row; rows beyond the last whole
+    block are dropped.
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+    factor : int
+        Rows per block.
+
+    Returns
+    -------
+    navloop.flight.record.FlightRecord
+        The decimated record; `record` itself when `factor` <= 1 or fewer than two whole
+        blocks fit.
+    """
     if factor <= 1:
         return record
     f = record.frame
@@ -158,7 +207,18 @@ def decimate(record: fr.FlightRecord, factor: int) -> fr.FlightRecord:
 
 
 def horizontal_rms_m(frame) -> float | None:
-    """RMS of the horizontal position error over the rows with a reference."""
+    """RMS of the horizontal position error over the rows with a reference.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A replay frame (``error_north_m``, ``error_east_m``).
+
+    Returns
+    -------
+    float or None
+        The RMS, m; ``None`` if no row has a reference.
+    """
     h = np.hypot(frame["error_north_m"].to_numpy(), frame["error_east_m"].to_numpy())
     ok = np.isfinite(h)
     return float(np.sqrt(np.mean(h[ok] ** 2))) if ok.any() else None
@@ -184,13 +244,62 @@ _SEPARATIONS = {
 
 
 def separating_maneuver(a: fx.SensorEffect, b: fx.SensorEffect) -> str | None:
-    """A maneuver that separates `a` and `b`, if the pair of families has a known one."""
+    """A maneuver that separates `a` and `b`, if the pair of families has a known one.
+
+    Parameters
+    ----------
+    a, b : navloop_models.effects.SensorEffect
+        The two effects (only their families count).
+
+    Returns
+    -------
+    str or None
+        The maneuver, in words; ``None`` if none is known.
+    """
     return _SEPARATIONS.get(frozenset((a.family.family, b.family.family)))
 
 
 @dataclass
 class FlightDiscovery:
-    """What `discover_flight` found; `as_dict()` is the `--json` payload."""
+    """What `discover_flight` found (module docstring); `as_dict()` is the `--json` payload.
+
+    Attributes
+    ----------
+    record : str
+        The record's path.
+    verdict : str
+        ``"adequate"``, ``"missing: A[, B]"`` or ``"unexplained"``.
+    reasons : list of str
+        Why, one line each.
+    ranking : list of dict
+        The candidates, the entered effects first (in order), then the others by gain:
+        effect, parameter, meaning, selected, gain, threshold, estimate and unit.
+    fit : dict
+        The method and the fitted effects with their 95 % intervals (datasheet and SI units).
+    aliased : list of dict
+        Pairs of effects this flight cannot separate, why, and the maneuver that would.
+    unobservable : list of dict
+        Candidates whose signature on this flight is zero.
+    phases : list of dict
+        Per flight phase, the error against the noise envelope (`signatures.phase_report`).
+    rms_before, rms_after : float or None
+        The envelope-weighted RMS error (noise sigmas, all channels) before and after the
+        additions (``None``: nothing added).
+    rms_after_from : str
+        Whether `rms_after` comes from a replay or a linear prediction.
+    summary_before, summary_after : dict or None
+        `navloop.flight.replay.error_summary` of the full-rate replay before and after ``--add``.
+    added : list of dict
+        The effects added and their values.
+    horizontal_rms_before_m, horizontal_rms_after_m : float or None
+        RMS horizontal position error, m.
+    frames : dict
+        Replay frames: ``before``, ``after``, ``before_decimated`` and the noise ``envelope``.
+    signatures : dict of str to navloop.flight.signatures.Signature
+        Signatures of the selected (or best two) candidates, by effect name.
+    timing : dict
+        Wall-clock and CPU times, s, and replay counts.
+    """
 
     record: str
     verdict: str
@@ -213,6 +322,14 @@ class FlightDiscovery:
     timing: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
+        """The ``--json`` payload.
+
+        Returns
+        -------
+        dict
+            The JSON-ready fields (no frames or signatures), with ``kind`` ``"flight"``, the
+            unit of the RMS values and the final horizontal errors before and after.
+        """
         return {"kind": "flight", "record": self.record, "verdict": self.verdict, "reasons": self.reasons,
                 "ranking": self.ranking, "fit": self.fit, "aliased": self.aliased, "unobservable": self.unobservable,
                 "phases": self.phases, "rms_before": self.rms_before, "rms_after": self.rms_after,
@@ -250,11 +367,28 @@ def _gains(basis, columns, residuals):
 
 @dataclass
 class FlightModel:
-    """What the fit needs besides the measured error, all through the FMUs on the decimated
-    record: the plain replay `base`, the noise-only realisations `runs` (one per seed), the
-    `signatures` per Compensator parameter; `rows`: the full-rate row of each decimated row.
+    """What the fit needs besides the measured error, all through the FMUs on the decimated record.
+
     It depends on the flight (trajectory, calibration, noise parameters), not on the record's
-    own noise at first order, so records of one trajectory may share it (the tests do)."""
+    own noise at first order, so records of one trajectory may share it (the tests do).
+
+    Attributes
+    ----------
+    coarse : navloop.flight.record.FlightRecord
+        The record decimated to the signature step (`decimate`).
+    rows : numpy.ndarray
+        The full-rate row of each decimated row.
+    step_s : float
+        The full-rate record's step, s.
+    base : pandas.DataFrame
+        The plain replay of `coarse`.
+    runs : list of navloop.flight.replay.ReplayResult
+        The noise-only realisations, one per seed.
+    signatures : dict of str to navloop.flight.signatures.Signature
+        By Compensator parameter name.
+    timing : dict
+        Wall-clock times, s, the workers used and the number of replays.
+    """
 
     coarse: fr.FlightRecord
     rows: np.ndarray
@@ -268,7 +402,33 @@ class FlightModel:
 def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, overrides=(), ssp=None,
                    noise_seeds: int = NOISE_SEEDS, signature_step_s: float = SIGNATURE_STEP_S,
                    progress=False) -> FlightModel:
-    """The noise realisations and the candidates' signatures of `record` (module docstring, 1-2)."""
+    """The noise realisations and the candidates' signatures of `record` (module docstring, 1-2).
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+    calibration, overrides, ssp
+        As in `navloop.flight.replay.replay`.
+    effects : iterable of navloop_models.effects.SensorEffect, optional
+        The candidates (default: `resolve_candidates(None)`).
+    noise_seeds : int
+        Noise realisations (at least `MIN_NOISE_SEEDS`).
+    signature_step_s : float
+        Step of the decimated record, s (rounded to a whole number of the record's steps).
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    FlightModel
+        The decimated replays and signatures.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Fewer than `MIN_NOISE_SEEDS` noise seeds.
+    """
     import time
 
     effects = resolve_candidates(None) if effects is None else list(effects)
@@ -318,8 +478,43 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
                     signature_step_s: float = SIGNATURE_STEP_S, max_effects: int = MAX_EFFECTS,
                     progress=False, model: FlightModel | None = None) -> FlightDiscovery:
     """Find the sensor effects the Compensator's model lacks on `record` (module docstring).
-    `reference_sigma`: the reference's white noise, (position m, velocity m/s, attitude deg);
-    `model`: a `prepare_flight` result to reuse (else it is computed from `record`)."""
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+    calibration, overrides, ssp
+        As in `navloop.flight.replay.replay`.
+    candidates : iterable of str, optional
+        The candidate effects (`resolve_candidates`).
+    additions : sequence of (navloop_models.effects.SensorEffect, float or None)
+        Effects to add to the Compensator's estimates and replay (`parse_additions`; ``None``:
+        the fitted value).
+    noise_seeds : int
+        Noise realisations (at least `MIN_NOISE_SEEDS`).
+    reference_sigma : sequence of three floats
+        The reference's white noise: position m, velocity m/s, attitude deg.
+    signature_step_s : float
+        Step of the decimated record the signatures are computed on, s.
+    max_effects : int
+        At most this many entered effects give a ``missing`` verdict (at least 1).
+    progress : bool
+        Show progress bars.
+    model : FlightModel, optional
+        A `prepare_flight` result to reuse (else it is computed from `record`).
+
+    Returns
+    -------
+    FlightDiscovery
+        The verdict, ranking, fit, aliases and the error before and after.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Too few noise seeds, `max_effects` < 1, a bad `reference_sigma`, a `model` for another
+        record or without a candidate's signature, no row to fit, or an addition without an
+        observable signature of its own.
+    """
     import time
 
     import pandas as pd

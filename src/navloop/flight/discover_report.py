@@ -20,6 +20,20 @@ __all__ = ["write_flight_report"]
 
 
 def write_flight_report(result, out_dir) -> list[str]:
+    """Write the flight discovery's plots and ``index.html`` (see the module docstring).
+
+    Parameters
+    ----------
+    result : navloop.flight.discover.FlightDiscovery
+        What `navloop.flight.discover.discover_flight` found.
+    out_dir : path-like
+        The folder to write into (created if absent).
+
+    Returns
+    -------
+    list of str
+        The files written, ``index.html`` last.
+    """
     os.makedirs(out_dir, exist_ok=True)
     frames = result.frames
     files = [str(replay_plot(frames["before_decimated"], os.path.join(out_dir, "before.png"), frames["envelope"],

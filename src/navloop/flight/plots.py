@@ -21,8 +21,28 @@ def _plt():
 
 def replay_plot(frame, path: Path, envelope=None, k_sigma: float = 3.0, title: str = "") -> Path:
     """Three panels over time: position errors N/E/D (m), velocity errors (m/s), attitude
-    errors (deg); rows without a reference are gaps (GNSS fixes show as points).  With a
-    noise `envelope`, the +-k sigma band of each channel is shaded in its colour."""
+    errors (deg); rows without a reference are gaps (GNSS fixes show as points).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        INS-minus-reference errors (``time_s``, ``error_north_m``, ... ``error_heading_deg``),
+        as `navloop.flight.replay.replay_frame` makes them.
+    path : pathlib.Path
+        The image file to write.
+    envelope : pandas.DataFrame, optional
+        The noise envelope (``sigma_<error column>`` per row, `signatures.noise_envelope`);
+        its +-k sigma band of each channel is shaded in the channel's colour.
+    k_sigma : float
+        The band's half-width in standard deviations.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     plt = _plt()
 
     t = frame["time_s"].to_numpy()
@@ -56,7 +76,22 @@ def replay_plot(frame, path: Path, envelope=None, k_sigma: float = 3.0, title: s
 
 
 def signature_plot(signatures: dict, path: Path, title: str) -> Path:
-    """One row per signature: position (N/E/D) and velocity error per unit of the parameter."""
+    """One row per signature: position (N/E/D) and velocity error per unit of the parameter.
+
+    Parameters
+    ----------
+    signatures : dict of str to navloop.flight.signatures.Signature
+        The signatures to draw, by name (each row's title).
+    path : pathlib.Path
+        The image file to write.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     plt = _plt()
     n = len(signatures)
     fig, axes = plt.subplots(n, 2, figsize=(11, 2.6 * n + 0.8), sharex=True, squeeze=False)

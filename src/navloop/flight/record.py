@@ -64,7 +64,22 @@ _UNIT_SUFFIXES = ("rad", "deg", "m", "km", "ft", "m_s", "ft_s", "kn", "C", "K", 
 
 
 class RecordError(InputError):
-    """A flight record that breaks the format; `problems` holds one line per defect."""
+    """A flight record that breaks the format (an `InputError`: exit 2 in the CLI).
+
+    Parameters
+    ----------
+    where : str
+        The file (or ``"<frame>"``) the record came from; each line of the message starts with it.
+    problems : list of str
+        One line per defect, as `check_record` returns them.
+
+    Attributes
+    ----------
+    where : str
+        As given.
+    problems : list of str
+        As given.
+    """
 
     def __init__(self, where: str, problems: list[str]):
         super().__init__("", "\n".join(f"{where}: {p}" for p in problems))
@@ -76,8 +91,17 @@ class RecordError(InputError):
 
 @dataclass
 class FlightRecord:
-    """A checked flight record: `frame` (pandas, the file's columns, float64), the step
-    `step_s`, and whether the optional field columns are present."""
+    """A checked flight record (made by `read_record` or `record_from_frame`).
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        The record's columns (the format's columns as float64, any others carried along).
+    step_s : float
+        The uniform sample step h = (t[-1] - t[0]) / (n - 1), s.
+    path : str
+        Where the record came from (``"<frame>"`` if built from a frame).
+    """
 
     frame: object
     step_s: float
@@ -85,22 +109,32 @@ class FlightRecord:
 
     @property
     def has_field(self) -> bool:
+        """Whether the optional field columns (`FIELD`, uT) are present."""
         return all(c in self.frame.columns for c in FIELD)
 
     @property
     def time_s(self) -> np.ndarray:
+        """The sample times, s."""
         return self.frame[TIME].to_numpy()
 
     @property
     def start_time_s(self) -> float:
+        """The time of row 0, s."""
         return float(self.frame[TIME].iloc[0])
 
     @property
     def stop_time_s(self) -> float:
+        """The time of the last row, s."""
         return float(self.frame[TIME].iloc[-1])
 
     def initial_reference(self) -> dict[str, float]:
-        """Row 0's reference, by column name."""
+        """Row 0's reference (the state a replay's INS starts from).
+
+        Returns
+        -------
+        dict of str to float
+            The `REFERENCE` columns of row 0, by column name (degrees, metres, m/s).
+        """
         row = self.frame.iloc[0]
         return {c: float(row[c]) for c in REFERENCE}
 
@@ -117,8 +151,23 @@ def _first_row(mask: np.ndarray) -> int:
 
 
 def check_record(frame) -> list[str]:
-    """Every way `frame` (a DataFrame read from a record) breaks the format, one line each
-    ("column X: ...", "row k: ..."); empty if it conforms."""
+    """Every way a frame breaks the record format (docs/flight-record.md).
+
+    Checks the required and optional columns and their units, that the checked columns are
+    numbers, finite where only the reference may be NaN, the uniform time step (within
+    `TIME_TOLERANCE_REL`), zero increments in row 0, a complete reference in row 0, whole
+    reference groups, and plausible ranges.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A frame read from a record (columns as in the file).
+
+    Returns
+    -------
+    list of str
+        One line per problem (``"column X: ..."``, ``"row k: ..."``); empty if it conforms.
+    """
     problems: list[str] = []
     columns = [str(c) for c in frame.columns]
     present = set(columns)
@@ -249,8 +298,25 @@ def _step(t: np.ndarray) -> float:
 
 
 def read_record(path: Path | str) -> FlightRecord:
-    """Read and check a flight record CSV; raises `RecordError` (exit 2 in the CLI), one line
-    per problem, naming the file and the row or column."""
+    """Read and check a flight record CSV.
+
+    Parameters
+    ----------
+    path : pathlib.Path or str
+        The CSV file (``#`` starts a comment; ``NaN`` or an empty field is an absent value).
+
+    Returns
+    -------
+    FlightRecord
+        The checked record.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The file is missing, unreadable, empty or not a CSV.
+    RecordError
+        The file breaks the format: one line per problem, naming the file and the row or column.
+    """
     import pandas as pd
 
     where = str(path)
@@ -271,7 +337,25 @@ def read_record(path: Path | str) -> FlightRecord:
 
 
 def record_from_frame(frame, where: str = "<frame>") -> FlightRecord:
-    """Check a DataFrame in the record's columns and wrap it (see `read_record`)."""
+    """Check a DataFrame in the record's columns and wrap it (see `read_record`).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The record's columns; not modified (the result holds a copy).
+    where : str
+        What to name in the problems (a file name).
+
+    Returns
+    -------
+    FlightRecord
+        The checked record, its format columns as float64.
+
+    Raises
+    ------
+    RecordError
+        The frame breaks the format (see `check_record`).
+    """
     problems = check_record(frame)
     if problems:
         raise RecordError(where, problems)
@@ -282,8 +366,28 @@ def record_from_frame(frame, where: str = "<frame>") -> FlightRecord:
 
 
 def write_record(frame, path: Path | str) -> Path:
-    """Check `frame` against the format and write it as CSV; floats keep every bit
-    (the shortest round-trip repr; pandas >= 3 reads it back exactly)."""
+    """Check `frame` against the format and write it as CSV.
+
+    Floats keep every bit (the shortest round-trip repr; pandas >= 3 reads it back exactly);
+    the required columns come first, then the field columns, then any others.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The record's columns.
+    path : pathlib.Path or str
+        The CSV file to write (its folder is created).
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    RecordError
+        The frame breaks the format (see `check_record`); nothing is written.
+    """
     problems = check_record(frame)
     if problems:
         raise RecordError(str(path), problems)

@@ -44,20 +44,57 @@ GNSS_INTERVAL_S = 1.0
 
 
 def signal_value(column: str, record_values: np.ndarray) -> np.ndarray:
-    """A record column in the SI unit of its system output (e.g. uT -> T).  Division by the
-    inverse factor, not multiplication, so that T -> uT -> T gives back more values bit for bit."""
+    """A record column in the SI unit of its system output (e.g. uT -> T).
+
+    Division by the inverse factor, not multiplication, so that T -> uT -> T gives back more
+    values bit for bit.
+
+    Parameters
+    ----------
+    column : str
+        A record column named in `SIGNALS`.
+    record_values : numpy.ndarray
+        Its values, in the record's unit.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values in the unit of the system output `SIGNALS[column]` names (`record_values`
+        itself when the factor is 1).
+    """
     _, factor = SIGNALS[column]
     return record_values if factor == 1.0 else record_values / (1.0 / factor)
 
 
 def record_frame(cosim, reference: str = "truth", gnss_sigma_m: float = 0.0, gnss_sigma_m_s: float = 0.0,
                  gnss_seed: int = 0):
-    """The flight record (a DataFrame in the format's columns) of a co-simulation frame that
-    holds every output of `SIGNALS` and `REFERENCE_SIGNALS`, one row per communication step.
+    """The flight record of a co-simulation frame, one row per communication step.
 
-    `reference="gnss"`: position and velocity only at whole multiples of `GNSS_INTERVAL_S`
-    with white noise of `gnss_sigma_m` (per NED axis) and `gnss_sigma_m_s` (PCG64(gnss_seed));
-    attitude NaN; row 0 keeps the full, noise-free reference (the INS's alignment).
+    Parameters
+    ----------
+    cosim : pandas.DataFrame
+        The co-simulation's recorded outputs, indexed by time (s), holding every output of
+        `SIGNALS` and `REFERENCE_SIGNALS`.
+    reference : str
+        ``"truth"``: the Aircraft's true state on every row (a reference INS).  ``"gnss"``:
+        position and velocity only at whole multiples of `GNSS_INTERVAL_S`, with white noise,
+        attitude NaN; row 0 keeps the full, noise-free reference (the INS's alignment).
+    gnss_sigma_m : float
+        Standard deviation of the GNSS position noise per NED axis, m (``"gnss"`` only).
+    gnss_sigma_m_s : float
+        Standard deviation of the GNSS velocity noise per NED axis, m/s (``"gnss"`` only).
+    gnss_seed : int
+        Seed of the noise generator, PCG64(gnss_seed).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The record in the format's columns (`navloop.flight.record`), angles in degrees.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        `reference` is not one of `REFERENCES`, or a sigma is negative or not finite.
     """
     import pandas as pd
 
@@ -114,8 +151,32 @@ class Recording:
 
 def record_flight(spec, ssp=None, reference: str = "truth", gnss_sigma_m: float = 0.0, gnss_sigma_m_s: float = 0.0,
                   gnss_seed: int = 0, progress=False) -> Recording:
-    """Co-simulate `spec` (an `navloop.study.runs.RunSpec` of the full loop), recording every
-    communication step, and return the flight record of it (see `record_frame`)."""
+    """Co-simulate `spec`, recording every communication step, and make its flight record.
+
+    Parameters
+    ----------
+    spec : navloop.study.runs.RunSpec
+        The run; its variant must be ``"full"`` (the IMU is in the loop) and the maneuver's
+        duration a whole number of its steps.
+    ssp : path-like, optional
+        The SSP to run (default `navloop.study.runs.DEFAULT_SSP`).
+    reference, gnss_sigma_m, gnss_sigma_m_s, gnss_seed
+        The reference the record holds, as in `record_frame`.
+    progress : bool
+        Show a progress bar over the run.
+
+    Returns
+    -------
+    Recording
+        The record (``frame``; ``None`` if the run failed), the run's outcome, and the
+        co-simulation's own frame (with the INS estimate).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The variant is not ``"full"``, `reference` is unknown, the duration is not a whole
+        number of steps, or a sigma is invalid (`record_frame`).
+    """
     from navloop.study.runs import DEFAULT_SSP, run
 
     if spec.variant != "full":

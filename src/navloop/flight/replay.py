@@ -48,7 +48,19 @@ ERROR_COLUMNS = ("error_north_m", "error_east_m", "error_down_m", "error_vn_m_s"
 
 
 def ins_initial_parameters(record: fr.FlightRecord) -> dict[str, float]:
-    """StrapdownINS initial-state parameters from row 0's reference (seed eq. (14) initial state)."""
+    """StrapdownINS initial-state parameters from row 0's reference (seed eq. (14) initial state).
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record; its row 0 reference gives position, velocity (as speed, flight-path angle
+        and heading) and attitude (3-2-1 Euler).
+
+    Returns
+    -------
+    dict of str to float
+        ``"StrapdownINS.<parameter>"`` -> value, SI (radians, metres, m/s).
+    """
     from navloop_models import earth
 
     r = record.initial_reference()
@@ -67,7 +79,30 @@ def ins_initial_parameters(record: fr.FlightRecord) -> dict[str, float]:
 
 
 def replay_parameter_sets(package, record: fr.FlightRecord, calibration=None, overrides=()) -> list:
-    """System-level parameter sets of a replay, lowest precedence first (module docstring)."""
+    """System-level parameter sets of a replay, lowest precedence first (module docstring).
+
+    Parameters
+    ----------
+    package : navloop.cosim.ssp.SspPackage
+        The open SSP (its `DEFAULT_CALIBRATION` resource is the default calibration).
+    record : navloop.flight.record.FlightRecord
+        The record; row 0's reference sets the INS's initial state (`ins_initial_parameters`).
+    calibration : path-like or str, optional
+        An SSV parameter set for the Compensator; ``None`` the SSP's own; ``"none"`` turns both
+        compensations off.
+    overrides : sequence of (str, float)
+        ``("Component.parameter", value)`` pairs applied last (``--set``).
+
+    Returns
+    -------
+    list of (str, navloop.cosim.ssp.Parameter)
+        (where it comes from, the parameter) pairs, lowest precedence first.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The default calibration is missing from the SSP.
+    """
     from navloop.cosim.ssp import Parameter, read_ssv
 
     none = calibration is not None and str(calibration).lower() == "none"
@@ -121,7 +156,13 @@ def _inputs(record: fr.FlightRecord, cut) -> dict[str, np.ndarray]:
 
 
 def error_model_parameter_names() -> tuple[str, ...]:
-    """Every Compensator error-model estimate (the IMUErrors names, seed eq. (1), (4), §4)."""
+    """Every Compensator error-model estimate (the IMUErrors names, seed eq. (1), (4), §4).
+
+    Returns
+    -------
+    tuple of str
+        The parameter names, in `navloop_models.sensor_parameters.error_model_flat` order.
+    """
     from types import SimpleNamespace
 
     from navloop_models.effects import ADDITIVE_PARAMETER_NAMES
@@ -141,7 +182,14 @@ def noise_only_imu_parameters() -> list:
     instability at the FMU's or the caller's values): every deterministic error of seed
     eq. (1), (4) and §4 zero, no quantisation, an exact temperature reading that follows the
     ambient at once, no self-heating, no magnetometer noise.  Its outputs are then the inputs
-    plus the noise, bit for bit the inputs when the noise is zero."""
+    plus the noise, bit for bit the inputs when the noise is zero.
+
+    Returns
+    -------
+    list of navloop.cosim.ssp.Parameter
+        ``IMUErrors.<name>`` parameters: enabled, in thermal equilibrium, every deterministic
+        error and quantum zero.
+    """
     from navloop.cosim.ssp import Parameter
 
     values = {name: 0.0 for name in error_model_parameter_names()}
@@ -154,9 +202,24 @@ def noise_only_imu_parameters() -> list:
 
 @dataclass
 class ReplayResult:
-    """`frame`: time, INS estimate, reference, errors (replay.csv); `summary`: final and RMS
-    error per channel (`error_summary`); `estimate`: the StrapdownINS outputs as the master
-    recorded them (SI, indexed by time, columns "StrapdownINS.<output>")."""
+    """What one replay gives.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        Time, INS estimate, reference and errors INS minus reference (replay.csv; `replay_frame`).
+    summary : dict
+        Final, RMS and largest error per channel (`error_summary`).
+    step_s : float
+        The replay's step (the record's), s.
+    estimate : pandas.DataFrame or None
+        The StrapdownINS outputs as the master recorded them (SI, indexed by time, columns
+        ``"StrapdownINS.<output>"``).
+    wall_time_s : float
+        Wall-clock time of the co-simulation, s.
+    parameters : dict
+        The Compensator's compensation switches as the FMU reported them.
+    """
 
     frame: object
     summary: dict
@@ -168,18 +231,63 @@ class ReplayResult:
 
 def replay(record: fr.FlightRecord, calibration=None, overrides=(), ssp=None, progress=False,
            isolate: bool = True) -> ReplayResult:
-    """Replay `record` through the FMUs of `ssp` (default build/NavLoop.ssp); in a child
-    process unless `isolate` is false (the caller's process then loads the FMUs; see
-    `navloop.study.runs.run` for why a child is the default)."""
+    """Replay `record` through the Compensator and StrapdownINS FMUs of `ssp`.
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The checked record.
+    calibration : path-like or str, optional
+        The Compensator's parameter set (`replay_parameter_sets`).
+    overrides : sequence of (str, float)
+        ``("Component.parameter", value)`` pairs applied last.
+    ssp : path-like, optional
+        The SSP (default build/NavLoop.ssp).
+    progress : bool
+        Show a progress bar.
+    isolate : bool
+        Run in a child process (see `navloop.study.runs.run` for why that is the default);
+        false: the caller's process loads the FMUs.
+
+    Returns
+    -------
+    ReplayResult
+        The replay.
+    """
     return replay_many(record, [()], calibration, overrides, ssp, progress=progress, isolate=isolate)[0]
 
 
 def replay_many(record: fr.FlightRecord, variants, calibration=None, overrides=(), ssp=None, imu_noise=False,
                 progress=False, isolate: bool = True) -> list[ReplayResult]:
-    """One replay per variant - a sequence of ("Component.parameter", value) pairs applied after
-    `overrides` - in one child process.  `imu_noise`: a noise-only IMUErrors
-    (`noise_only_imu_parameters`, then `overrides` and the variant, e.g. its seed) between the
-    record and the Compensator, for Monte Carlo over noise seeds."""
+    """One replay per variant, in one child process.
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The checked record.
+    variants : iterable of sequences of (str, value)
+        Each a sequence of ``("Component.parameter", value)`` pairs applied after
+        `overrides` (bool, int or float: Boolean, Integer or Real).
+    calibration, overrides, ssp, progress, isolate
+        As in `replay`.
+    imu_noise : bool
+        Put a noise-only IMUErrors (`noise_only_imu_parameters`, then `overrides` and the
+        variant, e.g. its seed) between the record and the Compensator, for Monte Carlo over
+        noise seeds.
+
+    Returns
+    -------
+    list of ReplayResult
+        One per variant, in order.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        The calibration file or the SSP does not exist, the SSP's cut connections need a
+        signal the record does not hold, or the step does not tile the record.
+    navloop.cosim.isolation.ChildFailed
+        The child process crashed or exceeded its wall-clock limit.
+    """
     import multiprocessing
 
     from navloop.study.runs import DEFAULT_SSP
@@ -252,8 +360,25 @@ def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progr
 
 
 def replay_frame(record: fr.FlightRecord, ins_si: np.ndarray):
-    """replay.csv's frame: time, INS estimate (`_INS_OUTPUTS` order, SI) in the reference's
-    units, the reference, and the errors INS minus reference (module docstring)."""
+    """replay.csv's frame: time, INS estimate, reference and errors INS minus reference.
+
+    Position errors are in the local NED axes at the reference point (pymap3d, WGS-84),
+    velocity errors in NED, attitude errors Euler-angle differences wrapped to (-180, 180].
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record (its time and reference columns).
+    ins_si : numpy.ndarray
+        The INS estimate, one row per record row, columns in `_INS_OUTPUTS` order, SI.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``time_s``, the estimate in the reference's units (`ESTIMATE_COLUMNS`), the reference
+        (`navloop.flight.record.REFERENCE`) and the errors (`ERROR_COLUMNS`); NaN where the
+        reference is absent.
+    """
     import pandas as pd
     import pymap3d
 
@@ -276,8 +401,20 @@ def replay_frame(record: fr.FlightRecord, ins_si: np.ndarray):
 
 
 def error_summary(frame) -> dict:
-    """Per error channel: `final` (at the last row with a reference), `rms` and `max_abs` over
-    the rows with a reference, `samples` (that many rows); plus the final horizontal error."""
+    """Summary of a replay's errors.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A replay frame (`replay_frame`).
+
+    Returns
+    -------
+    dict
+        Per column of `ERROR_COLUMNS`: ``final`` (at the last row with a reference), ``rms``
+        and ``max_abs`` over the rows with a reference, ``samples`` (that many rows; the
+        values are ``None`` if there are none); and ``final_horizontal_error_m``.
+    """
     summary = {}
     for column in ERROR_COLUMNS:
         v = frame[column].to_numpy()

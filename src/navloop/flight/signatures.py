@@ -56,7 +56,23 @@ DEFAULT_DELTAS = {
 
 
 def default_delta(name: str) -> float:
-    """The central-difference step for a Compensator parameter name (`DEFAULT_DELTAS`)."""
+    """The central-difference step for a Compensator parameter name (`DEFAULT_DELTAS`).
+
+    Parameters
+    ----------
+    name : str
+        A Compensator error-model parameter name (without the ``"Compensator."`` prefix).
+
+    Returns
+    -------
+    float
+        The step of the first `DEFAULT_DELTAS` ending the name has, in the parameter's unit.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No ending of `DEFAULT_DELTAS` matches (the user must give the step).
+    """
     for ending, delta in DEFAULT_DELTAS.items():
         if name.endswith(ending):
             return delta
@@ -64,8 +80,25 @@ def default_delta(name: str) -> float:
 
 
 def signature_steps(parameters) -> list[tuple[str, float]]:
-    """Check {name: delta or None} and return [(name, delta)] with the default steps filled in;
-    names are Compensator error-model parameters, with or without the "Compensator." prefix."""
+    """Check the parameters whose signatures are asked for, filling in the default steps.
+
+    Parameters
+    ----------
+    parameters : mapping of str to float or None
+        Compensator error-model parameter name (with or without the ``"Compensator."``
+        prefix) -> central-difference step, ``None`` for `default_delta`.
+
+    Returns
+    -------
+    list of (str, float)
+        (name without the prefix, step), in the given order.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A name is not an error-model parameter of the Compensator, it has no default step, or
+        a step is not a positive finite number.
+    """
     known = error_model_parameter_names()
     items = []
     for name, delta in dict(parameters).items():
@@ -82,9 +115,27 @@ def signature_steps(parameters) -> list[tuple[str, float]]:
 
 
 def flight_phases(record: fr.FlightRecord) -> np.ndarray:
-    """'turn' where the reference's ground track turns faster than `TURN_RATE_DEG_S`, else
+    """The flight phase of each row, from the reference velocity.
+
+    'turn' where the reference's ground track turns faster than `TURN_RATE_DEG_S`, else
     'climb' where it climbs or descends faster than `CLIMB_RATE_M_S`, else 'straight'; from
-    the rows with a reference velocity (rates by central differences), held to the rows between."""
+    the rows with a reference velocity (rates by central differences), held to the rows between.
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+
+    Returns
+    -------
+    numpy.ndarray of str
+        One of `PHASES` per row.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Fewer than two rows have a reference velocity.
+    """
     f = record.frame
     t = f[fr.TIME].to_numpy()
     vn, ve, vd = (f[c].to_numpy() for c in fr.REFERENCE_VELOCITY)
@@ -102,9 +153,31 @@ def flight_phases(record: fr.FlightRecord) -> np.ndarray:
 
 def noise_envelope(record: fr.FlightRecord, seeds=range(1, 21), calibration=None, overrides=(), ssp=None,
                    progress=False):
-    """1-sigma envelope of each error channel from the sensor noise alone (module docstring):
-    a DataFrame with `time_s` and `sigma_<channel>` per error channel, plus
-    `sigma_horizontal_m` (RMS over seeds of the horizontal position error)."""
+    """1-sigma envelope of each error channel from the sensor noise alone (module docstring).
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+    seeds : iterable of int
+        The IMUErrors noise seeds of the Monte Carlo (at least two).
+    calibration, overrides, ssp
+        As in `navloop.flight.replay.replay` (`overrides` may set the IMUErrors noise parameters).
+    progress : bool
+        Show a progress bar over the noise replays.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``time_s`` and ``sigma_<channel>`` per error channel (`ERROR_COLUMNS`: RMS over seeds of
+        the noisy replay minus the plain one), plus ``sigma_horizontal_m`` (RMS over seeds of
+        the horizontal position error).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Fewer than two seeds.
+    """
     import pandas as pd
 
     seeds = [int(s) for s in seeds]
@@ -124,10 +197,28 @@ def noise_envelope(record: fr.FlightRecord, seeds=range(1, 21), calibration=None
 
 
 def phase_report(frame, phases: np.ndarray, envelope=None, k_sigma: float = 3.0) -> list[dict]:
-    """Per contiguous phase segment of a replay `frame`: phase, start and end time, duration,
-    horizontal position error at its start and end and its growth; with an `envelope`, the
-    largest |horizontal error| / (k sigma) in it and the fraction of its rows beyond k sigma
-    (rows without a reference are left out)."""
+    """The measured error per contiguous phase, against k sigma of the noise envelope.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A replay frame (`navloop.flight.replay.replay_frame`).
+    phases : numpy.ndarray of str
+        The phase of each row (`flight_phases`).
+    envelope : pandas.DataFrame, optional
+        The noise envelope (`noise_envelope`).
+    k_sigma : float
+        How many sigmas of the envelope the error is compared with.
+
+    Returns
+    -------
+    list of dict
+        Per contiguous phase segment: ``phase``, ``start_s``, ``end_s``, ``duration_s``, the
+        horizontal position error at its start and end and its growth (m; ``None`` without a
+        reference); with an `envelope`, ``max_error_over_k_sigma`` (the largest
+        |horizontal error| / (k sigma)) and ``fraction_beyond_k_sigma`` (rows without a
+        reference are left out).
+    """
     t = frame[fr.TIME].to_numpy()
     horizontal = np.hypot(frame["error_north_m"].to_numpy(), frame["error_east_m"].to_numpy())
     change = np.flatnonzero(phases[1:] != phases[:-1]) + 1
@@ -155,9 +246,21 @@ def phase_report(frame, phases: np.ndarray, envelope=None, k_sigma: float = 3.0)
 
 @dataclass
 class Signature:
-    """The error signature of one sensor effect: `per_unit` (a DataFrame, `time_s` and one
-    column per error channel: error change per unit of the sensor's parameter), the step
-    `delta` used, and `nonlinearity` (per channel: max |E(+) + E(-) - 2 E(0)| / max |E(+) - E(-)|)."""
+    """The error signature of one sensor effect (module docstring).
+
+    Attributes
+    ----------
+    parameter : str
+        The Compensator (= IMUErrors) parameter name.
+    delta : float
+        The central-difference step used, in the parameter's unit.
+    per_unit : pandas.DataFrame
+        ``time_s`` and one column per error channel: -(E(+delta) - E(-delta)) / (2 delta),
+        the error change per unit of the sensor's parameter.
+    nonlinearity : dict of str to float or None
+        Per channel: max |E(+) + E(-) - 2 E(0)| / max |E(+) - E(-)| (``None`` where the
+        first difference is zero).
+    """
 
     parameter: str
     delta: float
@@ -167,8 +270,22 @@ class Signature:
 
 def error_signatures(record: fr.FlightRecord, parameters, calibration=None, overrides=(), ssp=None,
                      progress=False) -> dict[str, Signature]:
-    """Signatures of the Compensator parameters `parameters` ({name: delta or None for the
-    default}, names without the "Compensator." prefix) on this record, through the FMUs."""
+    """Signatures of Compensator parameters on this record, through the FMUs (module docstring).
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record.
+    parameters : mapping of str to float or None
+        Parameter name -> step, ``None`` for the default (`signature_steps`).
+    calibration, overrides, ssp, progress
+        As in `navloop.flight.replay.replay`.
+
+    Returns
+    -------
+    dict of str to Signature
+        By parameter name (without the prefix); empty if `parameters` is.
+    """
     import pandas as pd
 
     items = signature_steps(parameters)
@@ -200,9 +317,20 @@ def error_signatures(record: fr.FlightRecord, parameters, calibration=None, over
 
 
 def none_compensation_variant(calibration) -> tuple:
-    """With `calibration` "none": the variant that turns both compensations on with every
-    error-model estimate zero (the SSD binds the default estimates at component level), so a
-    perturbed estimate acts alone; otherwise ()."""
+    """The replay variant a signature needs under a calibration.
+
+    Parameters
+    ----------
+    calibration : path-like or str or None
+        The replay's calibration (`navloop.flight.replay.replay_parameter_sets`).
+
+    Returns
+    -------
+    tuple of (str, value)
+        With `calibration` "none": both compensations on and every error-model estimate zero
+        (the SSD binds the default estimates at component level), so a perturbed estimate
+        acts alone; otherwise ().
+    """
     if calibration is None or str(calibration).lower() != "none":
         return ()
     return (("Compensator.gyro_compensation", True), ("Compensator.accel_compensation", True)) + \
@@ -210,9 +338,28 @@ def none_compensation_variant(calibration) -> tuple:
 
 
 def compensator_estimates(record, calibration, overrides, ssp, names) -> dict[str, float]:
-    """The value each named Compensator parameter has in the replay (calibration, --set),
-    0 where nothing sets it (the FMU's defaults are zero, fmus/Compensator/README.md) and with
-    `calibration` "none" (`none_compensation_variant`)."""
+    """The value each named Compensator parameter has in the replay.
+
+    Parameters
+    ----------
+    record : navloop.flight.record.FlightRecord
+        The record (its row 0 sets the INS's parameters, not these).
+    calibration : path-like or str or None
+        The replay's calibration; with ``"none"`` every value is 0 (`none_compensation_variant`).
+    overrides : sequence of (str, float)
+        ``--set`` pairs.
+    ssp : path-like or None
+        The SSP (default `navloop.study.runs.DEFAULT_SSP`).
+    names : iterable of str
+        Compensator parameter names without the prefix.
+
+    Returns
+    -------
+    dict of str to float
+        Name -> value from the SSD's component-level bindings, then the calibration and
+        `overrides`; 0 where nothing sets it (the FMU's defaults are zero,
+        fmus/Compensator/README.md).
+    """
     if calibration is not None and str(calibration).lower() == "none":
         return {n: 0.0 for n in names}
     from navloop.cosim.ssp import SspPackage, read_ssd
