@@ -76,7 +76,36 @@ ALIAS_TOL = 1e-6
 
 @dataclass
 class Dataset:
-    """Points of one laboratory record: the target, the variables, in recorded order."""
+    """Points of one laboratory record: the target, the variables, in recorded order.
+
+    Attributes
+    ----------
+    kind : str
+        ``"thermal"``, ``"accel"`` or ``"magnetic"`` (the catalog's kinds).
+    name : str
+        What the record is called in messages (its file).
+    target : numpy.ndarray
+        The quantity the model explains, one value per point.
+    target_name : str
+        Its column name (`catalog.TARGETS` by default).
+    unit : str
+        Its unit.
+    variables : dict of str to numpy.ndarray
+        The measured variables of the kind (`catalog.VARIABLES`): 1-D, or 2-D for a
+        categorical (one indicator column per level).
+    time : numpy.ndarray
+        Recorded time of each point (plots; hours or row index).
+    time_label : str
+        The axis label of `time`.
+    segments : numpy.ndarray of int
+        Segment label per point; each segment contiguous (a chamber run, a tilt-table
+        series, a turntable run).
+    info : dict
+        Extra facts: ``spacing`` and ``time_unit`` of the points, ``<variable>_levels`` of
+        categoricals, and what the loader adds.
+    notes : list of str
+        Remarks the loader makes (reported with the result).
+    """
 
     kind: str
     name: str
@@ -92,12 +121,25 @@ class Dataset:
 
     @property
     def n(self) -> int:
+        """The number of points."""
         return len(self.target)
 
 
 @dataclass
 class Term:
-    """One model term or candidate: a name and its column products."""
+    """One model term or candidate: a name and its column products.
+
+    Attributes
+    ----------
+    name : str
+        The term's name (a catalog effect's name, a product's label, or the user's).
+    products : tuple of navloop.calibration.terms.Product
+        Its columns, one product of variables each.
+    effect : navloop.calibration.catalog.Effect or None
+        The catalog effect, if the term is one.
+    user : bool
+        Whether the user defined it (``--candidate NAME=EXPR``).
+    """
 
     name: str
     products: tuple                 # of Product
@@ -105,9 +147,35 @@ class Term:
     user: bool = False
 
     def columns(self, data: Dataset, where: str) -> np.ndarray:
+        """The term's design columns on `data`.
+
+        Parameters
+        ----------
+        data : Dataset
+            The points.
+        where : str
+            What to name in an error (``--model``, ``--candidate``).
+
+        Returns
+        -------
+        numpy.ndarray
+            n x (columns) array, one column per product (a categorical gives one per level).
+        """
         return np.column_stack([evaluate(p, data.variables, where, self.name) for p in self.products])
 
     def column_labels(self, data: Dataset) -> list:
+        """The labels of the term's columns on `data`.
+
+        Parameters
+        ----------
+        data : Dataset
+            The points (a categorical's levels come from ``data.info``).
+
+        Returns
+        -------
+        list of str
+            One label per column (``series[3]`` for a categorical's level).
+        """
         out = []
         for p in self.products:
             value = data.variables.get(p.label) if len(p.factors) == 1 else None
@@ -119,14 +187,36 @@ class Term:
 
     @property
     def meaning(self) -> str:
+        """The catalog effect's meaning, or what kind of term it is."""
         if self.effect is not None:
             return self.effect.meaning
         return "user candidate" if self.user else "term outside the catalog"
 
 
 def resolve_terms(text: str, kind: str, where: str = "--model") -> list[Term]:
-    """``"1 + tau + dtau"`` / ``"bias + scale_factor"`` -> terms; catalog names expand to their
-    expressions, anything else is a product of variables."""
+    """Parse a model: ``"1 + tau + dtau"`` / ``"bias + scale_factor"`` -> terms.
+
+    Parameters
+    ----------
+    text : str
+        Terms joined by ``+``: catalog names expand to their expressions, anything else is a
+        product of variables (a product equal to a catalog effect's one-column expression is
+        that effect).
+    kind : str
+        The catalog kind the names are looked up in.
+    where : str
+        What to name in an error (``--model``, ``--add``).
+
+    Returns
+    -------
+    list of Term
+        The terms, in order.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A term cannot be parsed, or the same term appears twice.
+    """
     out: list[Term] = []
     for raw in split_terms(text, where):
         out.append(_term(raw, kind, where))
@@ -154,7 +244,26 @@ def _term(raw: str, kind: str, where: str) -> Term:
 
 
 def parse_candidate(spec: str, kind: str) -> Term:
-    """``--candidate NAME=EXPR`` -> a user term."""
+    """Parse ``--candidate NAME=EXPR`` into a user term.
+
+    Parameters
+    ----------
+    spec : str
+        ``NAME=EXPR``: a name of letters, digits and ``_``; an expression of products of
+        variables joined by ``+``.
+    kind : str
+        The catalog kind (unused by the parse; the term's variables must be the kind's).
+
+    Returns
+    -------
+    Term
+        The user term (no catalog effect).
+
+    Raises
+    ------
+    navloop.errors.InputError
+        No ``=``, a bad name, or an expression that cannot be parsed.
+    """
     if "=" not in spec:
         raise InputError("--candidate", f"'{spec}' is not NAME=EXPR (e.g. 'gsens=tau^2*dtau')")
     name, expr = (s.strip() for s in spec.split("=", 1))
@@ -202,7 +311,37 @@ def _rss(vw, basis):
 
 @dataclass
 class Fit:
-    """A model fitted by GLS under its own noise model, with its diagnostics."""
+    """A model fitted by GLS under its own noise model, with its diagnostics (`fit_model`).
+
+    Attributes
+    ----------
+    terms : list of Term
+        The model.
+    labels : list of str
+        One label per design column.
+    estimate : numpy.ndarray
+        GLS estimates, one per column.
+    se : numpy.ndarray
+        Their standard errors (0 for a column the data do not identify).
+    residuals : numpy.ndarray
+        Target minus fitted values, target units.
+    rms : float
+        RMS of the residuals.
+    cv_rms : float
+        RMS on held-out contiguous blocks (`FOLDS` folds).
+    noise : NoiseModel
+        The fitted noise model (Gauss-Markov plus white noise).
+    ljung_box_p : float
+        Ljung-Box p value of the whitened residuals.
+    reset_p : float
+        RESET p value (squares and cubes of the fitted values).
+    cusum_p : float
+        Sup-F level-shift p value.
+    x : numpy.ndarray
+        The raw design matrix.
+    cov : numpy.ndarray
+        GLS covariance of the estimates.
+    """
 
     terms: list
     labels: list                    # column labels
@@ -220,6 +359,7 @@ class Fit:
 
     @property
     def model(self) -> list:
+        """The names of the model's terms."""
         return [t.name for t in self.terms]
 
     @property
@@ -242,6 +382,13 @@ class Fit:
         return out
 
     def parameters(self) -> list:
+        """The estimates with 95 % normal intervals.
+
+        Returns
+        -------
+        list of dict
+            Per column: ``column``, ``estimate``, ``se``, ``ci95`` ([low, high]).
+        """
         q = stats.norm.ppf(0.975)
         return [{"column": lab, "estimate": float(b), "se": float(s), "ci95": [float(b - q * s), float(b + q * s)]}
                 for lab, b, s in zip(self.labels, self.estimate, self.se)]
@@ -313,11 +460,31 @@ def _level_shift_p(data: Dataset, white, xw, rw, dof) -> float:
 
 
 def fit_model(data: Dataset, terms, where: str = "--model", strict: bool = True) -> Fit:
-    """GLS fit of ``terms`` with its noise model and diagnostics (module docstring).
+    """GLS fit of ``terms`` with its noise model and diagnostics (module docstring, steps 1-2).
 
-    ``strict``: a term the data cannot separate from the others is an error (the user's
-    model); otherwise (a model plus a candidate with an aliased column) the minimum-norm
-    solution is taken and the unidentified columns get no standard error."""
+    Parameters
+    ----------
+    data : Dataset
+        The points.
+    terms : sequence of Term
+        The model.
+    where : str
+        What to name in an error.
+    strict : bool
+        True: a term the data cannot separate from the others is an error (the user's model).
+        False (a model plus a candidate with an aliased column): the minimum-norm solution is
+        taken and the unidentified columns get no standard error.
+
+    Returns
+    -------
+    Fit
+        The estimates, residuals, noise model and diagnostics.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Fewer than (columns + 10) points, or (`strict`) a term collinear with those before it.
+    """
     x, labels = _design(terms, data, where)
     y = data.target
     n, p = x.shape
@@ -438,7 +605,23 @@ def stability_p(data: Dataset, terms, cand: Term) -> float:
     """Seed §3's "stabilisation of the estimates", as a test: the candidate's coefficients fitted
     on the first and on the second half of every segment must agree (Wald, GLS covariances of
     the two halves).  A step that a trend term ``t`` half explains gives a slope near zero on
-    either side of it and a large one overall: not stable, so not that effect."""
+    either side of it and a large one overall: not stable, so not that effect.
+
+    Parameters
+    ----------
+    data : Dataset
+        The points.
+    terms : sequence of Term
+        The model.
+    cand : Term
+        The candidate added to it.
+
+    Returns
+    -------
+    float
+        The chi-square p value of the difference between the halves' estimates; 1 when a half
+        cannot be fitted or the difference has no identified direction.
+    """
     first = np.zeros(data.n, dtype=bool)
     for sl in segments(data.segments):
         first[sl.start: sl.start + (sl.stop - sl.start) // 2] = True
@@ -463,8 +646,23 @@ def stability_p(data: Dataset, terms, cand: Term) -> float:
 
 
 def candidates_for(data: Dataset, model_terms, extra=()) -> list[Term]:
-    """Catalog effects of the kind not in the model (by name), then ``extra``; one whose
-    columns the model already has is kept, to be reported as aliased with the reason."""
+    """The candidates to rank against a model.
+
+    Parameters
+    ----------
+    data : Dataset
+        The points (a catalog effect whose variables they lack is left out).
+    model_terms : iterable of Term
+        The model.
+    extra : iterable of Term
+        User candidates (``--candidate``).
+
+    Returns
+    -------
+    list of Term
+        Catalog effects of the kind not in the model (by name), then `extra`; one whose
+        columns the model already has is kept, to be reported as aliased with the reason.
+    """
     names = {t.name for t in model_terms}
     out = []
     for e in _catalog.effects(data.kind):
@@ -490,6 +688,29 @@ def _holm(pvalues):
 
 @dataclass
 class Discovery:
+    """What `discover` found (module docstring, step 4); `as_dict()` is the ``--json`` payload.
+
+    Attributes
+    ----------
+    data : Dataset
+        The points.
+    steps : list of Fit
+        The fit of each successive model (``--model``, then each ``--add``).
+    fit : Fit
+        The final model's fit.
+    ranking : list of dict
+        The testable candidates, best first: F test, Holm p, delta BIC, RMS and held-out RMS
+        if added, significance, and the coefficient of a one-column candidate.
+    aliased : list of dict
+        Candidates the data cannot separate from the model or from each other, with the reason.
+    verdict : str
+        ``"adequate"``, ``"missing: TERM"`` or ``"unexplained"``.
+    reasons : list of str
+        Why, one line each.
+    top_fit : Fit or None
+        The final model plus the top candidate (the after-plot).
+    """
+
     data: Dataset
     steps: list                     # Fit per successive model (--add)
     fit: Fit                        # the final model
@@ -500,6 +721,15 @@ class Discovery:
     top_fit: Fit | None = None      # the final model plus the top candidate (after-plot)
 
     def as_dict(self) -> dict:
+        """The ``--json`` payload.
+
+        Returns
+        -------
+        dict
+            Kind, data, target, model, RMS values, verdict, reasons, ranking, aliased,
+            parameters, diagnostics, the waterfall of the ``--add`` steps, the method's
+            constants and the loader's notes.
+        """
         d = self.data
         return {"kind": d.kind, "data": d.name, "target": d.target_name, "unit": d.unit, "points": d.n,
                 "model": self.fit.model, "rms": self.fit.rms, "cv_rms": self.fit.cv_rms,
@@ -519,7 +749,30 @@ class Discovery:
 def discover(data: Dataset, model: str, add=(), candidates=(), progress=None) -> Discovery:
     """Fit ``model`` (+ each of ``add`` in turn), rank the candidates, give the verdict.
 
-    ``progress(k)``, if given, is called as work advances (k units of ``work_units``)."""
+    Parameters
+    ----------
+    data : Dataset
+        The points.
+    model : str
+        The model (`resolve_terms`), e.g. the kind's `catalog.DEFAULT_MODELS` entry.
+    add : iterable of str
+        Terms added to the model one step at a time (``--add``).
+    candidates : iterable of Term
+        User candidates besides the catalog's (`parse_candidate`).
+    progress : callable, optional
+        Called as ``progress(1)`` after each candidate tested.
+
+    Returns
+    -------
+    Discovery
+        Each step's fit, the ranking, the aliased candidates and the verdict.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A model or added term cannot be parsed or fitted (`fit_model`), or an added term is
+        already in the model.
+    """
     terms = resolve_terms(model, data.kind, "--model")
     steps = [fit_model(data, terms)]
     for a in add:

@@ -34,6 +34,30 @@ OMEGA_IE_DEG_H = math.degrees(OMEGA_IE_RAD_S) * 3600.0
 
 
 def thermal_dataset(frame: pd.DataFrame, name: str = "thermal data", target: str | None = None) -> Dataset:
+    """The thermal-chamber dataset (seed §3): one point per accepted 60-s window.
+
+    ``tau = 0.1 (T - 20)`` and ``dtau = 100 dT/dt`` as seed eq. (4) defines them, ``t`` elapsed
+    hours; the field and heading variables and ``f`` where the file has their columns.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A validated thermal record (`navloop.calibration.formats.load_thermal`).
+    name : str
+        What to call it in messages.
+    target : str, optional
+        The window column the model explains (default ``rate_deg_h``).
+
+    Returns
+    -------
+    Dataset
+        Kind ``"thermal"``, one segment, windows rejected as anomalous noted.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        `target` is not a column of the windows (or is a regressor).
+    """
     from navloop.calibration.thermal import average_windows, reject_window_outliers
 
     target = target or "rate_deg_h"
@@ -60,6 +84,33 @@ def thermal_dataset(frame: pd.DataFrame, name: str = "thermal data", target: str
 
 def accel_dataset(frame: pd.DataFrame, name: str = "tilt table", g_m_s2: float = 9.80665,
                   k_nominal_m_s2_per_count: float | None = None) -> Dataset:
+    """The tilt-table dataset (seed §2): one point per averaged tilt reading.
+
+    The target is the left side of seed eq. (3), ``N k - g sin(alpha*)`` in m/s2 (half a count
+    added for the floor of eq. (2)); ``gs = g sin(alpha*)``, ``gc = g cos(alpha*)``, and the
+    series as a categorical; one segment per series.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A validated tilt-table record (`navloop.calibration.formats.load_tilt_table`).
+    name : str
+        What to call it in messages.
+    g_m_s2 : float
+        Local gravity, m/s2.
+    k_nominal_m_s2_per_count : float, optional
+        The nominal scale k; without it, the mean over series of their up/down k_H (seed step 2).
+
+    Returns
+    -------
+    Dataset
+        Kind ``"accel"``, time the file row.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        Without `k_nominal_m_s2_per_count`, a series lacks its 'up' or 'down' readings.
+    """
     from navloop.calibration.tilt_table import (
         average_readings,
         k_from_up_down,
@@ -103,7 +154,39 @@ def accel_dataset(frame: pd.DataFrame, name: str = "tilt table", g_m_s2: float =
 
 def magnetic_dataset(frame: pd.DataFrame, b_uT, name: str = "turntable data", latitude_deg: float = 50.0,
                      axis: str = "X", rate_hz: float = 10.0, blocks_per_dwell: int = 10) -> Dataset:
-    """``b_uT`` = (B_N, B_E, B_H) with B_H positive up (as ``calibrate magnetic``)."""
+    """The magnetic-turntable dataset (seed §4): block means per heading dwell of one axis.
+
+    The target is the rate less the horizontal Earth rate on the axis; ``Bx, By, Bz`` the site
+    field resolved on the module axes (X forward, Y left, Z up when upright; turned over about
+    X for ``down``; seed eq. (13)); one segment per orientation.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A validated turntable record (`navloop.calibration.formats.load_turntable`).
+    b_uT : sequence of three floats
+        The site field (B_N, B_E, B_H), uT, B_H positive up (as ``calibrate magnetic``).
+    name : str
+        What to call it in messages.
+    latitude_deg : float
+        The site's latitude (the Earth rate's north component).
+    axis : str
+        The tested gyro axis, ``X`` or ``Y``.
+    rate_hz : float
+        The sample rate, Hz (elapsed time from rows).
+    blocks_per_dwell : int
+        Block means per heading dwell.
+
+    Returns
+    -------
+    Dataset
+        Kind ``"magnetic"``, points ordered by orientation then row.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        `axis` is not X or Y, `rate_hz` is not positive, or the file has no rows of `axis`.
+    """
     from navloop.calibration.magnetic import heading_means
 
     axis = str(axis).upper()
@@ -153,7 +236,29 @@ def magnetic_dataset(frame: pd.DataFrame, b_uT, name: str = "turntable data", la
 
 
 def load_dataset(kind: str, path, **options) -> Dataset:
-    """Read and validate ``path`` (:mod:`formats`) and build the dataset of ``kind``."""
+    """Read and validate ``path`` (:mod:`formats`) and build the dataset of ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        ``"thermal"``, ``"accel"`` or ``"magnetic"``.
+    path : path-like
+        The laboratory record.
+    **options
+        ``target`` (thermal only); ``g_m_s2``, ``k_nominal`` (accel); ``b_uT`` (required),
+        ``latitude_deg``, ``axis``, ``rate_hz`` (magnetic): see the ``*_dataset`` functions.
+
+    Returns
+    -------
+    Dataset
+        The points of the record.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An unknown `kind`, a file that breaks its format, a ``target`` given for accel or
+        magnetic data, or a problem the dataset builder finds.
+    """
     if kind not in formats.LOADERS:
         raise InputError("--kind", f"'{kind}' is not thermal, accel or magnetic")
     data = formats.LOADERS[kind](path)

@@ -24,6 +24,21 @@ def _acf(r, lags):
 
 
 def write_report(result, out_dir) -> list[str]:
+    """Write the discovery's plots and ``index.html`` (module docstring).
+
+    Parameters
+    ----------
+    result : navloop.calibration.discover.Discovery
+        What `navloop.calibration.discover.discover` found.
+    out_dir : path-like
+        The folder to write into (created if absent).
+
+    Returns
+    -------
+    list of str
+        The files written (residuals, residuals against the variables, the top candidate's
+        added-variable plot if any, autocorrelation, waterfall), ``index.html`` last.
+    """
     from navloop.calibration.noise_model import Whitener
 
     plt = pyplot()

@@ -26,7 +26,29 @@ _EQ4 = ("1", "tau", "tau^2", "tau^3", "dtau", "dtau^2", "dtau^3", "tau*dtau", "t
 
 
 def compensator_values(result, axis: str = "x", latitude_deg: float = 50.0) -> dict:
-    """Qualified Compensator parameters of ``result.fit`` (a :class:`discover.Discovery`)."""
+    """Qualified Compensator parameters of ``result.fit`` (module docstring).
+
+    Parameters
+    ----------
+    result : navloop.calibration.discover.Discovery
+        The discovery; its final model is written.
+    axis : str
+        The chamber's or tilt table's sensor axis, ``x``, ``y`` or ``z`` (the turntable's
+        comes from the data).
+    latitude_deg : float
+        The chamber's latitude: K00 less the Earth rate on its upward axis (seed eq. (10)).
+
+    Returns
+    -------
+    dict of str to float
+        ``"Compensator.<name>"`` -> SI value.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        A model term has no Compensator parameter, `axis` is not x, y or z, accel data lack
+        the nominal scale, or no term is a Compensator parameter.
+    """
     from navloop_models.earth import OMEGA_IE_RAD_S
 
     data, fit = result.data, result.fit
