@@ -39,18 +39,41 @@ def _track(spec: RunSpec, outcome: RunOutcome, frame):
     return track_frame(frame, maneuver(spec.maneuver))
 
 
-def _run_job(spec: RunSpec, ssp: str, beacon=None):
-    """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None)."""
+def _run_job(spec: RunSpec, ssp: str, unpacked=None, beacon=None):
+    """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None).
+    `unpacked`: the campaign's shared unpacked FMU set (`shared_fmus`)."""
     from navloop.study.runs import run_in_child
 
-    outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon)
+    outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon, unpacked=unpacked)
     outcome.isolated = True
     return outcome.as_json(), _track(spec, outcome, frame)
 
 
-def _run_one_isolated(spec: RunSpec, ssp: str):
-    """One run on a Dask worker: in a fresh child where the worker may fork, else in place."""
-    outcome, frame = run(spec, ssp, keep_frame=True, isolate=True)
+def worker_ssp(ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None) -> str:
+    """The SSP a (remote) Dask worker runs: `ssp` where this machine has that very file (same
+    SHA-256), else the campaign's bytes shipped with the task, written once per content into
+    this machine's temporary folder; without bytes, `ssp` as given (the run reports it missing)."""
+    import tempfile
+
+    from navloop.cosim.fmu_set import file_sha256
+
+    path = Path(ssp)
+    if ssp_sha256 is None or (path.is_file() and file_sha256(path) == ssp_sha256):
+        return ssp
+    if ssp_bytes is None:
+        return ssp
+    local = Path(tempfile.gettempdir()) / f"navloop_ssp_{ssp_sha256[:16]}.ssp"
+    if not (local.is_file() and file_sha256(local) == ssp_sha256):
+        with tempfile.NamedTemporaryFile("wb", dir=local.parent, prefix=local.name + ".", delete=False) as f:
+            f.write(ssp_bytes)
+        os.replace(f.name, local)
+    return str(local)
+
+
+def _run_one_isolated(spec: RunSpec, ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None):
+    """One run on a Dask worker: in a fresh child where the worker may fork, else in place;
+    the SSP shipped with the task where the worker does not have the campaign's (`worker_ssp`)."""
+    outcome, frame = run(spec, worker_ssp(ssp, ssp_sha256, ssp_bytes), keep_frame=True, isolate=True)
     return outcome.as_json(), _track(spec, outcome, frame)
 
 
@@ -191,6 +214,28 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
     return done
 
 
+def shared_fmus(specs: list[RunSpec], ssp: Path | str):
+    """The FMUs of every system variant `specs` use, unpacked once for all the campaign's runs
+    (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with `cleanup()`), or None
+    when the SSP cannot be read here (each run then reports its own problem)."""
+    from navloop.cosim.budget import ResourceBudget
+    from navloop.cosim.fmu_set import UnpackedFmus
+    from navloop.cosim.ssp import SspPackage, read_ssd
+
+    fmus = UnpackedFmus()
+    try:
+        with SspPackage(Path(ssp), ResourceBudget()) as package:
+            variants = sorted({s.variant for s in specs})
+            fmus.add_package(package, [read_ssd(package, None if v == "full" else v) for v in variants])
+    except (InputError, OSError):
+        fmus.cleanup()
+        return None
+    except BaseException:
+        fmus.cleanup()
+        raise
+    return fmus
+
+
 class CampaignOutcomes(list):
     """The outcomes in spec order (a list), with `reused`: how many were finished before.
 
@@ -207,7 +252,8 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
                  executor: str = "processes", scheduler: str | None = None, progress: bool = True,
                  run_timeout_s: float | None = None, wait_for_lock: bool = False) -> list[dict]:
     """Run every spec not already finished in `out_dir`; return all outcomes in spec order
-    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  Each run has a
+    (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  A `scheduler`
+    address selects the Dask executor whatever `executor` says.  Each run has a
     wall-clock limit of `run_timeout_s` (default: `navloop.study.runs.default_timeout_s`).
     One campaign at a time writes into `out_dir` (`CampaignLock`): another waits
     (`wait_for_lock`) or is refused.
@@ -225,7 +271,8 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
     executor : {"processes", "dask"}
         Where the runs go (module docstring).
     scheduler : str, optional
-        Address of a Dask scheduler (``executor="dask"``; default: a local cluster).
+        Address of a Dask scheduler: runs go to its cluster whatever `executor` says (default:
+        with executor "dask", a local cluster).
     progress : bool
         A tqdm bar on stderr.
     run_timeout_s : float, optional
@@ -245,6 +292,8 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
         Another campaign holds `out_dir` (`CampaignLock`), or the SSP or a calibration file
         cannot be read.
     """
+    if scheduler and executor == "processes":  # a scheduler address means its Dask cluster
+        executor = "dask"
     run_dir = Path(out_dir) / "runs"
     run_dir.mkdir(parents=True, exist_ok=True)
     with CampaignLock(run_dir, wait=wait_for_lock):
@@ -306,7 +355,16 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                                            dashboard_address=None)
                 client = Client(cluster)
             try:
-                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), pure=False): k for k in todo}
+                # a remote cluster's workers need not share this file system: the SSP travels
+                # once to every worker (scatter), and each uses its own copy unless it has the file
+                ssp_sha256 = ssp_bytes = None
+                if scheduler and Path(ssp).is_file():
+                    from navloop.cosim.fmu_set import file_sha256
+
+                    ssp_sha256 = file_sha256(Path(ssp))
+                    ssp_bytes = client.scatter(Path(ssp).read_bytes(), broadcast=True)
+                futures = {client.submit(_run_one_isolated, by_key[k], str(ssp), ssp_sha256, ssp_bytes,
+                                         pure=False): k for k in todo}
                 for fut in as_completed(futures):
                     key = futures[fut]
                     try:
@@ -333,9 +391,15 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                 else:
                     keep(result.key, outcome_of_job(spec, result).as_json())
 
-            jobs = [Job(k, _run_job, (by_key[k], str(ssp)), run_timeout_s or default_timeout_s(by_key[k]))
-                    for k in todo]
-            run_jobs(jobs, workers, isolated_context(), done)
+            # one unpacked FMU set for every run of this campaign (navloop.cosim.fmu_set)
+            unpacked = shared_fmus([by_key[k] for k in todo], ssp)
+            try:
+                jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked),
+                            run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
+                run_jobs(jobs, workers, isolated_context(), done)
+            finally:
+                if unpacked is not None:
+                    unpacked.cleanup()
     finally:
         bar.close()
     out = CampaignOutcomes(results[k] for k in keys if k in results)

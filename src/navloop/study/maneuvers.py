@@ -99,13 +99,15 @@ def all_maneuvers() -> tuple[Maneuver, ...]:
     return tuple(out)
 
 
-def maneuver(number: int) -> Maneuver:
+def maneuver(number: int, where: str = "--maneuver") -> Maneuver:
     """Maneuver `number` of seed Table 3.
 
     Parameters
     ----------
     number : int
         1-12.
+    where : str
+        The option or file that named it, for the error message.
 
     Returns
     -------
@@ -115,12 +117,12 @@ def maneuver(number: int) -> Maneuver:
     Raises
     ------
     navloop.errors.InputError
-        No such maneuver (named as ``--maneuver``).
+        No such maneuver (named as `where`).
     """
     for m in all_maneuvers():
         if m.number == number:
             return m
-    raise InputError("--maneuver", f"unknown maneuver {number}: seed Table 3 has maneuvers 1-{len(all_maneuvers())}")
+    raise InputError(where, f"unknown maneuver {number}: seed Table 3 has maneuvers 1-{len(all_maneuvers())}")
 
 
 def parse_selection(text: str) -> list[int]:
@@ -147,8 +149,8 @@ def parse_selection(text: str) -> list[int]:
             part = part.strip()
             if "-" in part:
                 a, b = part.split("-", 1)
-                maneuver(int(a))  # both ends valid before the range is expanded (1-30000000)
-                maneuver(int(b))
+                maneuver(int(a), "--maneuvers")  # both ends valid before the range is expanded (1-30000000)
+                maneuver(int(b), "--maneuvers")
                 numbers.extend(range(int(a), int(b) + 1))
             elif part:
                 numbers.append(int(part))
@@ -157,7 +159,7 @@ def parse_selection(text: str) -> list[int]:
     if not numbers:
         raise InputError("--maneuvers", "no maneuver selected")
     for n in numbers:
-        maneuver(n)
+        maneuver(n, "--maneuvers")
     return list(dict.fromkeys(numbers))
 
 
