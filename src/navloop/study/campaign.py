@@ -26,7 +26,8 @@ from navloop.errors import InputError
 from navloop.outputs import dumps, printable
 from navloop.study.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
 
-__all__ = ["CampaignLock", "CampaignOutcomes", "load_finished", "record_path", "run_campaign", "track_path"]
+__all__ = ["CampaignLock", "CampaignOutcomes", "load_finished", "record_path", "run_campaign", "shared_fmus",
+           "track_path"]
 
 
 def _track(spec: RunSpec, outcome: RunOutcome, frame):
@@ -217,7 +218,20 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
 def shared_fmus(specs: list[RunSpec], ssp: Path | str):
     """The FMUs of every system variant `specs` use, unpacked once for all the campaign's runs
     (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with `cleanup()`), or None
-    when the SSP cannot be read here (each run then reports its own problem)."""
+    when the SSP cannot be read here (each run then reports its own problem).
+
+    Parameters
+    ----------
+    specs : list of navloop.study.runs.RunSpec
+        The runs (their variants decide which FMUs).
+    ssp : path-like
+        The SSP.
+
+    Returns
+    -------
+    navloop.cosim.fmu_set.UnpackedFmus or None
+        The unpacked set, or None.
+    """
     from navloop.cosim.budget import ResourceBudget
     from navloop.cosim.fmu_set import UnpackedFmus
     from navloop.cosim.ssp import SspPackage, read_ssd
