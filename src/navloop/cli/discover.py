@@ -172,6 +172,9 @@ def run(args) -> int:
         resolve_terms,
     )
 
+    if args.model is not None and not args.model.strip():
+        raise InputError("--model", "empty expression; give terms joined by '+', e.g. '1 + tau + dtau' "
+                                    "(leave --model out for the kind's calibration model)")
     data = load(args)
     model = args.model or catalog.DEFAULT_MODELS[args.kind]
     user = [parse_candidate(c, args.kind) for c in args.candidate]

@@ -45,3 +45,11 @@ def test_record_step_must_be_a_multiple_of_the_step(value, capsys):
     assert main(["run", "--maneuver", "4", "--record-step", value]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("navloop: error: --record-step:") and "\n" not in err
+
+
+def test_an_empty_discover_model_is_refused_not_replaced_by_the_default(tmp_path, capsys):
+    data = tmp_path / "chamber.csv"
+    data.write_text("time_s,temperature_C,rate_deg_h\n0,20,11\n1,20,11\n")
+    assert main(["discover", str(data), "--kind", "thermal", "--model", " "]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("navloop: error: --model: empty expression") and "\n" not in err
