@@ -21,6 +21,7 @@ def test_describe_fmu_lists_every_variable_with_its_start(built_fmus, capsys):
 
 def test_describe_ssp_lists_components_connections_and_sets(built_ssp, capsys):
     from navloop.cli import main
+    from navloop_models.compensator import ESTIMATE_NAMES
 
     assert main(["describe", str(built_ssp), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -29,7 +30,8 @@ def test_describe_ssp_lists_components_connections_and_sets(built_ssp, capsys):
                                                        "PursuitGuidance"]
     assert len(full["connections"]) == 36
     sets = {s["file"]: s for s in d["parameter_sets"]}
-    assert sets["resources/components/Compensator.ssv"]["count"] == 62
+    # the two compensation switches and every estimate (navloop_models.compensator.ESTIMATE_NAMES)
+    assert sets["resources/components/Compensator.ssv"]["count"] == 2 + len(ESTIMATE_NAMES)
     assert sets["resources/components/Compensator.ssv"]["bound_by"] == ["SystemStructure.ssd: Compensator"]
     assert sets["resources/modes/both.ssv"]["bound_by"] == ["(system-level: not bound by any SSD)"]
 
