@@ -134,20 +134,6 @@ def write_report(result, out_dir) -> list[str]:
     return files
 
 
-def _cell(v) -> str:
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if isinstance(v, list):
-        return ", ".join(_cell(x) for x in v)
-    return "" if v is None else str(v)
-
-
-def _rows(rows, keys):
-    return [[_cell(r.get(k, "")) for k in keys] for r in rows]
-
-
 def _html(result, images, path) -> str:
     """The page, on the project's one HTML skeleton (:mod:`navloop.study.html_report`)."""
     from navloop.study import html_report as H
@@ -161,18 +147,18 @@ def _html(result, images, path) -> str:
                   H.paragraph(f"model {' + '.join(res['model'])}: residual RMS {res['rms']:.4g} {unit}, held-out "
                               f"RMS {res['cv_rms']:.4g} {unit}, {res['points']} points (target {res['target']}).")),
         H.section("Estimates (GLS under the fitted noise model)",
-                  H.table(["column", "estimate", "se", "ci95"], _rows(res["parameters"], ["column", "estimate", "se",
+                  H.table(["column", "estimate", "se", "ci95"], H.rows_text(res["parameters"], ["column", "estimate", "se",
                                                                                          "ci95"]), numeric_from=1)),
         H.section("Candidates, best first",
-                  H.table(rank_keys, _rows(res["ranking"], rank_keys), numeric_columns={2, 3, 4, 5, 6, 7})),
+                  H.table(rank_keys, H.rows_text(res["ranking"], rank_keys), numeric_columns={2, 3, 4, 5, 6, 7})),
         H.section("Aliased: the data cannot separate them from the model",
-                  H.table(["term", "effect", "reason"], _rows(res["aliased"], ["term", "effect", "reason"]),
+                  H.table(["term", "effect", "reason"], H.rows_text(res["aliased"], ["term", "effect", "reason"]),
                           numeric_columns=set())),
         H.section("RMS waterfall", H.table(["model", "added", "rms", "cv_rms"],
-                                           _rows([{**w, "model": " + ".join(w["model"])} for w in res["waterfall"]],
+                                           H.rows_text([{**w, "model": " + ".join(w["model"])} for w in res["waterfall"]],
                                                  ["model", "added", "rms", "cv_rms"]))),
         H.section("Residual diagnostics",
-                  H.settings_list({k: _cell(v) for k, v in {**{kk: vv for kk, vv in res["diagnostics"].items()
+                  H.settings_list({k: H.cell_text(v) for k, v in {**{kk: vv for kk, vv in res["diagnostics"].items()
                                                                  if kk != "noise_model"},
                                                               **res["diagnostics"]["noise_model"]}.items()})),
         H.section("Plots", H.gallery([H.image(img, os.path.basename(img), os.path.basename(img)) for img in images])),

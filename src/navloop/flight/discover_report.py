@@ -68,20 +68,6 @@ def _fmt(v) -> str:
     return "-" if v is None else f"{v:.4g}"
 
 
-def _cell(v) -> str:
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if isinstance(v, list):
-        return ", ".join(_cell(x) for x in v)
-    return "" if v is None else str(v)
-
-
-def _rows(rows, keys):
-    return [[_cell(r.get(k, "")) for k in keys] for r in rows]
-
-
 def _html(result, images, path) -> str:
     """The page, on the project's one HTML skeleton (:mod:`navloop.study.html_report`)."""
     from navloop.study import html_report as H
@@ -98,16 +84,16 @@ def _html(result, images, path) -> str:
                               f"{_fmt(res['horizontal_rms_after_m'])} m ({res['rms_after_from']})."),
                   H.paragraph(res["fit"]["method"])),
         H.section("Fitted effects (95 % interval from the noise realisations)",
-                  H.table(fit_keys, _rows(res["fit"]["effects"], fit_keys), numeric_columns={2, 3, 5})),
+                  H.table(fit_keys, H.rows_text(res["fit"]["effects"], fit_keys), numeric_columns={2, 3, 5})),
         H.section("Where it fails: per flight phase, against 3 sigma of the noise envelope",
-                  H.table(phase_keys, _rows(res["phases"], phase_keys), numeric_columns={1, 2, 3, 4, 5, 7})),
-        H.section("Candidates, best first", H.table(rank_keys, _rows(res["ranking"], rank_keys),
+                  H.table(phase_keys, H.rows_text(res["phases"], phase_keys), numeric_columns={1, 2, 3, 4, 5, 7})),
+        H.section("Candidates, best first", H.table(rank_keys, H.rows_text(res["ranking"], rank_keys),
                                                     numeric_columns={3, 4, 5})),
         H.section("Aliased: this flight cannot separate them",
-                  H.table(["effects", "reason", "separated_by"], _rows(res["aliased"], ["effects", "reason",
+                  H.table(["effects", "reason", "separated_by"], H.rows_text(res["aliased"], ["effects", "reason",
                                                                                       "separated_by"]),
                           numeric_columns=set())),
-        H.section("Unobservable on this flight", H.table(["effect", "reason"], _rows(res["unobservable"],
+        H.section("Unobservable on this flight", H.table(["effect", "reason"], H.rows_text(res["unobservable"],
                                                                                    ["effect", "reason"]),
                                                          numeric_columns=set())),
         H.section("Plots", H.gallery([H.image(img, os.path.basename(img), os.path.basename(img)) for img in images])),

@@ -29,17 +29,7 @@ import html
 from pathlib import Path
 
 __all__ = [
-    "CSS",
-    "gallery",
-    "image",
-    "link",
-    "page",
-    "paragraph",
-    "png_data_uri",
-    "section",
-    "settings_list",
-    "table",
-    "write_page",
+    "CSS", "cell_text", "gallery", "image", "link", "page", "paragraph", "png_data_uri", "rows_text", "section", "settings_list", "table", "write_page",
 ]
 
 CSS = """
@@ -168,6 +158,47 @@ def settings_list(settings: dict) -> str:
     """
     rows = "\n".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in settings.items())
     return f'<table class="settings">\n{rows}\n</table>'
+
+
+def cell_text(value) -> str:
+    """A value as a table cell's text: booleans yes/no, floats to 4 significant digits, lists
+    comma-joined, None empty.
+
+    Parameters
+    ----------
+    value : object
+        The value.
+
+    Returns
+    -------
+    str
+        The text (not yet escaped: `table` escapes it).
+    """
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return ", ".join(cell_text(x) for x in value)
+    return "" if value is None else str(value)
+
+
+def rows_text(rows: list[dict], keys: list[str]) -> list[list[str]]:
+    """Table rows of the `keys` of each dict in `rows`, as `cell_text` (missing keys empty).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The records.
+    keys : list of str
+        The columns, in order.
+
+    Returns
+    -------
+    list of list of str
+        One row per record.
+    """
+    return [[cell_text(r.get(k, "")) for k in keys] for r in rows]
 
 
 def table(header: list[str], rows: list[list[str]], caption: str | None = None,
