@@ -59,18 +59,31 @@ def isolated_context(preload: list[str] | tuple[str, ...] = ()):
     ----------
     preload : sequence of str
         Modules the server imports once (a failing import is skipped by multiprocessing).
-        The server is one per process: the first call's list is the one that counts.
+        The server is one per process and preloads every module any call has asked for: when
+        a call adds modules to a running server, the server is stopped so that the next child
+        starts from one that has them all (children already running are not affected).
 
     Returns
     -------
     multiprocessing.context.ForkServerContext
     """
     import multiprocessing
+    from multiprocessing import forkserver
 
     _short_socket_dir()
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(list(preload))
+    missing = [m for m in preload if m not in _preloaded]
+    if missing:
+        _preloaded.extend(missing)
+        server = forkserver._forkserver
+        if getattr(server, "_forkserver_pid", None) is not None and hasattr(server, "_stop"):
+            server._stop()  # started with fewer modules: restart on next use with the union
+    ctx.set_forkserver_preload(list(_preloaded))
     return ctx
+
+
+#: every module any `isolated_context` call asked the forkserver to preload, in order
+_preloaded: list[str] = []
 
 
 #: longest AF_UNIX socket path Linux accepts (sun_path is 108 bytes with its NUL)

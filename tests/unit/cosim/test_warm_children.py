@@ -19,3 +19,20 @@ def test_run_children_start_with_schemas_and_heavy_imports():
     assert state["modules"] == ["scipy.optimize", "xmlschema", "ambiance", "ppigrf"]
     from navloop.cosim.ssp import SCHEMAS
     assert state["schemas_cached"] == len(SCHEMAS)  # built in the server (about a second each time otherwise)
+
+
+def _modules_loaded(names):
+    import sys
+
+    return [m for m in names if m in sys.modules]
+
+
+def test_a_later_context_with_more_modules_gets_them_all():
+    """The forkserver is one per process: a context asking for more modules than the running
+    server has restarts it with the union, instead of silently keeping the first list."""
+    from navloop.cosim.process import isolated_context
+
+    with ProcessPoolExecutor(1, mp_context=isolated_context(["colorsys"]), max_tasks_per_child=1) as pool:
+        assert pool.submit(_modules_loaded, ["colorsys"]).result() == ["colorsys"]
+    with ProcessPoolExecutor(1, mp_context=isolated_context(["colorsys", "wave"]), max_tasks_per_child=1) as pool:
+        assert pool.submit(_modules_loaded, ["colorsys", "wave"]).result() == ["colorsys", "wave"]
