@@ -12,7 +12,7 @@ PIP_VERSION := 26.3.1
 # threads cost 6.7x the CPU of one thread on the statistics tests (src/navloop/cli/__init__.py)
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
-PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile
+PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
 
 .PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e test-interop test-robustness test-slow check-wheel bench lock clean
 
