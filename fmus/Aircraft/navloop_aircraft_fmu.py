@@ -3,6 +3,7 @@ import pythonfmu
 from pythonfmu import Fmi2Slave
 
 from navloop_models import aircraft as core
+from navloop_models import aircraft_kernel
 from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
 _PARAMETER_DOC = {
@@ -99,7 +100,10 @@ class Aircraft(Fmi2Slave):
         self.model = None
 
     def exit_initialization_mode(self):
-        self.model = core.AircraftModel(core.parameters_from_flat(parameter_values(self, VARIABLES)))
+        # the compiled RK4 of resources/ (bit-identical), or the Python physics; one log line says which
+        kernel, line = aircraft_kernel.load(self.resources)
+        self.log(line)
+        self.model = core.AircraftModel(core.parameters_from_flat(parameter_values(self, VARIABLES)), kernel=kernel)
         self._publish()
 
     def do_step(self, current_time, step_size):

@@ -143,6 +143,10 @@ class AircraftModel:
     ----------
     params : AircraftParameters
         The aircraft, its actuator dynamics and its initial state.
+    kernel : ctypes.CDLL, optional
+        The compiled kernel (`navloop_models.aircraft_kernel.load`): `step` runs its RK4, equal
+        to the Python one bit for bit, and the Python one where the kernel declines.  None (the
+        default): the Python physics only.
 
     Attributes
     ----------
@@ -162,7 +166,7 @@ class AircraftModel:
         The airframe's drag polar does not have the 6 coefficients of seed eq. (17).
     """
 
-    def __init__(self, params: AircraftParameters):
+    def __init__(self, params: AircraftParameters, kernel=None):
         self.p = params
         self.time_s = 0.0
         v0 = params.speed0_m_s
@@ -184,6 +188,16 @@ class AircraftModel:
         if len(coeffs) != 6:  # the inlined Horner sum of `derivatives` is for a0..a5 (seed eq. (17))
             raise ValueError(f"drag_coefficients: {len(coeffs)} values, the polar of seed eq. (17) has 6")
         self._drag_coefficients = coeffs
+        self._kernel = None
+        if kernel is not None:
+            from navloop_models.aircraft_kernel import AircraftKernel
+
+            self._kernel = AircraftKernel(kernel, params)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether `step` runs the compiled kernel."""
+        return self._kernel is not None
 
     # -- equations of motion ---------------------------------------------------------
     def derivatives(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
@@ -344,6 +358,13 @@ class AircraftModel:
         alpha_cmd, bank_cmd : float
             Commanded angle of attack and bank, rad (clipped to their limits).
         """
+        if self._kernel is not None:
+            x = self._kernel.step(self.state, h, thrust_cmd, alpha_cmd, bank_cmd)
+            if x is not None:  # else Python would raise here: it does, below
+                self.state = x
+                self.increments = tuple(x[11:17])
+                self.time_s += h
+                return
         p = self.p
         cmd = (thrust_cmd, alpha_cmd, bank_cmd)
         x = self.state

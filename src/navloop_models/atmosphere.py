@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["density_kg_m3", "pressure_altitude_m", "pressure_Pa", "temperature_K"]
+__all__ = ["density_grid", "density_kg_m3", "pressure_altitude_m", "pressure_Pa", "temperature_K"]
 
 _H0_M = -1000.0
 _DH_M = 5.0
@@ -40,6 +40,18 @@ def _interp(column: list[float], height_m: float) -> float:
         return column[-1]
     w = x - i
     return column[i] + w * (column[i + 1] - column[i])
+
+
+def density_grid() -> tuple[float, float, list[float]]:
+    """The density table `density_kg_m3` interpolates: first height (m), spacing (m), densities
+    (kg/m^3), for the Aircraft's compiled kernel (navloop_models.aircraft_kernel).
+
+    Returns
+    -------
+    (float, float, list of float)
+        (h0 m, dh m, densities kg/m^3 at h0 + k dh).
+    """
+    return _H0_M, _DH_M, _load()[0]
 
 
 def density_kg_m3(height_m: float) -> float:

@@ -17,6 +17,7 @@ import math
 
 __all__ = ["A_M", "B_M", "dcm_ecef_to_ned", "distance_m", "E2", "earth_rate_ned", "ecef_to_geodetic", "F",
            "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "geodetic_to_ecef_reference", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV", "navigation_terms",
+           "navigation_terms_constants",
            "normal_gravity_m_s2", "OMEGA_IE_RAD_S", "position_rates", "radii_of_curvature", "speed_path_angle_heading",
            "transport_rate_ned"]
 
@@ -154,6 +155,21 @@ _ONE_F_M = 1.0 + F + M_GRAV
 _TWO_F = 2.0 * F
 _THREE_OVER_A2 = 3.0 / A_M ** 2
 _A_ONE_MINUS_E2 = A_M * (1.0 - E2)
+
+
+def navigation_terms_constants() -> dict[str, float]:
+    """The floats `navigation_terms` computes with, by name (for the Aircraft's compiled kernel,
+    navloop_models.aircraft_kernel, which must use the very same values).
+
+    Returns
+    -------
+    dict of str to float
+        E2, A_M, A_ONE_MINUS_E2, GAMMA_E_M_S2, K_SOMIGLIANA, TWO_OVER_A, ONE_F_M, TWO_F,
+        THREE_OVER_A2, OMEGA_IE_RAD_S.
+    """
+    return {"E2": E2, "A_M": A_M, "A_ONE_MINUS_E2": _A_ONE_MINUS_E2, "GAMMA_E_M_S2": GAMMA_E_M_S2,
+            "K_SOMIGLIANA": K_SOMIGLIANA, "TWO_OVER_A": _TWO_OVER_A, "ONE_F_M": _ONE_F_M, "TWO_F": _TWO_F,
+            "THREE_OVER_A2": _THREE_OVER_A2, "OMEGA_IE_RAD_S": OMEGA_IE_RAD_S}
 
 
 def navigation_terms(lat_rad: float, height_m: float, v_n: float, v_e: float, v_d: float) -> tuple:

@@ -21,6 +21,7 @@ wheel="$(ls "$work"/dist/navloop-*.whl)"
 for member in navloop/authoring/sources/fmus/Aircraft/navloop_aircraft_fmu.py \
               navloop/authoring/sources/ssp/SystemStructure.ssd \
               navloop/authoring/sources/vendor/CCompensator/compensator.c navloop/authoring/sources/runtime/navloop_fmi_runtime.c \
+              navloop/authoring/sources/runtime/navloop_aircraft_kernel.c \
               navloop_models/aircraft.py navloop/study/data/seed_tables.json; do
     "$builder" -c "import sys, zipfile; sys.exit(0 if sys.argv[2] in zipfile.ZipFile(sys.argv[1]).namelist() else 1)" \
         "$wheel" "$member" || { echo "check_wheel: $member missing from $(basename "$wheel")" >&2; exit 1; }

@@ -27,7 +27,9 @@ FMU's resources/ on one sys.path, so same-named modules would collide otherwise)
   zip entries in a fixed order with fixed dates: the same sources give the same bytes;
 * `documentation/index.html` from the README;
 * NavLoop's FMI runtime (navloop.authoring.build_runtime) as the Linux binary, in place of
-  pythonfmu's, which crashes C hosts at exit.
+  pythonfmu's, which crashes C hosts at exit;
+* the Aircraft's compiled kernel (navloop.authoring.build_kernel) under resources/, when gcc is
+  there (else the FMU runs its Python physics).
 """
 from __future__ import annotations
 
@@ -363,6 +365,7 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
     """
     from pythonfmu.builder import FmuBuilder
 
+    from navloop.authoring.build_kernel import install_kernel
     from navloop.authoring.build_runtime import install_runtime
     from navloop_models.interface import DEFAULTS_FILE, start_values
 
@@ -384,6 +387,8 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
                                    needsExecutionTool=False)
         with zipfile.ZipFile(raw) as zin:
             entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
+        # the compiled kernel (the Aircraft's), before the probe so that the probe runs it
+        install_kernel(src.name, entries)
         starts = start_values(adapter.core.flat_defaults(), str(bundled), getattr(adapter, "INPUT_STARTS", None))
         probe_dir = tmp / "probe"
         probe_dir.mkdir()
@@ -466,7 +471,8 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
     Returns
     -------
     dict
-        fmus (paths), ssp, and runtime_skipped / vendor / vendor_skipped where they apply.
+        fmus (paths), ssp, and runtime_skipped / kernel_skipped ({FMU: reason}) / vendor /
+        vendor_skipped where they apply.
     """
     fmus = []
     for src in fmu_sources(names=names):
@@ -479,6 +485,11 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
 
     if (skipped := runtime_skipped()) is not None:
         out["runtime_skipped"] = skipped
+    from navloop.authoring.build_kernel import KERNELS, install_kernel
+
+    for name in (n for n in names if n in KERNELS):
+        if (skipped := install_kernel(name, {})) is not None:
+            out.setdefault("kernel_skipped", {})[name] = skipped
     if "Compensator" in names:  # the C stand-in for a vendor FMU (vendor/CCompensator)
         from navloop.authoring.build_c import build_c_compensator
 

@@ -12,7 +12,8 @@ def register(sub) -> None:
                        description="Build every FMU under fmus/ with pythonfmu (FMI 2.0 Co-Simulation), patch "
                                    "its modelDescription.xml (units, ranges, dependencies, exact start values, "
                                    "DefaultExperiment, runtime requirements, deterministic GUID), put NavLoop's FMI "
-                                   "runtime (runtime/, compiled with gcc) in as the Linux binary, and pack "
+                                   "runtime (runtime/, compiled with gcc) in as the Linux binary and the Aircraft's compiled "
+                                   "kernel under its resources/ (else it runs the Python physics), and pack "
                                    "the SSP archive from ssp/ with the FMUs under resources/; also compiles the C "
                                    "Compensator (vendor/CCompensator) when gcc is installed, else says it skipped it.",
                        epilog="Examples: navloop build ; navloop build --out /tmp/nl-build --json "
@@ -44,6 +45,8 @@ def _run(args) -> int:
             print(f"built {path} (the C Compensator, a stand-in vendor FMU)")
         if "vendor_skipped" in out:
             print(f"skipped the C Compensator: {out['vendor_skipped']}")
+        for name, why in out.get("kernel_skipped", {}).items():
+            print(f"built {name}.fmu without its compiled kernel (it runs the Python physics): {why}")
         if "runtime_skipped" in out:
             print(f"kept pythonfmu's binary in the FMUs (C hosts may crash at exit): {out['runtime_skipped']}")
     return 0

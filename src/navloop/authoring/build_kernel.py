@@ -1,0 +1,118 @@
+"""The Aircraft FMU's compiled kernel: `runtime/navloop_aircraft_kernel.c` built with the system gcc.
+
+The kernel is the Aircraft's RK4 step (`navloop_models.aircraft`, seed eq. (17)) in C99, equal to
+the Python physics bit for bit (its head says how; navloop_models.aircraft_kernel loads it).
+`navloop build` compiles it once per process, with flags that keep IEEE double arithmetic as
+Python does it: no fused multiply-adds (-ffp-contract=off), no value-changing optimisations
+(-fno-fast-math), libm calls kept as calls (-fno-builtin); and stores it as
+`resources/libnavloop_aircraft_kernel.so` in the Aircraft FMU.  Without a compiler the FMU has
+no kernel and runs the Python physics (the build says so in one line).  Nothing is downloaded.
+"""
+from __future__ import annotations
+
+import functools
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from navloop.authoring.sources import source_root
+
+__all__ = ["compile_kernel", "install_kernel", "KERNEL_CFLAGS", "KERNEL_SOURCE", "kernel_binary", "KernelUnavailable",
+           "KERNELS"]
+
+KERNEL_SOURCE = source_root() / "runtime" / "navloop_aircraft_kernel.c"
+#: the FP rules of the C file's head; -fvisibility=hidden: only the KERNEL_EXPORT functions leave it
+KERNEL_CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin",
+                 "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
+#: FMU name -> (C source, file under resources/)
+KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so")}
+
+
+class KernelUnavailable(Exception):
+    """The kernel cannot be compiled here (the message says why, in one line)."""
+
+
+def compile_kernel(target: Path, source: Path = KERNEL_SOURCE) -> Path:
+    """Compile `source` into the shared library `target`; KernelUnavailable if it cannot.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The shared library to write.
+    source : pathlib.Path
+        The C source (`KERNEL_SOURCE`).
+
+    Returns
+    -------
+    pathlib.Path
+        `target` (the same source gives the same bytes).
+
+    Raises
+    ------
+    KernelUnavailable
+        Not Linux, no C compiler, no source, or a compile error (its first line).
+    """
+    if not sys.platform.startswith("linux"):
+        raise KernelUnavailable(f"the kernel is built for Linux only (this is {sys.platform})")
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise KernelUnavailable("no C compiler (gcc or cc) on PATH")
+    if not source.is_file():
+        raise KernelUnavailable(f"{source} is missing")
+    with tempfile.TemporaryDirectory(prefix="navloop_kernel_") as tmp:
+        # a copy under a fixed name in its own folder: the same source gives the same bytes
+        shutil.copyfile(source, Path(tmp) / source.name)
+        cmd = [compiler, *KERNEL_CFLAGS, source.name, "-o", "kernel.so", "-lm"]
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln] or proc.stderr.splitlines()
+            raise KernelUnavailable(f"{source.name}: {(lines or ['compiler failed'])[0].strip()}")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(Path(tmp) / "kernel.so", target)
+    return target
+
+
+@functools.lru_cache(maxsize=4)
+def kernel_binary(source: Path = KERNEL_SOURCE) -> bytes:
+    """The compiled kernel's bytes, compiled once per process (KernelUnavailable if it cannot).
+
+    Parameters
+    ----------
+    source : pathlib.Path
+        The C source.
+
+    Returns
+    -------
+    bytes
+        The shared library.
+    """
+    with tempfile.TemporaryDirectory(prefix="navloop_kernel_out_") as tmp:
+        return compile_kernel(Path(tmp) / "kernel.so", source).read_bytes()
+
+
+def install_kernel(name: str, entries: dict[str, bytes]) -> str | None:
+    """Add FMU `name`'s compiled kernel to its zip `entries` (name -> bytes), if it has one.
+
+    Parameters
+    ----------
+    name : str
+        The FMU (`KERNELS` lists those with a kernel).
+    entries : dict of str to bytes
+        The FMU's zip entries, changed in place.
+
+    Returns
+    -------
+    str or None
+        None when added or when the FMU has no kernel; else the one-line reason it was not
+        (the FMU then runs its Python physics).
+    """
+    if name not in KERNELS:
+        return None
+    source, file_name = KERNELS[name]
+    try:
+        entries[f"resources/{file_name}"] = kernel_binary(source)
+    except KernelUnavailable as exc:
+        return str(exc)
+    return None
