@@ -25,7 +25,13 @@
  *     which raises as it always did.  So the kernel never returns what Python would not.
  *
  * Constants (WGS-84, normal gravity, the ISA grid) come from Python in `params` (layout below,
- * checked by navloop_aircraft_kernel_layout()), the ISA density column as a double array.
+ * checked by navloop_aircraft_kernel_layout()), the ISA table as one double array `isa` of 3 n:
+ * density (kg/m^3), temperature (K), pressure (Pa) at the n heights of the grid.
+ *
+ * Besides the step, navloop_aircraft_outputs computes what the FMU publishes from a state
+ * (AircraftModel.outputs: speed, path angle, heading, Euler attitude, ISA air data, pressure
+ * altitude, the IGRF field resolved in body axes), declining any state with a non-finite
+ * element (the Python outputs then run).
  */
 #include <errno.h>
 #include <float.h>
@@ -39,15 +45,15 @@ enum {
     P_ENGINE_ANGLE, P_MASS, P_THRUST_MAX, P_ALPHA_MIN, P_ALPHA_MAX, P_BANK_MAX, P_THRUST_TAU,
     P_ALPHA_W, P_ALPHA_ZETA, P_BANK_W, P_BANK_ZETA, P_INTERNAL_STEP,
     P_E2, P_A_M, P_A_ONE_MINUS_E2, P_GAMMA_E, P_K_SOMIGLIANA, P_TWO_OVER_A, P_ONE_F_M, P_TWO_F,
-    P_THREE_OVER_A2, P_OMEGA_IE, P_ISA_H0, P_ISA_DH,
+    P_THREE_OVER_A2, P_OMEGA_IE, P_ISA_H0, P_ISA_DH, P_BAY_SETPOINT, P_BAY_COUPLING,
     P_COUNT
 };
 
-enum { N_STATE = 17 };
+enum { N_STATE = 17, N_OUTPUTS = 13 };
 
 /* kernel return codes: 0 done; otherwise Python would raise (or the input is outside what this
  * file reproduces), and the caller runs the Python step instead */
-enum { K_OK = 0, K_PYTHON = 1 };
+enum { K_OK = 0, K_PYTHON = 1, K_OUTPUTS_DECLINED = 2 };
 
 /* -- what CPython does for a float operation or a math function ---------------------------- */
 
@@ -197,7 +203,7 @@ static double clamp(double v, double lo, double hi)
 }
 
 /* AircraftModel.derivatives (with earth.navigation_terms inlined as there) */
-static void derivatives(const double *p, const double *density, int n, const double *x, const double *cmd,
+static void derivatives(const double *p, const double *isa, int n, const double *x, const double *cmd,
                         double *out, int *err)
 {
     const double lat = x[0], h = x[2], vn = x[3], ve = x[4], vd = x[5], thrust = x[6], alpha = x[7], bank = x[8];
@@ -213,7 +219,7 @@ static void derivatives(const double *p, const double *density, int n, const dou
     speed = py_math_1(sqrt, vn * vn + ve * ve + vd * vd, err);
     vh = py_hypot(vn, ve, err);
 
-    rho = isa_interp(p, density, n, h, err);
+    rho = isa_interp(p, isa, n, h, err);
     q_s = 0.5 * rho * speed * speed * p[P_WETTED_AREA];
     c_y = p[P_LIFT_SLOPE] * (alpha - p[P_ZERO_LIFT_AOA]);
     c_x = ((((((0.0 * c_y + p[P_A5]) * c_y + p[P_A4]) * c_y + p[P_A3]) * c_y + p[P_A2]) * c_y + p[P_A1]) * c_y
@@ -312,13 +318,137 @@ static void derivatives(const double *p, const double *density, int n, const dou
     out[16] = s_a * f_along - c_a * f_normal;
 }
 
+/* math.atan2 (m_atan2 of Modules/mathmodule.c) for finite arguments: a zero y gives a signed
+ * zero or pi by the sign of x, anything else libm's atan2 */
+static double py_atan2(double y, double x)
+{
+    if (y == 0.0)
+        return copysign(1.0, x) == 1.0 ? copysign(0.0, y) : copysign(3.141592653589793, y);
+    return atan2(y, x);
+}
+
+/* Python's min(a, b) and max(a, b) on floats: the first argument unless the second is smaller
+ * (larger) */
+static double py_min(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+static double py_max(double a, double b)
+{
+    return b > a ? b : a;
+}
+
+/* rotations.mat_mul: a b of row-major 3x3 matrices, every term as written there */
+static void mat_mul(const double a[9], const double b[9], double out[9])
+{
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            out[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+}
+
+/* rotations.rot_x, rot_y, rot_z */
+static void rot(int axis, double angle, double m[9], int *err)
+{
+    const double c = py_math_1(cos, angle, err), s = py_math_1(sin, angle, err);
+    int i;
+    for (i = 0; i < 9; i++)
+        m[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    if (axis == 0) {
+        m[4] = c; m[5] = -s; m[7] = s; m[8] = c;
+    } else if (axis == 1) {
+        m[0] = c; m[2] = s; m[6] = -s; m[8] = c;
+    } else {
+        m[0] = c; m[1] = -s; m[3] = s; m[4] = c;
+    }
+}
+
+/* atmosphere.pressure_altitude_m: bisection in the falling pressure column, then log-linear */
+static double pressure_altitude(const double *p, const double *pressure_column, int n, double pressure, int *err)
+{
+    int lo = 0, hi = n - 1, mid;
+    double w;
+    if (pressure >= pressure_column[0])
+        return p[P_ISA_H0];
+    if (pressure <= pressure_column[n - 1])
+        return p[P_ISA_H0] + p[P_ISA_DH] * (double)(n - 1);
+    while (hi - lo > 1) {
+        mid = (lo + hi) / 2;
+        if (pressure_column[mid] > pressure)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    w = py_div(py_math_1(log, pressure_column[lo] / pressure, err),
+               py_math_1(log, pressure_column[lo] / pressure_column[hi], err), err);
+    return p[P_ISA_H0] + p[P_ISA_DH] * ((double)lo + w);
+}
+
+/* AircraftModel.outputs for a state of finite elements and the NED field (T) */
+static void outputs(const double *p, const double *isa, int n, const double *x, const double *field_ned, double *out,
+                    int *err)
+{
+    double horizontal, speed, fpa, heading, rz[9], ry[9], rx[9], ra[9], zy[9], nw[9], nb[9], t_k, outside;
+    double static_pa;
+    horizontal = py_hypot(x[3], x[4], err);
+    speed = py_math_1(sqrt, horizontal * horizontal + x[5] * x[5], err);
+    fpa = py_atan2(-x[5], horizontal);
+    heading = py_atan2(x[4], x[3]);
+    /* body_dcm: mat_mul(mat_mul(mat_mul(rot_z(psi), rot_y(theta)), rot_x(bank)), rot_y(alpha)) */
+    rot(2, heading, rz, err);
+    rot(1, fpa, ry, err);
+    rot(0, x[8], rx, err);
+    rot(1, x[7], ra, err);
+    mat_mul(rz, ry, zy);
+    mat_mul(zy, rx, nw);
+    mat_mul(nw, ra, nb);
+    out[0] = speed;
+    out[1] = fpa;
+    out[2] = heading;
+    /* rotations.euler_zyx_from_dcm */
+    out[3] = py_atan2(nb[3], nb[0]);
+    out[4] = -py_math_1(asin, py_max(-1.0, py_min(1.0, nb[6])), err);
+    out[5] = py_atan2(nb[7], nb[8]);
+    t_k = isa_interp(p, isa + n, n, x[2], err);
+    outside = t_k - 273.15;
+    out[6] = outside;
+    out[7] = p[P_BAY_SETPOINT] + p[P_BAY_COUPLING] * (outside - p[P_BAY_SETPOINT]);
+    static_pa = isa_interp(p, isa + 2 * n, n, x[2], err);
+    out[8] = static_pa;
+    out[9] = pressure_altitude(p, isa + 2 * n, n, static_pa, err);
+    /* rotations.mat_t_vec(C_nb, field) */
+    out[10] = nb[0] * field_ned[0] + nb[3] * field_ned[1] + nb[6] * field_ned[2];
+    out[11] = nb[1] * field_ned[0] + nb[4] * field_ned[1] + nb[7] * field_ned[2];
+    out[12] = nb[2] * field_ned[0] + nb[5] * field_ned[1] + nb[8] * field_ned[2];
+}
+
 /* -- exported ------------------------------------------------------------------------------- */
 
-/* The layout this file was written for: number of parameters * 100 + number of state elements
- * (the loader compares it with its own, and keeps the Python physics if they differ). */
+/* The layout this file was written for: (number of parameters * 100 + state elements) * 100 +
+ * outputs (the loader compares it with its own, and keeps the Python physics if they differ). */
 KERNEL_EXPORT int navloop_aircraft_kernel_layout(void)
 {
-    return P_COUNT * 100 + N_STATE;
+    return (P_COUNT * 100 + N_STATE) * 100 + N_OUTPUTS;
+}
+
+/* The FMU's published values of `state` (17) with the NED field `field_ned` (3) into `out`
+ * (N_OUTPUTS, AircraftModel.outputs' order): 0, or K_PYTHON (a non-finite input, or where Python
+ * would raise). */
+KERNEL_EXPORT int navloop_aircraft_outputs(const double *params, const double *isa, int n, const double *state,
+                                           const double *field_ned, double *out)
+{
+    int i, err = 0;
+    if (n < 2)
+        return K_PYTHON;
+    for (i = 0; i < N_STATE; i++)
+        if (!isfinite(state[i]))
+            return K_PYTHON;
+    for (i = 0; i < 3; i++)
+        if (!isfinite(field_ned[i]))
+            return K_PYTHON;
+    outputs(params, isa, n, state, field_ned, out, &err);
+    return err ? K_PYTHON : K_OK;
 }
 
 /* math.hypot(x, y) as py_hypot computes it (for the tests): 0, or K_PYTHON if it declines */
@@ -339,32 +469,34 @@ KERNEL_EXPORT int navloop_aircraft_kernel_square(double x, double *out)
 
 /* d/dt of the state `x` (17) under the commands `cmd` (3) into `out` (17): 0, or K_PYTHON where
  * `derivatives` raises. */
-KERNEL_EXPORT int navloop_aircraft_derivatives(const double *params, const double *density, int n,
+KERNEL_EXPORT int navloop_aircraft_derivatives(const double *params, const double *isa, int n,
                                                const double *x, const double *cmd, double *out)
 {
     int err = 0;
     if (n < 2)
         return K_PYTHON;
-    derivatives(params, density, n, x, cmd, out, &err);
+    derivatives(params, isa, n, x, cmd, out, &err);
     return err ? K_PYTHON : K_OK;
 }
 
-/* AircraftModel.step: advance `state` (17, in place) by h seconds with the commands held, RK4
- * with sub-steps of at most params[P_INTERNAL_STEP]; the IMU quadratures state[11..16] restart
- * from 0.  Returns 0, or K_PYTHON with `state` untouched. */
-KERNEL_EXPORT int navloop_aircraft_step(const double *params, const double *density, int n, double *state,
-                                        double h, double thrust_cmd, double alpha_cmd, double bank_cmd)
+/* AircraftModel.step, then AircraftModel.outputs: advance `state` (17, in place) by h seconds with
+ * the commands held, RK4 with sub-steps of at most params[P_INTERNAL_STEP], the IMU quadratures
+ * state[11..16] restarting from 0; then the outputs of the new state into `out` (N_OUTPUTS).
+ * `inputs` = (h s, thrust N, alpha rad, bank rad, the NED field T (3) for the outputs): doubles in
+ * an array, so that ctypes converts no argument.  Returns 0 (both done), K_PYTHON with `state`
+ * untouched (the Python step runs instead), or K_OUTPUTS_DECLINED (the step done, the outputs
+ * left to Python). */
+KERNEL_EXPORT int navloop_aircraft_step(const double *params, const double *isa, int n, double *state,
+                                        const double *inputs, double *out)
 {
-    double cmd[3], x[N_STATE], y[N_STATE], k1[N_STATE], k2[N_STATE], k3[N_STATE], k4[N_STATE];
+    double x[N_STATE], y[N_STATE], k1[N_STATE], k2[N_STATE], k3[N_STATE], k4[N_STATE];
+    const double h = inputs[0], *cmd = inputs + 1, *field_ned = inputs + 4;
     double q, dt, half_dt, sixth_dt;
     long steps, k;
     int i, err = 0;
 
     if (n < 2)
         return K_PYTHON;
-    cmd[0] = thrust_cmd;
-    cmd[1] = alpha_cmd;
-    cmd[2] = bank_cmd;
     /* n = max(1, int(math.ceil(h / p.internal_step_s - 1e-9))) */
     q = ceil(py_div(h, params[P_INTERNAL_STEP], &err) - 1e-9);
     if (err || !(fabs(q) < 1e9)) /* int() of a NaN or infinity raises; a billion sub-steps: not ours */
@@ -376,16 +508,16 @@ KERNEL_EXPORT int navloop_aircraft_step(const double *params, const double *dens
     for (i = 0; i < N_STATE; i++)
         x[i] = i < 11 ? state[i] : 0.0;
     for (k = 0; k < steps; k++) {
-        derivatives(params, density, n, x, cmd, k1, &err);
+        derivatives(params, isa, n, x, cmd, k1, &err);
         for (i = 0; i < N_STATE; i++)
             y[i] = x[i] + half_dt * k1[i];
-        derivatives(params, density, n, y, cmd, k2, &err);
+        derivatives(params, isa, n, y, cmd, k2, &err);
         for (i = 0; i < N_STATE; i++)
             y[i] = x[i] + half_dt * k2[i];
-        derivatives(params, density, n, y, cmd, k3, &err);
+        derivatives(params, isa, n, y, cmd, k3, &err);
         for (i = 0; i < N_STATE; i++)
             y[i] = x[i] + dt * k3[i];
-        derivatives(params, density, n, y, cmd, k4, &err);
+        derivatives(params, isa, n, y, cmd, k4, &err);
         if (err)
             return K_PYTHON;
         for (i = 0; i < N_STATE; i++)
@@ -393,5 +525,5 @@ KERNEL_EXPORT int navloop_aircraft_step(const double *params, const double *dens
     }
     for (i = 0; i < N_STATE; i++)
         state[i] = x[i];
-    return K_OK;
+    return navloop_aircraft_outputs(params, isa, n, state, field_ned, out) == K_OK ? K_OK : K_OUTPUTS_DECLINED;
 }

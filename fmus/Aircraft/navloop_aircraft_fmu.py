@@ -114,14 +114,10 @@ class Aircraft(Fmi2Slave):
     def _publish(self):
         m = self.model
         self.latitude_rad, self.longitude_rad, self.height_m = m.latitude_rad, m.longitude_rad, m.height_m
-        self.speed_m_s, self.flight_path_angle_rad, self.heading_rad = m.speed_m_s, m.flight_path_angle_rad, m.heading_rad
         self.velocity_north_m_s, self.velocity_east_m_s, self.velocity_down_m_s = m.velocity_ned_m_s
-        self.yaw_rad, self.pitch_rad, self.roll_rad = m.attitude_euler_rad()
         self.thrust_N, self.alpha_rad, self.bank_rad = m.actuators
         (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad,
          self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s) = m.increments
-        self.outside_air_temperature_degC = m.outside_air_temperature_degC()
-        self.ambient_temperature_degC = m.ambient_temperature_degC()
-        self.static_pressure_Pa = m.static_pressure_Pa()
-        self.barometric_height_m = m.barometric_height_m()
-        self.mag_x_T, self.mag_y_T, self.mag_z_T = m.magnetic_field_body_T()
+        (self.speed_m_s, self.flight_path_angle_rad, self.heading_rad, self.yaw_rad, self.pitch_rad, self.roll_rad,
+         self.outside_air_temperature_degC, self.ambient_temperature_degC, self.static_pressure_Pa,
+         self.barometric_height_m, self.mag_x_T, self.mag_y_T, self.mag_z_T) = m.outputs()

@@ -182,6 +182,7 @@ class AircraftModel:
         self._field_time_s = -math.inf
         self._dcm_cache = None
         self._kinematics_cache = None
+        self._outputs_cache = None  # (state, field, outputs) of the kernel's last step
         # constant per airframe: computed once, as `aero.lift_coefficient` computes them
         self._lift_slope = params.airframe.lift_slope_per_rad
         coeffs = tuple(params.airframe.drag_coefficients)
@@ -359,11 +360,13 @@ class AircraftModel:
             Commanded angle of attack and bank, rad (clipped to their limits).
         """
         if self._kernel is not None:
-            x = self._kernel.step(self.state, h, thrust_cmd, alpha_cmd, bank_cmd)
+            field = self._field_ned_T
+            x, outputs = self._kernel.step(self.state, h, thrust_cmd, alpha_cmd, bank_cmd, field)
             if x is not None:  # else Python would raise here: it does, below
                 self.state = x
                 self.increments = tuple(x[11:17])
                 self.time_s += h
+                self._outputs_cache = (x, field, outputs)  # valid while the field stays the same
                 return
         p = self.p
         cmd = (thrust_cmd, alpha_cmd, bank_cmd)
@@ -528,11 +531,38 @@ class AircraftModel:
         tuple of float
             Field along the body axes, T.
         """
+        return mat_t_vec(self.body_dcm(), self._field_ned())
+
+    def _field_ned(self) -> tuple[float, float, float]:
         if self.time_s - self._field_time_s >= self.p.field_update_interval_s:
             self._field_ned_T = geomagnetic.field_ned_T(self.latitude_rad, self.longitude_rad, self.height_m,
                                                         self.p.magnetic_date_year)
             self._field_time_s = self.time_s
-        return mat_t_vec(self.body_dcm(), self._field_ned_T)
+        return self._field_ned_T
+
+    def outputs(self) -> tuple:
+        """Every value the FMU publishes besides the state itself, in one call: speed (m/s),
+        flight-path angle, heading, yaw, pitch, roll (rad), outside and bay air temperature (degC),
+        static pressure (Pa), barometric height (m), the field in body axes (T)
+        (`navloop_models.aircraft_kernel.OUTPUT_NAMES`).  The compiled kernel computes them where
+        it runs, equal bit for bit to the methods above, which compute them otherwise.
+
+        Returns
+        -------
+        tuple or list of float
+            The 13 values, in that order.
+        """
+        field = self._field_ned()
+        if self._kernel is not None:
+            cached = self._outputs_cache
+            if cached is not None and cached[0] is self.state and cached[1] is field and cached[2] is not None:
+                return cached[2]  # computed by the kernel's step with this field
+            values = self._kernel.outputs(self.state, field)
+            if values is not None:
+                return values
+        return (*self.speed_path_angle_heading(), *self.attitude_euler_rad(), self.outside_air_temperature_degC(),
+                self.ambient_temperature_degC(), self.static_pressure_Pa(), self.barometric_height_m(),
+                *self.magnetic_field_body_T())
 
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["density_grid", "density_kg_m3", "pressure_altitude_m", "pressure_Pa", "temperature_K"]
+__all__ = ["density_kg_m3", "isa_grid", "pressure_altitude_m", "pressure_Pa", "temperature_K"]
 
 _H0_M = -1000.0
 _DH_M = 5.0
@@ -42,16 +42,17 @@ def _interp(column: list[float], height_m: float) -> float:
     return column[i] + w * (column[i + 1] - column[i])
 
 
-def density_grid() -> tuple[float, float, list[float]]:
-    """The density table `density_kg_m3` interpolates: first height (m), spacing (m), densities
-    (kg/m^3), for the Aircraft's compiled kernel (navloop_models.aircraft_kernel).
+def isa_grid() -> tuple[float, float, tuple[list[float], list[float], list[float]]]:
+    """The table this module interpolates: first height (m), spacing (m), and the density
+    (kg/m^3), temperature (K) and pressure (Pa) columns, for the Aircraft's compiled kernel
+    (navloop_models.aircraft_kernel), which must use the very same values.
 
     Returns
     -------
-    (float, float, list of float)
-        (h0 m, dh m, densities kg/m^3 at h0 + k dh).
+    (float, float, (list of float, list of float, list of float))
+        (h0 m, dh m, (density, temperature, pressure) at h0 + k dh).
     """
-    return _H0_M, _DH_M, _load()[0]
+    return _H0_M, _DH_M, _load()
 
 
 def density_kg_m3(height_m: float) -> float:

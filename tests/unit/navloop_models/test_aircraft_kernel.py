@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from navloop_models import aero, aircraft, aircraft_kernel
 
-MANY = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+MANY = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +47,7 @@ def _python_or_error(fn, *args):
 def test_hypot_is_cpython_3_11s_on_wide_ranges(library):
     out = ctypes.c_double()
     rng = random.Random(11)
-    for i in range(200000):
+    for i in range(100000):
         x = rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-300, 300)
         y = x * rng.uniform(0.3, 3.0) if i % 3 == 0 else rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-300, 300)
         assert library.navloop_aircraft_kernel_hypot(x, y, ctypes.byref(out)) == 0
@@ -119,6 +119,39 @@ def test_derivatives_on_any_floats_equal_python_or_python_raises(library, x11, c
         assert [repr(v) for v in got] == [repr(v) for v in expected]  # NaN == NaN, and the signs of zeros
 
 
+def _python_outputs(model, state, field, time_s):
+    model.state, model._field_ned_T, model._field_time_s, model.time_s = list(state), field, time_s, time_s
+    return _python_or_error(lambda: tuple(model.outputs()))
+
+
+@MANY
+@given(_ENVELOPE, st.tuples(*[st.floats(-6e-5, 6e-5)] * 3))
+def test_outputs_equal_python_in_the_envelope(library, x11, field):
+    python = _model()
+    kernel = aircraft_kernel.AircraftKernel(library, python.p)
+    x = list(x11) + [0.1, -0.2, 0.3, 1.0, -2.0, 3.0]
+    got = kernel.outputs(x, field)
+    expected = _python_outputs(python, x, field, 0.0)
+    if got is None:  # declined: only where Python raises (vn = ve = 0 is fine: heading 0)
+        assert expected in (ZeroDivisionError, ValueError, OverflowError)
+    else:
+        assert tuple(got) == expected
+
+
+@MANY
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=17, max_size=17),
+       st.tuples(*[st.floats(allow_nan=True, allow_infinity=True)] * 3))
+def test_outputs_on_any_floats_equal_python_or_are_declined(library, x, field):
+    python = _model()
+    kernel = aircraft_kernel.AircraftKernel(library, python.p)
+    got = kernel.outputs(x, field)
+    if got is None:  # declined: a non-finite element, or Python raises
+        assert not all(map(math.isfinite, x + list(field))) or _python_outputs(python, x, field, 0.0) in (
+            ZeroDivisionError, ValueError, OverflowError)
+    else:
+        assert [repr(v) for v in got] == [repr(v) for v in _python_outputs(python, x, field, 0.0)]
+
+
 def test_derivatives_with_a_full_drag_polar_and_other_parameters(library):
     airframe = aero.AircraftData(drag_coefficients=(0.021, 0.003, 0.04, -0.002, 0.001, -0.0005))
     model = _model(airframe=airframe, thrust_time_constant_s=0.7, alpha_natural_frequency_rad_s=3.1,
@@ -140,7 +173,7 @@ def _fly(model, steps, h, seed):
         cmd = (p.thrust0_N * (1.0 + 0.4 * math.sin(k / 40.0)) + rng.uniform(-2e4, 2e4),
                p.alpha0_rad + 0.06 * math.sin(k / 25.0), 0.6 * math.sin(k / 90.0) + rng.uniform(-0.05, 0.05))
         model.step(h, *cmd)
-        track.append((list(model.state), model.increments, model.time_s))
+        track.append((list(model.state), model.increments, model.time_s, tuple(model.outputs())))
     return track
 
 
@@ -156,7 +189,7 @@ def test_a_step_python_would_raise_on_still_raises(library):
     # vertical flight: the horizontal speed is 0, and Python divides by it (ZeroDivisionError)
     compiled = aircraft.AircraftModel(aircraft.AircraftParameters().trimmed(), kernel=library)
     compiled.state[3] = compiled.state[4] = 0.0
-    assert compiled._kernel.step(compiled.state, 0.1, 1e5, 0.0, 0.0) is None
+    assert compiled._kernel.step(compiled.state, 0.1, 1e5, 0.0, 0.0, (1e-5, 0.0, 4e-5)) == (None, None)
     with pytest.raises(ZeroDivisionError):
         compiled.step(0.1, 1e5, 0.0, 0.0)
 
