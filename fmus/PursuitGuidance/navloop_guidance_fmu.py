@@ -94,5 +94,5 @@ class PursuitGuidance(Fmi2Slave):
     def _command(self, t, lat, lon, h, speed, fpa, heading):
         law = self.law
         self.thrust_cmd_N, self.alpha_cmd_rad, self.bank_cmd_rad = law.command(t, lat, lon, h, speed, fpa, heading)
-        self.program_north_m, self.program_east_m, self.program_down_m = law.program.state(t)[0]
+        self.program_north_m, self.program_east_m, self.program_down_m = law.program.position(t)
         self.target_distance_m = law.target_error_m(lat, lon, h)

@@ -229,7 +229,33 @@ class ProgramTrajectory:
         return mat_vec(self.c_pn(lat, lon), v_ned)
 
     # the curve
-    def _hermite(self, s: float, T: float):
+    def _hermite(self, s: float, T: float, order: int = 2):
+        # position, and velocity (order >= 1) and acceleration (order 2) of the cubic Hermite
+        # curve; each component written out with the operations of `_hermite_reference`
+        s2, s3 = s * s, s * s * s
+        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
+        (r0x, r0y, r0z), (rTx, rTy, rTz), (v0x, v0y, v0z), (vTx, vTy, vTz) = self.r0, self.rT, self.v0, self.vT
+        h10_t, h11_t = h10 * T, h11 * T
+        pos = (h00 * r0x + h10_t * v0x + h01 * rTx + h11_t * vTx,
+               h00 * r0y + h10_t * v0y + h01 * rTy + h11_t * vTy,
+               h00 * r0z + h10_t * v0z + h01 * rTz + h11_t * vTz)
+        if order == 0:
+            return pos
+        d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
+        vel = ((d00 * r0x + d01 * rTx) / T + d10 * v0x + d11 * vTx,
+               (d00 * r0y + d01 * rTy) / T + d10 * v0y + d11 * vTy,
+               (d00 * r0z + d01 * rTz) / T + d10 * v0z + d11 * vTz)
+        if order == 1:
+            return pos, vel
+        a00, a10, a01, a11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
+        t2 = T * T
+        acc = ((a00 * r0x + a01 * rTx) / t2 + (a10 * v0x + a11 * vTx) / T,
+               (a00 * r0y + a01 * rTy) / t2 + (a10 * v0y + a11 * vTy) / T,
+               (a00 * r0z + a01 * rTz) / t2 + (a10 * v0z + a11 * vTz) / T)
+        return pos, vel, acc
+
+    def _hermite_reference(self, s: float, T: float):
+        # the curve as first written (component loops): `_hermite` is tested equal to it
         s2, s3 = s * s, s * s * s
         h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
         d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s
@@ -270,11 +296,46 @@ class ProgramTrajectory:
         tuple
             (position m, velocity m/s, acceleration m/s^2), each a 3-tuple in the program frame.
         """
+        return self._state(t, 2)
+
+    def position(self, t: float) -> tuple[float, float, float]:
+        """`state(t)`'s position alone (the same floats, without computing the rest).
+
+        Parameters
+        ----------
+        t : float
+            Time since the start, s (clamped at 0).
+
+        Returns
+        -------
+        tuple of float
+            Position in the program frame, m.
+        """
+        return self._state(t, 0)
+
+    def position_velocity(self, t: float):
+        """`state(t)`'s position and velocity (the same floats, without the acceleration).
+
+        Parameters
+        ----------
+        t : float
+            Time since the start, s (clamped at 0).
+
+        Returns
+        -------
+        tuple
+            (position m, velocity m/s), each a 3-tuple in the program frame.
+        """
+        return self._state(t, 1)
+
+    def _state(self, t: float, order: int):
         T = self.duration_s
         if t <= T:
-            return self._hermite(max(t, 0.0) / T, T)
+            return self._hermite(max(t, 0.0) / T, T, order)
         dt = t - T
-        return (tuple(self.rT[i] + self.vT[i] * dt for i in range(3)), self.vT, (0.0, 0.0, 0.0))
+        (rx, ry, rz), (vx, vy, vz) = self.rT, self.vT
+        pos = (rx + vx * dt, ry + vy * dt, rz + vz * dt)
+        return pos if order == 0 else (pos, self.vT) if order == 1 else (pos, self.vT, (0.0, 0.0, 0.0))
 
 
 class PursuitGuidance:
@@ -339,9 +400,12 @@ class PursuitGuidance:
         v = mat_vec(c_pn, v_ned)
 
         horizon = max(min(p.lead_time_s, T - t), p.min_horizon_s)
-        r_l, v_l, _ = prog.state(t + horizon)
+        r_l, v_l = prog.position_velocity(t + horizon)
         self.leading_point = r_l
-        a_p = tuple(6.0 * (r_l[i] - r[i]) / horizon ** 2 - (4.0 * v[i] + 2.0 * v_l[i]) / horizon for i in range(3))
+        h2 = horizon ** 2
+        a_p = (6.0 * (r_l[0] - r[0]) / h2 - (4.0 * v[0] + 2.0 * v_l[0]) / horizon,
+               6.0 * (r_l[1] - r[1]) / h2 - (4.0 * v[1] + 2.0 * v_l[1]) / horizon,
+               6.0 * (r_l[2] - r[2]) / h2 - (4.0 * v[2] + 2.0 * v_l[2]) / horizon)
 
         # specific force needed relative to the rotating Earth, in local NED
         a_n = mat_t_vec(c_pn, a_p)

@@ -83,3 +83,25 @@ def test_guidance_target_error_equals_distance_m():
     for lat, lon, h, _ in _random_points(2000, 6):
         assert law.target_error_m(lat, lon, h) == earth.distance_m(lat, lon, h, bc.latitudeT_rad,
                                                                    bc.longitudeT_rad, bc.heightT_m)
+
+
+def test_program_curve_written_out_equals_the_component_loops():
+    from navloop_models import guidance
+
+    rng = random.Random(5)
+    for k in range(300):
+        d = math.radians
+        bc = guidance.BoundaryConditions(d(rng.uniform(40, 60)), d(rng.uniform(20, 50)), rng.uniform(500, 12000),
+                                         rng.uniform(150, 260), d(rng.uniform(-5, 5)), d(rng.uniform(-180, 180)),
+                                         d(rng.uniform(40, 60)), d(rng.uniform(20, 50)), rng.uniform(500, 12000),
+                                         rng.uniform(150, 260), d(rng.uniform(-5, 5)), d(rng.uniform(-180, 180)))
+        prog = guidance.ProgramTrajectory(bc, rng.uniform(100.0, 1500.0) if k % 2 else 0.0)
+        T = prog.duration_s
+        for _ in range(50):
+            s = rng.uniform(-0.1, 1.0)
+            assert prog._hermite(s, T) == prog._hermite_reference(s, T)
+            t = rng.uniform(-10.0, 1.3 * T)
+            pos, vel, acc = prog.state(t)
+            assert prog.position(t) == pos and prog.position_velocity(t) == (pos, vel)
+            if t > T:
+                assert pos == tuple(prog.rT[i] + prog.vT[i] * (t - T) for i in range(3)) and vel == prog.vT

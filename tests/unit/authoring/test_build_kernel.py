@@ -1,0 +1,41 @@
+"""navloop build compiles the Aircraft's kernel reproducibly into the Aircraft FMU's resources, and
+without a C compiler leaves it out in one line (the FMU then runs its Python physics)."""
+import shutil
+
+import pytest
+
+from navloop.authoring import build_kernel
+
+
+def test_kernel_is_reproducible_and_only_the_aircraft_has_one(tmp_path):
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        pytest.skip("no C compiler (gcc or cc) on PATH")
+    a = build_kernel.compile_kernel(tmp_path / "a.so").read_bytes()
+    assert a == build_kernel.compile_kernel(tmp_path / "b.so").read_bytes()
+    entries: dict[str, bytes] = {}
+    assert build_kernel.install_kernel("Aircraft", entries) is None
+    assert list(entries) == ["resources/libnavloop_aircraft_kernel.so"] and entries[
+        "resources/libnavloop_aircraft_kernel.so"] == a
+    other: dict[str, bytes] = {}
+    assert build_kernel.install_kernel("IMUErrors", other) is None and other == {}
+
+
+def test_no_compiler_means_no_kernel_in_one_line(monkeypatch):
+    monkeypatch.setattr(build_kernel.shutil, "which", lambda name: None)
+    build_kernel.kernel_binary.cache_clear()
+    try:
+        entries = {"resources/slavemodule.txt": b"x"}
+        assert build_kernel.install_kernel("Aircraft", entries) == "no C compiler (gcc or cc) on PATH"
+        assert list(entries) == ["resources/slavemodule.txt"]
+    finally:
+        build_kernel.kernel_binary.cache_clear()
+
+
+def test_a_compile_error_is_one_line(tmp_path):
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        pytest.skip("no C compiler (gcc or cc) on PATH")
+    bad = tmp_path / "broken.c"
+    bad.write_text("int f(void) { return }\n")
+    with pytest.raises(build_kernel.KernelUnavailable, match=r"^broken\.c: .*error") as exc:
+        build_kernel.compile_kernel(tmp_path / "x.so", bad)
+    assert "\n" not in str(exc.value)
