@@ -50,6 +50,7 @@ Signal names
 from navloop_models import (  # noqa: E402,F401  # noqa: E402,F401
                             aero,
                             aircraft,
+                            aircraft_kernel,
                             atmosphere,
                             compensator,
                             earth,
@@ -63,5 +64,5 @@ from navloop_models import (  # noqa: E402,F401  # noqa: E402,F401
                             units,
 )
 
-__all__ = ["aero", "aircraft", "atmosphere", "compensator", "earth", "geomagnetic", "guidance", "imu_errors",
+__all__ = ["aero", "aircraft", "aircraft_kernel", "atmosphere", "compensator", "earth", "geomagnetic", "guidance", "imu_errors",
            "interface", "rotations", "sensor_parameters", "strapdown_ins", "units"]

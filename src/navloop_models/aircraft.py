@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from navloop_models import aero, atmosphere, earth, geomagnetic
+from navloop_models.aircraft_kernel import AircraftKernel
 from navloop_models.rotations import euler_zyx_from_dcm, mat_mul, mat_t_vec, quat_from_dcm, rot_x, rot_y, rot_z
 
 __all__ = ["AircraftModel", "AircraftParameters", "DRAG_NAMES", "flat_defaults", "parameters_from_flat"]
@@ -191,8 +192,6 @@ class AircraftModel:
         self._drag_coefficients = coeffs
         self._kernel = None
         if kernel is not None:
-            from navloop_models.aircraft_kernel import AircraftKernel
-
             self._kernel = AircraftKernel(kernel, params)
 
     @property
