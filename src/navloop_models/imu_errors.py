@@ -576,6 +576,24 @@ class ImuErrorModel:
             Drift per gyro axis, rad/s.
         """
         p = self.params
+        r0, r1, r2, r3, r4, r5, r6, r7, r8, r9 = thermal_terms(0.1 * (temperature_degC - p.reference_temperature_degC),
+                                                               100.0 * temperature_rate_degC_s)
+        coefficients, sensitivities = p.gyro_thermal_coefficients_rad_s, p.gyro_magnetic_sensitivity_rad_s_per_T
+        f0, f1, f2 = field_body_T[0], field_body_T[1], field_body_T[2]
+        out = []
+        for k, mu in zip(coefficients, sensitivities):
+            if len(coefficients) != 3 or len(sensitivities) != 3 or len(k) != 10 or len(mu) != 3:
+                # not 3 axes of the ten terms of eq. (4): the reference form, which raises as it did
+                return self._gyro_deterministic_drift_reference(temperature_degC, temperature_rate_degC_s,
+                                                                field_body_T)
+            # sum() of the ten products, as sum() adds floats in 3.11: from 0.0, left to right
+            out.append(0.0 + k[0] * r0 + k[1] * r1 + k[2] * r2 + k[3] * r3 + k[4] * r4 + k[5] * r5 + k[6] * r6
+                       + k[7] * r7 + k[8] * r8 + k[9] * r9 + (mu[0] * f0 + mu[1] * f1 + mu[2] * f2))
+        return tuple(out)
+
+    def _gyro_deterministic_drift_reference(self, temperature_degC, temperature_rate_degC_s, field_body_T):
+        # the composition `gyro_deterministic_drift_rad_s` writes out (tested equal to it)
+        p = self.params
         terms = thermal_terms(0.1 * (temperature_degC - p.reference_temperature_degC),
                               100.0 * temperature_rate_degC_s)
         return tuple(sum(k * r for k, r in zip(p.gyro_thermal_coefficients_rad_s[i], terms))

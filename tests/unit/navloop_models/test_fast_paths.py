@@ -105,3 +105,24 @@ def test_program_curve_written_out_equals_the_component_loops():
             assert prog.position(t) == pos and prog.position_velocity(t) == (pos, vel)
             if t > T:
                 assert pos == tuple(prog.rT[i] + prog.vT[i] * (t - T) for i in range(3)) and vel == prog.vT
+
+
+def test_gyro_drift_written_out_equals_the_sum_of_products():
+    from dataclasses import replace
+
+    from navloop_models import imu_errors
+
+    rng = random.Random(6)
+    for _ in range(300):
+        params = replace(imu_errors.ImuErrorParameters(),
+                         gyro_thermal_coefficients_rad_s=tuple(tuple(rng.choice([0.0, -0.0, rng.gauss(0, 1e-5)])
+                                                                     for _ in range(10)) for _ in range(3)),
+                         gyro_magnetic_sensitivity_rad_s_per_T=tuple(tuple(rng.gauss(0, 1e-2) for _ in range(3))
+                                                                     for _ in range(3)))
+        model = imu_errors.ImuErrorModel(params)
+        for _ in range(30):
+            args = (rng.uniform(-60, 80), rng.choice([0.0, -0.0, rng.uniform(-0.05, 0.05)]),
+                    tuple(rng.choice([0.0, -0.0, rng.uniform(-6e-5, 6e-5)]) for _ in range(3)))
+            got = model.gyro_deterministic_drift_rad_s(*args)
+            expected = model._gyro_deterministic_drift_reference(*args)
+            assert [repr(v) for v in got] == [repr(v) for v in expected]  # signs of zeros too
