@@ -3,7 +3,8 @@
 
 - FMI overhead per FMU: the same adapter and physics stepped through fmpy and NavLoop's FMI
   runtime (set inputs, fmi2DoStep, get outputs: one value-reference array each) against the
-  adapter class called directly in Python (attributes set, `do_step`, attributes read).
+  adapter class called directly in Python (attributes set, `do_step`, attributes read); the
+  Aircraft also with its compiled kernel switched off (NAVLOOP_AIRCRAFT_KERNEL=python).
 - One macro step of the full loop (maneuver 10, mode both), in this process: wall and CPU per
   communication step of the master's time loop.
 - The 60-run campaign from an empty output folder: wall and CPU (the runs' own processes,
@@ -199,6 +200,16 @@ def main(argv=None) -> dict:
         r = res["fmi_overhead"][name] = fmi_overhead(name)
         print(f"  {name:16s} through fmpy {r['through_fmpy_us']:7.1f}  direct {r['direct_us']:7.1f}  "
               f"ratio {r['ratio']:.2f}")
+    # the Aircraft with its compiled kernel switched off: the pure-Python physics it falls back to
+    from navloop_models.aircraft_kernel import ENV_VAR
+
+    os.environ[ENV_VAR] = "python"
+    try:
+        r = res["fmi_overhead"]["Aircraft (pure Python)"] = fmi_overhead("Aircraft")
+    finally:
+        del os.environ[ENV_VAR]
+    print(f"  {'Aircraft, ' + ENV_VAR + '=python':16s} through fmpy {r['through_fmpy_us']:7.1f}  "
+          f"direct {r['direct_us']:7.1f}  ratio {r['ratio']:.2f}")
     r = res["macro_step"] = macro_step()
     print(f"macro step of the full loop (m{r['maneuver']} {r['mode']}): {r['cpu_us_per_step']:.0f} µs CPU, "
           f"{r['wall_us_per_step']:.0f} µs wall ({r['load']})")
