@@ -78,6 +78,11 @@ def test_square_is_python_float_pow(library, x):
         assert (math.isnan(out.value) and math.isnan(expected)) or out.value == expected
 
 
+def _subnormal_hypot(x):
+    # the kernel declines math.hypot(vn, ve) whose larger magnitude is subnormal (CPython's other path)
+    return 0.0 < max(abs(x[3]), abs(x[4])) < 2.2250738585072014e-308
+
+
 def _model(**changes):
     return aircraft.AircraftModel(replace(aircraft.AircraftParameters(), **changes).trimmed())
 
@@ -98,7 +103,7 @@ def test_derivatives_equal_python_in_the_envelope(library, x11, cmd):
     got = kernel.derivatives(x, cmd)
     expected = _python_or_error(model.derivatives, x, cmd)
     if got is None:  # declined: only where Python raises (vn = ve = 0 here)
-        assert expected in (ZeroDivisionError, ValueError, OverflowError)
+        assert expected in (ZeroDivisionError, ValueError, OverflowError) or _subnormal_hypot(x)
     else:
         assert got == expected
 
@@ -113,7 +118,7 @@ def test_derivatives_on_any_floats_equal_python_or_python_raises(library, x11, c
     got = kernel.derivatives(x, cmd)
     expected = _python_or_error(model.derivatives, x, cmd)
     if got is None:
-        assert expected in (ZeroDivisionError, ValueError, OverflowError)
+        assert expected in (ZeroDivisionError, ValueError, OverflowError) or _subnormal_hypot(x)
     else:
         assert isinstance(expected, list)
         assert [repr(v) for v in got] == [repr(v) for v in expected]  # NaN == NaN, and the signs of zeros
@@ -133,7 +138,7 @@ def test_outputs_equal_python_in_the_envelope(library, x11, field):
     got = kernel.outputs(x, field)
     expected = _python_outputs(python, x, field, 0.0)
     if got is None:  # declined: only where Python raises (vn = ve = 0 is fine: heading 0)
-        assert expected in (ZeroDivisionError, ValueError, OverflowError)
+        assert expected in (ZeroDivisionError, ValueError, OverflowError) or _subnormal_hypot(x)
     else:
         assert tuple(got) == expected
 
@@ -146,10 +151,21 @@ def test_outputs_on_any_floats_equal_python_or_are_declined(library, x, field):
     kernel = aircraft_kernel.AircraftKernel(library, python.p)
     got = kernel.outputs(x, field)
     if got is None:  # declined: a non-finite element, or Python raises
-        assert not all(map(math.isfinite, x + list(field))) or _python_outputs(python, x, field, 0.0) in (
-            ZeroDivisionError, ValueError, OverflowError)
+        assert not all(map(math.isfinite, x + list(field))) or _subnormal_hypot(x) or _python_outputs(
+            python, x, field, 0.0) in (ZeroDivisionError, ValueError, OverflowError)
     else:
         assert [repr(v) for v in got] == [repr(v) for v in _python_outputs(python, x, field, 0.0)]
+
+
+def test_a_subnormal_horizontal_speed_is_left_to_python(library):
+    python = _model()
+    kernel = aircraft_kernel.AircraftKernel(library, python.p)
+    x = [0.0] * 17
+    x[4] = 1.1125369292536007e-308
+    assert kernel.outputs(x, (0.0, 0.0, 0.0)) is None
+    compiled = aircraft.AircraftModel(python.p, kernel=library)
+    assert compiled.compiled
+    assert _python_outputs(compiled, x, (0.0, 0.0, 0.0), 0.0) == _python_outputs(python, x, (0.0, 0.0, 0.0), 0.0)
 
 
 def test_derivatives_with_a_full_drag_polar_and_other_parameters(library):
