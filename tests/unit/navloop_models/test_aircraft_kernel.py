@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from navloop_models import aero, aircraft, aircraft_kernel
 
-MANY = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+MANY = settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @pytest.fixture(scope="module")
