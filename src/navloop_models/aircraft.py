@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from navloop_models import aero, atmosphere, earth, geomagnetic
+from navloop_models.aircraft_kernel import AircraftKernel
 from navloop_models.rotations import euler_zyx_from_dcm, mat_mul, mat_t_vec, quat_from_dcm, rot_x, rot_y, rot_z
 
 __all__ = ["AircraftModel", "AircraftParameters", "DRAG_NAMES", "flat_defaults", "parameters_from_flat"]
@@ -143,6 +144,10 @@ class AircraftModel:
     ----------
     params : AircraftParameters
         The aircraft, its actuator dynamics and its initial state.
+    kernel : ctypes.CDLL, optional
+        The compiled kernel (`navloop_models.aircraft_kernel.load`): `step` runs its RK4, equal
+        to the Python one bit for bit, and the Python one where the kernel declines.  None (the
+        default): the Python physics only.
 
     Attributes
     ----------
@@ -162,7 +167,7 @@ class AircraftModel:
         The airframe's drag polar does not have the 6 coefficients of seed eq. (17).
     """
 
-    def __init__(self, params: AircraftParameters):
+    def __init__(self, params: AircraftParameters, kernel=None):
         self.p = params
         self.time_s = 0.0
         v0 = params.speed0_m_s
@@ -178,12 +183,21 @@ class AircraftModel:
         self._field_time_s = -math.inf
         self._dcm_cache = None
         self._kinematics_cache = None
+        self._outputs_cache = None  # (state, field, outputs) of the kernel's last step
         # constant per airframe: computed once, as `aero.lift_coefficient` computes them
         self._lift_slope = params.airframe.lift_slope_per_rad
         coeffs = tuple(params.airframe.drag_coefficients)
         if len(coeffs) != 6:  # the inlined Horner sum of `derivatives` is for a0..a5 (seed eq. (17))
             raise ValueError(f"drag_coefficients: {len(coeffs)} values, the polar of seed eq. (17) has 6")
         self._drag_coefficients = coeffs
+        self._kernel = None
+        if kernel is not None:
+            self._kernel = AircraftKernel(kernel, params)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether `step` runs the compiled kernel."""
+        return self._kernel is not None
 
     # -- equations of motion ---------------------------------------------------------
     def derivatives(self, x: list[float], cmd: tuple[float, float, float]) -> list[float]:
@@ -344,6 +358,15 @@ class AircraftModel:
         alpha_cmd, bank_cmd : float
             Commanded angle of attack and bank, rad (clipped to their limits).
         """
+        if self._kernel is not None:
+            field = self._field_ned_T
+            x, outputs = self._kernel.step(self.state, h, thrust_cmd, alpha_cmd, bank_cmd, field)
+            if x is not None:  # else Python would raise here: it does, below
+                self.state = x
+                self.increments = tuple(x[11:17])
+                self.time_s += h
+                self._outputs_cache = (x, field, outputs)  # valid while the field stays the same
+                return
         p = self.p
         cmd = (thrust_cmd, alpha_cmd, bank_cmd)
         x = self.state
@@ -507,11 +530,38 @@ class AircraftModel:
         tuple of float
             Field along the body axes, T.
         """
+        return mat_t_vec(self.body_dcm(), self._field_ned())
+
+    def _field_ned(self) -> tuple[float, float, float]:
         if self.time_s - self._field_time_s >= self.p.field_update_interval_s:
             self._field_ned_T = geomagnetic.field_ned_T(self.latitude_rad, self.longitude_rad, self.height_m,
                                                         self.p.magnetic_date_year)
             self._field_time_s = self.time_s
-        return mat_t_vec(self.body_dcm(), self._field_ned_T)
+        return self._field_ned_T
+
+    def outputs(self) -> tuple:
+        """Every value the FMU publishes besides the state itself, in one call: speed (m/s),
+        flight-path angle, heading, yaw, pitch, roll (rad), outside and bay air temperature (degC),
+        static pressure (Pa), barometric height (m), the field in body axes (T)
+        (`navloop_models.aircraft_kernel.OUTPUT_NAMES`).  The compiled kernel computes them where
+        it runs, equal bit for bit to the methods above, which compute them otherwise.
+
+        Returns
+        -------
+        tuple or list of float
+            The 13 values, in that order.
+        """
+        field = self._field_ned()
+        if self._kernel is not None:
+            cached = self._outputs_cache
+            if cached is not None and cached[0] is self.state and cached[1] is field and cached[2] is not None:
+                return cached[2]  # computed by the kernel's step with this field
+            values = self._kernel.outputs(self.state, field)
+            if values is not None:
+                return values
+        return (*self.speed_path_angle_heading(), *self.attitude_euler_rad(), self.outside_air_temperature_degC(),
+                self.ambient_temperature_degC(), self.static_pressure_Pa(), self.barometric_height_m(),
+                *self.magnetic_field_body_T())
 
 
 
