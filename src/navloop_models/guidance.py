@@ -50,6 +50,11 @@ def _gauss_legendre_01(n: int) -> list[tuple[float, float]]:
     return [(0.5 * (xi + 1.0), 0.5 * wi) for xi, wi in zip(x.tolist(), w.tolist())]
 
 
+#: the `_GL_N` nodes and weights, computed once (numpy's leggauss costs ~1 ms a call and the
+#: curve-length iteration of `ProgramTrajectory` called it up to 200 times per trajectory)
+_GL_01 = tuple(_gauss_legendre_01(_GL_N))
+
+
 @dataclass(frozen=True)
 class BoundaryConditions:
     """Seed eq. (14)-(15): one maneuver of Table 3 (SI, angles in rad).
@@ -268,7 +273,7 @@ class ProgramTrajectory:
 
     def _length(self, T: float) -> float:
         total = 0.0
-        for s, w in _gauss_legendre_01(_GL_N):
+        for s, w in _GL_01:
             _, vel, _ = self._hermite(s, T)
             total += w * math.sqrt(vel[0] ** 2 + vel[1] ** 2 + vel[2] ** 2) * T
         return total

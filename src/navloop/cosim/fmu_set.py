@@ -10,7 +10,11 @@ to every run, whose `CoSimulation` then loads the binaries from those folders in
 unpacking its own copy - only when the run's package holds byte-identical archives (checked
 by hash in the run), else it unpacks as usual.  Nothing writes into the folders: the FMUs'
 binaries and resources are only read, each process loads its own copy of the binaries, so a
-crash of one run cannot touch another's.
+crash of one run cannot touch another's.  The one thing added, by the parent when it unpacks,
+is the bytecode of the FMUs' Python sources in ``resources/`` (`compileall`, the same code the
+import system would compile): a run then imports the FMU's slave module and its bundled
+pythonfmu without compiling them again (it never writes the cache itself, under
+``PYTHONDONTWRITEBYTECODE`` or not).
 """
 from __future__ import annotations
 
@@ -43,6 +47,15 @@ def file_sha256(path: Path) -> str:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def _compile_resources(resources: Path) -> None:
+    """Write the bytecode of the Python sources under `resources` (module docstring); a source
+    that does not compile is left to the run's import, which reports it as before."""
+    import compileall
+
+    if resources.is_dir():
+        compileall.compile_dir(str(resources), quiet=2, workers=1)
 
 
 class UnpackedFmus:
@@ -84,6 +97,7 @@ class UnpackedFmus:
         if sha not in self.entries:
             folder = self.directory / sha[:16]
             self.entries[sha] = (folder, unpack_fmu(Path(fmu_path), folder, where, budget))
+            _compile_resources(folder / "resources")
 
     def add_package(self, package, structures) -> None:
         """Unpack the FMU of every component of `structures` (SystemStructure objects of `package`).

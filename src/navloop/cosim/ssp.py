@@ -10,9 +10,20 @@ this module reads the SSP itself:
 * XML is parsed with defusedxml (no DTDs, no entity expansion: XXE and billion-laughs are
   refused) and validated against the SSP 1.0 XSDs that fmpy ships, with xmlschema;
 * every problem surfaces as `navloop.errors.InputError` naming the file and element.
+
+Validation against an XSD is a function of the document's bytes and the schema alone, and it
+is most of the cost of reading a package (about 0.15 s of CPU per run for its SSD and parameter
+sets).  `parse_xml` therefore records the SHA-256 of every document it has validated
+(`validated_documents`) and does not validate the same bytes against the same schema twice in
+one process; a campaign's parent passes its record to the runs' fresh processes
+(`trust_validated`), so the files every run reads are validated once per campaign.  Every
+document is still parsed safely (defusedxml, depth limit) wherever it is read, and a document
+whose bytes are not in the record - a file changed since, a user's parameter set no one has
+validated - is validated as before.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 import shutil
 import stat
@@ -28,7 +39,7 @@ from navloop.errors import InputError
 
 __all__ = ["Component", "Connection", "Connector", "load_schema", "NS",
            "Parameter", "parameters_from_element", "parse_xml", "read_ssd", "read_ssv", "safe_extract", "SCHEMAS",
-           "SspPackage", "SystemStructure", "write_ssv"]
+           "SspPackage", "SystemStructure", "trust_validated", "validated_documents", "write_ssv"]
 
 NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -272,6 +283,36 @@ def load_schema(name: str):
     return xmlschema.XMLSchema10(str(Path(fmpy.__file__).parent / "ssp" / "schema" / name))
 
 
+#: (XSD file name, SHA-256 hex of the document's bytes) of every document found valid in this
+#: process, or passed by `trust_validated` (see the module docstring)
+_validated: set[tuple[str, str]] = set()
+
+
+def validated_documents() -> frozenset[tuple[str, str]]:
+    """The documents this process has validated (or was told were valid), for `trust_validated`
+    in another process.
+
+    Returns
+    -------
+    frozenset of (str, str)
+        (XSD file name, SHA-256 hex of the document's bytes) pairs.
+    """
+    return frozenset(_validated)
+
+
+def trust_validated(documents) -> None:
+    """Record documents as valid without validating them here: `validated_documents` of a
+    process that did validate them (a campaign's parent).  `parse_xml` then skips the XSD for
+    those exact bytes and schema only.
+
+    Parameters
+    ----------
+    documents : iterable of (str, str)
+        (XSD file name, SHA-256 hex of the document's bytes) pairs.
+    """
+    _validated.update((str(schema), str(digest)) for schema, digest in documents)
+
+
 #: deepest element nesting accepted (SSP files nest about 8 deep)
 MAX_XML_DEPTH = 64
 
@@ -298,6 +339,8 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
         What the error message names.
     schema : str, optional
         SSP 1.0 XSD file name to validate against (see `load_schema`); no validation if None.
+        Bytes already validated against it in this process, or recorded by `trust_validated`,
+        are not validated again (module docstring).
 
     Returns
     -------
@@ -325,6 +368,9 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
     if depth > MAX_XML_DEPTH:  # the schema validator recurses per level
         raise InputError(where, f"elements nested {depth} deep: more than {MAX_XML_DEPTH}")
     if schema:
+        key = (schema, hashlib.sha256(data).hexdigest())
+        if key in _validated:
+            return root
         errors = list(load_schema(schema).iter_errors(root))
         if errors:
             err = errors[0]
@@ -334,6 +380,7 @@ def parse_xml(data: bytes, where: str, schema: str | None = None) -> ET.Element:
             reason = (getattr(err, "reason", None) or str(err)).splitlines()[0]
             reason = reason.split(" of [")[0]  # drop the XSD's regular expressions
             raise InputError(where, f"not valid SSP 1.0 at {path}: {reason}")
+        _validated.add(key)
     return root
 
 

@@ -4,6 +4,11 @@ A fresh process per run keeps runs apart (see `runs.run`), but a cold one pays a
 seconds before its first step: ambiance imports scipy.optimize (1.4 s), xmlschema and the SSP
 1.0 XSDs take about 1 s to import and build.  Doing that here, in the server, means every
 forked child starts with them in memory.  Nothing here loads an FMU.
+
+The IGRF coefficients interpolated to the Aircraft's default date
+(`navloop_models.geomagnetic`, cached per coefficient file and date: 30 ms of pandas a run)
+are computed here too, once: the same function on the same inputs, so a child that flies on
+that date gets the very arrays it would have computed; another date is computed in the child.
 """
 import ambiance  # noqa: F401  (imports scipy.optimize)
 import ppigrf  # noqa: F401
@@ -17,3 +22,15 @@ __all__: list[str] = []  # imported for its effect: nothing to use
 
 for _name in SCHEMAS:
     load_schema(_name)
+
+
+def _warm_igrf() -> None:
+    from ppigrf import ppigrf as pp
+
+    from navloop_models import geomagnetic
+    from navloop_models.aircraft import AircraftParameters
+
+    geomagnetic._coefficients_at(pp.shc_fn, AircraftParameters().magnetic_date_year)
+
+
+_warm_igrf()

@@ -27,6 +27,7 @@ from navloop.outputs import dumps, printable
 from navloop.study.runs import RunOutcome, RunSpec, default_timeout_s, expected_steps, program_duration_s, run
 
 __all__ = ["CampaignLock", "CampaignOutcomes", "load_finished", "record_path", "run_campaign", "shared_fmus",
+           "validated_inputs",
            "track_path"]
 
 
@@ -40,11 +41,14 @@ def _track(spec: RunSpec, outcome: RunOutcome, frame):
     return track_frame(frame, maneuver(spec.maneuver))
 
 
-def _run_job(spec: RunSpec, ssp: str, unpacked=None, beacon=None):
+def _run_job(spec: RunSpec, ssp: str, unpacked=None, validated=(), beacon=None):
     """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None).
-    `unpacked`: the campaign's shared unpacked FMU set (`shared_fmus`)."""
+    `unpacked`: the campaign's shared unpacked FMU set (`shared_fmus`); `validated`: the SSP
+    documents the campaign's parent validated (`validated_inputs`), not validated again here."""
+    from navloop.cosim.ssp import trust_validated
     from navloop.study.runs import run_in_child
 
+    trust_validated(validated)
     outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon, unpacked=unpacked)
     outcome.isolated = True
     return outcome.as_json(), _track(spec, outcome, frame)
@@ -250,6 +254,47 @@ def shared_fmus(specs: list[RunSpec], ssp: Path | str):
     return fmus
 
 
+def validated_inputs(specs: list[RunSpec], ssp: Path | str) -> frozenset:
+    """Validate, once in this process, the SSP documents the runs of `specs` will read (every
+    system variant they use, their parameter sets, a `--calibration` file) and return the
+    record of what was found valid (`navloop.cosim.ssp.validated_documents`) for the runs'
+    processes (`navloop.cosim.ssp.trust_validated`: they then parse those exact bytes safely
+    but skip the XSD).  A spec whose inputs are refused is left to its run, which reports it.
+
+    Parameters
+    ----------
+    specs : list of navloop.study.runs.RunSpec
+        The runs.
+    ssp : path-like
+        The SSP.
+
+    Returns
+    -------
+    frozenset of (str, str)
+        (XSD file name, SHA-256 of the document) pairs; empty when the SSP cannot be read here.
+    """
+    from navloop.cosim.budget import ResourceBudget
+    from navloop.cosim.ssp import SspPackage, read_ssd, validated_documents
+    from navloop.study.runs import check_override_components, parameter_sets
+
+    try:
+        with SspPackage(Path(ssp), ResourceBudget()) as package:
+            for variant in sorted({s.variant for s in specs}):
+                try:
+                    read_ssd(package, None if variant == "full" else variant)
+                except InputError:
+                    pass
+            for spec in specs:
+                try:
+                    check_override_components(package, spec)
+                    parameter_sets(package, spec)
+                except InputError:
+                    pass
+    except (InputError, OSError):
+        pass
+    return validated_documents()
+
+
 class CampaignOutcomes(list):
     """The outcomes in spec order (a list), with `reused`: how many were finished before.
 
@@ -408,7 +453,9 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
             # one unpacked FMU set for every run of this campaign (navloop.cosim.fmu_set)
             unpacked = shared_fmus([by_key[k] for k in todo], ssp)
             try:
-                jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked),
+                # and the SSD and parameter sets validated once, here, for all of them
+                validated = validated_inputs([by_key[k] for k in todo], ssp)
+                jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked, validated),
                             run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
                 run_jobs(jobs, workers, isolated_context(), done)
             finally:

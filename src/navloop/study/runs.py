@@ -366,8 +366,11 @@ def isolated_context():
     multiprocessing.context.BaseContext
         The context (`navloop.cosim.process.isolated_context`).
     """
+    # and what every run would otherwise import itself: the campaign's track module, the stdlib
+    # DOM the FMUs' pythonfmu imports, pandas' pyarrow bridge (all side-effect free)
     return _forkserver_context(["navloop.study.runs", "navloop.cosim.warm", "navloop.study.maneuvers",
-                                "navloop_models", "fmpy", "pandas"])
+                                "navloop_models", "fmpy", "pandas", "navloop.study.tracks", "xml.dom.minidom",
+                                "pyarrow.pandas_compat"])
 
 
 #: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)

@@ -36,3 +36,29 @@ def test_a_later_context_with_more_modules_gets_them_all():
         assert pool.submit(_modules_loaded, ["colorsys"]).result() == ["colorsys"]
     with ProcessPoolExecutor(1, mp_context=isolated_context(["colorsys", "wave"]), max_tasks_per_child=1) as pool:
         assert pool.submit(_modules_loaded, ["colorsys", "wave"]).result() == ["colorsys", "wave"]
+
+
+def _igrf_state():
+    import numpy as np
+    from ppigrf import ppigrf as pp
+
+    from navloop_models import geomagnetic
+    from navloop_models.aircraft import AircraftParameters
+
+    year = AircraftParameters().magnetic_date_year
+    warm = geomagnetic._coefficients_at.cache_info().currsize
+    cached = geomagnetic._coefficients_at(pp.shc_fn, year)
+    fresh = geomagnetic._coefficients_at.__wrapped__(pp.shc_fn, year)
+    same = list(cached[0]) == list(fresh[0]) and all(
+        a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b) for a, b in zip(cached[1:], fresh[1:]))
+    return warm, same
+
+
+def test_run_children_start_with_the_igrf_coefficients_of_the_default_date():
+    """Computed once in the server: what a child finds cached is what it would compute."""
+    from navloop.study.runs import isolated_context
+
+    with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1) as pool:
+        warm, same = pool.submit(_igrf_state).result()
+    assert warm == 1
+    assert same

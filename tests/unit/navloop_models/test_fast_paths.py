@@ -126,3 +126,33 @@ def test_gyro_drift_written_out_equals_the_sum_of_products():
             got = model.gyro_deterministic_drift_rad_s(*args)
             expected = model._gyro_deterministic_drift_reference(*args)
             assert [repr(v) for v in got] == [repr(v) for v in expected]  # signs of zeros too
+
+
+def test_guidance_quadrature_nodes_computed_once_equal_numpys():
+    from navloop_models import guidance
+
+    assert guidance._GL_01 == tuple(guidance._gauss_legendre_01(guidance._GL_N))
+
+
+def test_program_duration_with_the_nodes_computed_once_equals_recomputing_them(monkeypatch):
+    """The curve-length iteration (`_mean_speed_duration`) gives the same duration bit for bit
+    as with numpy's nodes computed afresh on every length evaluation (the code it replaces)."""
+    from navloop.study.maneuvers import maneuver
+    from navloop_models import guidance
+
+    def length_recomputing(self, T):
+        total = 0.0
+        for s, w in guidance._gauss_legendre_01(guidance._GL_N):
+            _, vel, _ = self._hermite(s, T)
+            total += w * math.sqrt(vel[0] ** 2 + vel[1] ** 2 + vel[2] ** 2) * T
+        return total
+
+    for number in range(1, 13):
+        bc = maneuver(number).boundary_conditions()
+        fast = guidance.ProgramTrajectory(bc)
+        with monkeypatch.context() as m:
+            m.setattr(guidance.ProgramTrajectory, "_length", length_recomputing)
+            reference = guidance.ProgramTrajectory(bc)
+        assert fast.duration_s == reference.duration_s
+        for T in (1.0, 37.3, fast.duration_s, 2.5 * fast.duration_s):
+            assert fast._length(T) == length_recomputing(fast, T)
