@@ -15,10 +15,28 @@ import ctypes
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["ComponentError", "FMI2_WARNING", "Unit"]
+__all__ = ["ComponentError", "doubles", "FMI2_WARNING", "Unit"]
 
 #: fmi2Status: statuses above fmi2Warning (Discard, Error, Fatal, Pending) fail
 FMI2_WARNING = 1
+
+
+def doubles(buf) -> memoryview:
+    """A memoryview of the doubles of a ctypes ``c_double`` array: the same memory, indexed and
+    iterated without ctypes' per-item conversion (a fifth of the cost: summing 20 outputs takes
+    0.6 instead of 2.5 µs), giving the very same floats.
+
+    Parameters
+    ----------
+    buf : ctypes.Array of ctypes.c_double
+        The buffer.
+
+    Returns
+    -------
+    memoryview
+        Format ``"d"``, one item per element of `buf`.
+    """
+    return memoryview(buf).cast("B").cast("d")
 
 
 class ComponentError(RuntimeError):
@@ -87,6 +105,8 @@ class Unit:
     ext_vrs: object = None     # inputs fed from the external table (`CoSimulation.run(inputs=...)`)
     ext_buf: object = None
     ext_columns: object = None  # their columns in the table, a (rows, n) float array
+    out_view: object = None     # `out_buf` as a memoryview of doubles (`doubles`)
+    in_gather: list = field(default_factory=list)  # (source's out_view, slot, factor, offset) per input
 
     def bind_raw_functions(self) -> None:
         """Keep the instance's fmi2Component and its raw fmi2GetReal/SetReal/DoStep."""
@@ -156,7 +176,8 @@ class Unit:
         if n:
             if self.get_real(self.component, self.out_vrs, n, self.out_buf) > FMI2_WARNING:
                 raise ComponentError(self.name, "fmi2GetReal", t, self.message("fmi2GetReal failed"))
-            if not math.isfinite(sum(self.out_buf)):
+            # the sum of the same floats in the same order as over `out_buf` itself (`doubles`)
+            if not math.isfinite(sum(self.out_view)):
                 for name, value in zip(self.out_names, self.out_buf):
                     if not math.isfinite(value):
                         raise ComponentError(self.name, name, t, f"output became {value}")
@@ -178,8 +199,9 @@ class Unit:
         """
         n = len(self.in_vrs)
         if n:
-            self.in_buf[:] = [units[src].out_buf[slot] * factor + offset
-                              for src, slot, factor, offset in self.in_sources]
+            # `in_gather` is `in_sources` with each source unit's `out_buf` bound as its view
+            # (`navloop.cosim.wiring.wire`): the same floats, the same operations
+            self.in_buf[:] = [view[slot] * factor + offset for view, slot, factor, offset in self.in_gather]
             if self.set_real(self.component, self.in_vrs, n, self.in_buf) > FMI2_WARNING:
                 raise ComponentError(self.name, "fmi2SetReal", t, self.message("fmi2SetReal failed"))
 

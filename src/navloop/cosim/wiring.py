@@ -12,6 +12,7 @@ import ctypes
 import numpy as np
 
 from navloop.cosim.ssp import SystemStructure
+from navloop.cosim.unit import doubles
 from navloop.errors import InputError
 
 __all__ = ["wire", "wire_external"]
@@ -70,6 +71,10 @@ def wire(units: list, index: dict[str, int], structure: SystemStructure, record:
             if unit.variables[c.end_connector].type != "Real":
                 raise InputError(f"{structure.file.name}: {unit.name}.{c.end_connector}",
                                  "only Real connections are supported")
+    for unit in units:  # every out_buf exists now: bind the views the time loop reads
+        unit.out_view = doubles(unit.out_buf)
+    for unit in units:
+        unit.in_gather = [(units[src].out_view, slot, factor, offset) for src, slot, factor, offset in unit.in_sources]
     return rec_slots
 
 
