@@ -15,7 +15,7 @@ import ctypes
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["ComponentError", "doubles", "FMI2_WARNING", "Unit"]
+__all__ = ["ComponentError", "doubles", "FMI2_WARNING", "Unit", "untyped"]
 
 #: fmi2Status: statuses above fmi2Warning (Discard, Error, Fatal, Pending) fail
 FMI2_WARNING = 1
@@ -37,6 +37,28 @@ def doubles(buf) -> memoryview:
         Format ``"d"``, one item per element of `buf`.
     """
     return memoryview(buf).cast("B").cast("d")
+
+
+def untyped(fn):
+    """The C function behind a ctypes function pointer `fn`, as a pointer of the same address,
+    calling convention, GIL handling (a ``pydll`` function keeps the GIL, `fmu.load_holding_gil`)
+    and result type, but without argtypes: a call then converts nothing (0.4 instead of 1.1 µs a
+    call) and the caller passes arguments already of the C types - for fmi2GetReal/SetReal a
+    ``c_void_p`` component, ``c_uint`` and ``c_double`` arrays and a ``c_size_t`` count, the very
+    values fmpy's argtypes would make of them.
+
+    Parameters
+    ----------
+    fn : ctypes function pointer
+        fmpy's function (argtypes and restype set).
+
+    Returns
+    -------
+    ctypes function pointer
+        The same function, untyped arguments.
+    """
+    factory = ctypes.PYFUNCTYPE if fn._flags_ & ctypes._FUNCFLAG_PYTHONAPI else ctypes.CFUNCTYPE
+    return factory(fn.restype)(ctypes.cast(fn, ctypes.c_void_p).value)
 
 
 class ComponentError(RuntimeError):
@@ -107,12 +129,20 @@ class Unit:
     ext_columns: object = None  # their columns in the table, a (rows, n) float array
     out_view: object = None     # `out_buf` as a memoryview of doubles (`doubles`)
     in_gather: list = field(default_factory=list)  # (source's out_view, slot, factor, offset) per input
+    # the time loop's fmi2GetReal/SetReal without argtypes (`untyped`) and their C arguments
+    get_real_raw: object = None
+    set_real_raw: object = None
+    c_component: object = None  # ctypes.c_void_p of `component`
+    c_n_out: object = None      # ctypes.c_size_t of len(out_vrs), set by `wiring.wire`
+    c_n_in: object = None       # ctypes.c_size_t of len(in_vrs), set by `wiring.wire`
 
     def bind_raw_functions(self) -> None:
         """Keep the instance's fmi2Component and its raw fmi2GetReal/SetReal/DoStep."""
         f = self.fmu._functions
         self.component = self.fmu.component
         self.get_real, self.set_real, self.do_step_fn = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
+        self.get_real_raw, self.set_real_raw = untyped(self.get_real), untyped(self.set_real)
+        self.c_component = ctypes.c_void_p(self.component)
 
     def message(self, exc) -> str:
         """The FMU's last logged line, else the text of `exc`.
@@ -174,7 +204,7 @@ class Unit:
         """
         n = len(self.out_vrs)
         if n:
-            if self.get_real(self.component, self.out_vrs, n, self.out_buf) > FMI2_WARNING:
+            if self.get_real_raw(self.c_component, self.out_vrs, self.c_n_out, self.out_buf) > FMI2_WARNING:
                 raise ComponentError(self.name, "fmi2GetReal", t, self.message("fmi2GetReal failed"))
             # the sum of the same floats in the same order as over `out_buf` itself (`doubles`)
             if not math.isfinite(sum(self.out_view)):
@@ -202,7 +232,7 @@ class Unit:
             # `in_gather` is `in_sources` with each source unit's `out_buf` bound as its view
             # (`navloop.cosim.wiring.wire`): the same floats, the same operations
             self.in_buf[:] = [view[slot] * factor + offset for view, slot, factor, offset in self.in_gather]
-            if self.set_real(self.component, self.in_vrs, n, self.in_buf) > FMI2_WARNING:
+            if self.set_real_raw(self.c_component, self.in_vrs, self.c_n_in, self.in_buf) > FMI2_WARNING:
                 raise ComponentError(self.name, "fmi2SetReal", t, self.message("fmi2SetReal failed"))
 
     def set_initial_inputs(self, units: list[Unit], ready: set[int], t: float) -> None:

@@ -73,6 +73,7 @@ def wire(units: list, index: dict[str, int], structure: SystemStructure, record:
                                  "only Real connections are supported")
     for unit in units:  # every out_buf exists now: bind the views the time loop reads
         unit.out_view = doubles(unit.out_buf)
+        unit.c_n_out, unit.c_n_in = ctypes.c_size_t(len(unit.out_vrs)), ctypes.c_size_t(len(unit.in_vrs))
     for unit in units:
         unit.in_gather = [(units[src].out_view, slot, factor, offset) for src, slot, factor, offset in unit.in_sources]
     return rec_slots

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import pytest
 
 from navloop.cosim.ssp import Connection
-from navloop.cosim.unit import ComponentError, Unit, doubles
+from navloop.cosim.unit import ComponentError, Unit, doubles, untyped
 from navloop.cosim.wiring import wire
 
 SPECIALS = (0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, -5e-324, 1.7976931348623157e308,
@@ -72,7 +72,7 @@ def test_set_inputs_equal_the_source_indexed_expression():
         units = _system(rng)
         sent = {}
         for unit in units:
-            unit.set_real = lambda comp, vrs, n, values, _u=unit: sent.__setitem__(_u.name, _bits(values)) or 0
+            unit.set_real_raw = lambda comp, vrs, n, values, _u=unit: sent.__setitem__(_u.name, _bits(values)) or 0
         for _ in range(5):
             for unit in units:
                 for j in range(len(unit.out_buf)):
@@ -99,7 +99,7 @@ def test_get_outputs_checks_as_before():
     for _ in range(3000):
         units = _system(rng, n_units=1)
         unit = units[0]
-        unit.get_real = lambda comp, vrs, n, values: 0
+        unit.get_real_raw = lambda comp, vrs, n, values: 0
         finite_only = rng.random() < 0.5
         for j in range(len(unit.out_buf)):
             v = _value(rng)
@@ -125,10 +125,50 @@ def test_get_outputs_checks_as_before():
 def test_finite_outputs_whose_sum_overflows_do_not_fail():
     units = _system(random.Random(0), n_units=1)
     unit = units[0]
-    unit.get_real = lambda comp, vrs, n, values: 0
+    unit.get_real_raw = lambda comp, vrs, n, values: 0
     for j in range(len(unit.out_buf)):
         unit.out_buf[j] = 1.7976931348623157e308
     unit.out_buf[0] = 1.7976931348623157e308
     if len(unit.out_buf) > 1:
         assert not math.isfinite(sum(unit.out_buf))
     unit.get_outputs(0.0)
+
+
+FMI2_REAL_ARGS = (ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(ctypes.c_double))
+
+
+@pytest.mark.parametrize("factory", [ctypes.CFUNCTYPE, ctypes.PYFUNCTYPE])
+def test_untyped_calls_the_same_function_with_the_same_c_arguments(factory):
+    """fmi2GetReal's C signature as fmpy types it, called typed (fmpy's way) and untyped with
+    the arguments the time loop passes: the C side receives the same pointer, value references,
+    count (a size_t, upper bits included) and buffer, and the status comes back the same."""
+    seen = []
+
+    def c_side(component, vrs, n, values):
+        seen.append((component, [vrs[j] for j in range(min(n, 4))], n, ctypes.addressof(values.contents)))
+        for j in range(min(n, 4)):
+            values[j] = vrs[j] * 0.5 - 0.0
+        return 3 if n > 4 else 0
+
+    callback = factory(ctypes.c_int, *FMI2_REAL_ARGS)(c_side)
+    typed = factory(ctypes.c_int, *FMI2_REAL_ARGS)(ctypes.cast(callback, ctypes.c_void_p).value)
+    raw = untyped(typed)
+    assert raw._flags_ == typed._flags_ and raw.restype is typed.restype
+    assert ctypes.cast(raw, ctypes.c_void_p).value == ctypes.cast(typed, ctypes.c_void_p).value
+    vrs = (ctypes.c_uint * 4)(7, 0, 4294967295, 12)
+    for n in (0, 3, 4, 2 ** 33 + 2):
+        out_typed, out_raw = (ctypes.c_double * 4)(), (ctypes.c_double * 4)()
+        status_typed = typed(0xDEADBEEF, vrs, n if n <= 4 else 2 ** 33 + 2, out_typed)
+        status_raw = raw(ctypes.c_void_p(0xDEADBEEF), vrs, ctypes.c_size_t(n), out_raw)
+        assert status_raw == status_typed and type(status_raw) is int
+        (c1, v1, n1, a1), (c2, v2, n2, a2) = seen[-2], seen[-1]
+        assert (c1, v1, n1) == (c2, v2, n2) == (0xDEADBEEF, list(vrs)[:min(n, 4)], n)
+        assert a1 == ctypes.addressof(out_typed) and a2 == ctypes.addressof(out_raw)
+        assert _bits(out_raw) == _bits(out_typed)
+
+
+def test_wire_sets_the_c_counts():
+    units = _system(random.Random(4))
+    for unit in units:
+        assert unit.c_n_out.value == len(unit.out_vrs) and isinstance(unit.c_n_out, ctypes.c_size_t)
+        assert unit.c_n_in.value == len(unit.in_vrs) and isinstance(unit.c_n_in, ctypes.c_size_t)
