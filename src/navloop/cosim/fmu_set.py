@@ -8,7 +8,7 @@ parent: each FMU of the package is unpacked through the same safe path as always
 by the SHA-256 of its archive.  The object (folders and parsed model descriptions) is passed
 to every run, whose `CoSimulation` then loads the binaries from those folders instead of
 unpacking its own copy - only when the run's package holds byte-identical archives (checked
-by hash in the run), else it unpacks as usual.  Nothing writes into the folders: the FMUs'
+by hash in the run), else it unpacks as usual.  No run writes into the folders: the FMUs'
 binaries and resources are only read, each process loads its own copy of the binaries, so a
 crash of one run cannot touch another's.  The one thing added, by the parent when it unpacks,
 is the bytecode of the FMUs' Python sources in ``resources/`` (`compileall`, the same code the
