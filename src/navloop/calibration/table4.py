@@ -18,18 +18,15 @@ by ``1 + dM_estimate``, which changes the added term at second order only), so::
     J[k, m] = (e[m, both](step_k) - e0[m, both]) / step_k          (forward difference)
 
 computed from campaign runs in the ``both`` mode with ``IMUErrors.<parameter> = default +
-step_k`` (one run per effect and maneuver, cached like every campaign run).  The misfit of a
-cell is the difference of log terminal errors, in units of its standard deviation::
-
-    r[m, mode] = (ln E_ref[m, mode] - ln |e[m, mode](delta)|) / sigma[mode]
-
-``sigma[mode]``: the reference is assumed to be one realisation of an experiment with the same
-run-to-run scatter as ours, and our model value is one realisation too, so
-``sigma = sqrt(2) * s[mode]`` with ``s`` the pooled standard deviation of ln(terminal error) over
-our noise seeds (a Monte Carlo on a few maneuvers, pooled per mode: the scatter is set by the
-sensor noise, which differs by mode far more than by maneuver).  The log-normal form follows
-from the errors being products of many factors (time, speed, attitude) and from the cells
-spanning four decades.
+step_k`` (one run per effect and maneuver, cached like every campaign run).  The reference cell is
+taken to be one realisation of that model with its own sensor noise: the noise is a vector ``w``,
+so ``E_ref ~ |e_bar + J delta + w|`` with ``e_bar`` our mean error vector over the Monte Carlo noise
+seeds and ``w`` Gaussian with the covariance of our noise vectors (`navloop.calibration.table4_noise`:
+the size per cell, the shape pooled over the modes of a maneuver).  The misfit of a cell is
+``r = (ln E_ref - m) / s`` with ``m``, ``s`` the predicted mean and SD of ln E_ref; the fits
+minimise the deviance ``sum(r^2 + 2 ln s)``, with each change bounded to the medium-class range
+of its family (`EffectFamily.datasheet_range`) and, separately, unbounded (the size an effect
+would need).
 
 The ideal mode has no sensor errors: its cells are shown, never fitted (their difference is the
 loop's own, i.e. the experiment's).
@@ -48,18 +45,18 @@ from navloop.errors import InputError
 from navloop.study.report import SEED_COLUMNS
 from navloop.study.runs import MODES, RunSpec
 
-__all__ = ["DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIGNATURE_MODE", "Table4Settings",
+__all__ = ["DEFAULT_MC_SEEDS", "DEFAULT_SCREEN_MANEUVERS", "FD_STEP_DATASHEET", "SENSOR_MODES", "SIGNATURE_MODE", "Table4Settings",
            "analyse", "candidate_effects", "check_modes", "parse_additions", "reference_table", "screened_out_families"]
 
 SENSOR_MODES = ("uncompensated", "gyro", "accel", "both")
 #: the mode whose runs give the signatures (nearest the truth: the linearisation point)
 SIGNATURE_MODE = "both"
-#: maneuvers of the screening step: a level flight and the 180-degree turn (docs/table4-discovery.md:
-#: ranking at any size, this screening still drops the accelerometer x and gyro y biases that
-#: explain 55 % of the seed's misfit inside their ranges; name them with --candidates)
+#: maneuvers of the screening step: a level flight and the 180-degree turn (the effects are ranked
+#: with their sizes bounded to the medium-class ranges, docs/table4-discovery.md)
 DEFAULT_SCREEN_MANEUVERS = (1, 4)
-#: maneuvers of the noise-seed Monte Carlo (the turn and the reversal; with 2 extra seeds: 4 df per mode)
-DEFAULT_MC_MANEUVERS = (4, 11)
+#: noise seeds of the Monte Carlo besides the FMU default 1 (every fitted cell; with 5 seeds each
+#: cell's noise size has 12 degrees of freedom)
+DEFAULT_MC_SEEDS = (2, 3, 4, 5)
 #: finite-difference steps, datasheet units, for families with no documented medium-class range
 #: (a step is a probe size, not a claim of plausibility): g-sensitivity 1 deg/h/g, higher-order
 #: thermal terms 0.05 deg/h (the size of the seed's K10, K11)
@@ -248,8 +245,9 @@ class Table4Settings:
         The cells compared (ideal is shown, never fitted).
     candidates : tuple of str or None
         Per-axis effects (None: the screened catalog).
-    mc_seeds, mc_maneuvers : tuple
-        The noise-seed Monte Carlo of the stated uncertainty (besides the FMU default seed 1).
+    mc_seeds : tuple
+        Noise seeds of the Monte Carlo of the stated uncertainty, on every fitted cell (besides
+        the FMU default seed 1).
     screen_maneuvers, keep_after_screen : tuple, int
         The screening step (docs/table4-discovery.md).
     max_effects : int
@@ -265,8 +263,7 @@ class Table4Settings:
     maneuvers: tuple = tuple(range(1, 13))
     modes: tuple = MODES
     candidates: tuple | None = None
-    mc_seeds: tuple = (2, 3)
-    mc_maneuvers: tuple | None = None
+    mc_seeds: tuple = DEFAULT_MC_SEEDS
     screen_maneuvers: tuple | None = None
     keep_after_screen: int = 5
     max_effects: int = 3
@@ -394,52 +391,6 @@ def _override(effect, defaults, delta_si):
     return (f"IMUErrors.{effect.parameter}", defaults.get(effect.parameter, 0.0) + delta_si)
 
 
-def _model_te(e0: np.ndarray, jac: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """|e0 + J delta| per cell: e0 (cells, 3), jac (cells, k, 3), delta (k,)."""
-    if jac.shape[1] == 0:
-        return np.linalg.norm(e0, axis=1)
-    return np.linalg.norm(e0 + np.einsum("ckd,k->cd", jac, delta), axis=1)
-
-
-def _residuals(ln_ref, sigma, e0, jac, delta):
-    return (ln_ref - np.log(np.maximum(_model_te(e0, jac, delta), 1e-9))) / sigma
-
-
-def _fit(ln_ref, sigma, e0, jac, start=None, bounds=None):
-    """Least squares over delta (datasheet-scaled: jac columns per datasheet unit); returns
-    (delta, chi2, covariance or None)."""
-    from scipy.optimize import least_squares
-
-    k = jac.shape[1]
-    if k == 0:
-        r = _residuals(ln_ref, sigma, e0, jac, np.zeros(0))
-        return np.zeros(0), float(r @ r), None
-    lo, hi = bounds if bounds is not None else (-np.inf, np.inf)
-    starts = [np.zeros(k) if start is None else np.asarray(start, float)]
-    if k == 1 and start is None:
-        # |e0 + J d| is not convex in d: try a grid of sizes, both signs (datasheet units)
-        grid = np.concatenate([-np.logspace(-2, 4, 25), np.logspace(-2, 4, 25)])
-        if bounds is not None:
-            grid = np.clip(grid, lo, hi)
-        chi = [float(np.sum(_residuals(ln_ref, sigma, e0, jac, np.array([g])) ** 2)) for g in grid]
-        starts.append(np.array([grid[int(np.argmin(chi))]]))
-    best = None
-    for x0 in starts:
-        if bounds is not None:
-            x0 = np.clip(x0, lo, hi)
-        res = least_squares(lambda d: _residuals(ln_ref, sigma, e0, jac, d), x0, bounds=(lo, hi), method="trf",
-                            x_scale="jac")
-        chi2 = float(res.fun @ res.fun)
-        if best is None or chi2 < best[1]:
-            best = (res.x, chi2, res.jac)
-    delta, chi2, jr = best
-    try:
-        cov = np.linalg.inv(jr.T @ jr)
-    except np.linalg.LinAlgError:
-        cov = None
-    return delta, chi2, cov
-
-
 def analyse(settings: Table4Settings, against: str = "seed", progress: bool = True) -> dict:
     """The whole analysis (see the module docstring and docs/table4-discovery.md).
 
@@ -454,15 +405,16 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     Returns
     -------
     dict
-        Plain JSON data: cells, uncertainty, chi2 and its bound, screening, ranking, fit,
-        plausible fit, experiment cells, verdict, ``added`` (with additions), cost.
+        Plain JSON data: cells, uncertainty, chi2 and its bound, screening, ranking, fit (bounded
+        to the medium-class ranges), fit_unbounded (the sizes the effects would need), plausible
+        fit, experiment cells, verdict, ``added`` (with additions), cost.
 
     Raises
     ------
     InputError
         Bad settings or reference; a run that fails (the others are kept in the cache).
     """
-    from scipy.stats import f as f_dist
+    from navloop.calibration.table4_noise import Misfit, VectorNoise, null_chi2_quantile
 
     s = settings
     t_wall0, t_cpu0 = time.perf_counter(), _cpu_seconds()
@@ -473,23 +425,23 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     cands = candidate_effects(s.candidates)
     additions = list(s.additions)
     defaults = true_defaults()
+    if not s.mc_seeds or 1 in s.mc_seeds or len(set(s.mc_seeds)) != len(s.mc_seeds):
+        raise InputError("mc_seeds", f"{s.mc_seeds}: need distinct noise seeds other than 1 (the model's own)")
     screen = tuple(n for n in (s.screen_maneuvers or DEFAULT_SCREEN_MANEUVERS) if n in maneuvers) or maneuvers[:1]
-    mc_man = tuple(n for n in (s.mc_maneuvers or DEFAULT_MC_MANEUVERS) if n in maneuvers) or maneuvers
     do_screen = len(cands) > s.keep_after_screen and set(screen) != set(maneuvers)
     run = _Runner(s, progress)
     scale = {e.name: e.family.datasheet_per_si for e in cands}
     steps_si = {e.name: step_datasheet(e) / scale[e.name] for e in cands}
 
-    # -- stage 1: the base campaign, the noise-seed Monte Carlo, the signatures (screening maneuvers
-    # only when screening) - one campaign call, so that all run in parallel
+    # -- stage 1: the base campaign, the noise-seed Monte Carlo (every fitted cell), the signatures
+    # (screening maneuvers only when screening) - one campaign call, so that all run in parallel
     base_specs = [run.spec(n, m) for n in maneuvers for m in modes]
-    mc_specs = [run.spec(n, m, seed=k) for n in mc_man for m in fit_modes for k in s.mc_seeds]
+    mc_specs = [run.spec(n, m, seed=k) for n in maneuvers for m in fit_modes for k in s.mc_seeds]
     sig_man_1 = screen if do_screen else maneuvers
     sig_specs = [run.spec(n, SIGNATURE_MODE, overrides=[_override(e, defaults, steps_si[e.name])])
                  for e in cands for n in sig_man_1]
     base_extra = [run.spec(n, SIGNATURE_MODE) for n in maneuvers if SIGNATURE_MODE not in modes]
     out = run(base_specs + base_extra + mc_specs + sig_specs)
-    i = 0
     base = {(o["maneuver"], o["mode"]): o for o in out[:len(base_specs) + len(base_extra)]}
     i = len(base_specs) + len(base_extra)
     mc = out[i:i + len(mc_specs)]
@@ -502,38 +454,29 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
             signature.setdefault(e.name, {})[n] = (error_vector_ned(n, o["final_state"]) - e0[(n, SIGNATURE_MODE)]) \
                 / steps_si[e.name] / scale[e.name]   # metres per datasheet unit
 
-    # -- the stated uncertainty: pooled SD of ln(terminal error) over noise seeds, per mode
-    ln_by_cell: dict[tuple, list[float]] = {}
-    for o in mc:
-        ln_by_cell.setdefault((o["maneuver"], o["mode"]), []).append(math.log(o["terminal_error_m"]))
-    for n in mc_man:
-        for m in fit_modes:
-            ln_by_cell[(n, m)].append(math.log(base[(n, m)]["terminal_error_m"]))
-    sd_mode, df_mode = {}, {}
-    for m in fit_modes:
-        ss = sum(float(np.sum((np.array(v) - np.mean(v)) ** 2)) for (n, mm), v in ln_by_cell.items() if mm == m)
-        df = sum(len(v) - 1 for (n, mm), v in ln_by_cell.items() if mm == m)
-        if df < 1:
-            raise InputError("--maneuvers", f"no noise-seed Monte Carlo for mode {m}: need a maneuver of "
-                                            f"{', '.join(map(str, mc_man))}")
-        sd_mode[m], df_mode[m] = math.sqrt(ss / df), df
-    sigma_mode = {m: math.sqrt(2.0) * sd_mode[m] for m in fit_modes}
-
+    # -- the stated uncertainty: the noise vector per cell (table4_noise), from our seeds 1 + mc_seeds
     cells = [(n, m) for n in maneuvers for m in fit_modes]
-    ln_ref = np.array([math.log(reference.loc[n, m]) for n, m in cells])
-    sig = np.array([sigma_mode[m] for _, m in cells])
-    E0 = np.array([e0[c] for c in cells])
+    vectors = {c: [e0[c]] for c in cells}
+    te_seeds = {c: [base[c]["terminal_error_m"]] for c in cells}
+    for o in mc:
+        c = (o["maneuver"], o["mode"])
+        vectors[c].append(error_vector_ned(c[0], o["final_state"]))
+        te_seeds[c].append(o["terminal_error_m"])
+    noise = VectorNoise(vectors)
+    mis = Misfit(np.array([math.log(reference.loc[n, m]) for n, m in cells]),
+                 np.stack([noise.mean_m[c] for c in cells]), noise.factors(cells))
 
     by_name = {e.name: e for e in cands}
-
     secant: dict[str, dict[int, np.ndarray]] = {}
 
+    def base_of(k):
+        return by_name[k.removesuffix(CALIBRATED)]
+
     def column(name, n, m):
-        base_name = name[:-len(CALIBRATED)] if name.endswith(CALIBRATED) else name
-        hit = m in modes_affected(by_name[base_name], name.endswith(CALIBRATED), fit_modes)
+        hit = m in modes_affected(base_of(name), name.endswith(CALIBRATED), fit_modes)
         if not hit:
             return np.zeros(3)
-        return secant[name][n] if name in secant else signature[base_name][n]
+        return secant[name][n] if name in secant else signature[base_of(name).name][n]
 
     def jac_of(names, cell_list=cells):
         return np.stack([np.stack([column(k, n, m) for k in names]) if names else np.zeros((0, 3))
@@ -542,24 +485,57 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     def variants(names):
         return [v for k in names for v in (k, k + CALIBRATED)]
 
-    chi2_0 = float(np.sum(_residuals(ln_ref, sig, E0, jac_of([]), np.zeros(0)) ** 2))
+    def bounds_of(names):
+        """The medium-class range minus our default, per change (datasheet units; +-inf: no range)."""
+        lo, hi = [], []
+        for k in names:
+            e = base_of(k)
+            rng = e.family.datasheet_range
+            d = e.to_datasheet(defaults.get(e.parameter, 0.0))
+            lo.append(rng[0] - d if rng else -np.inf)
+            hi.append(rng[1] - d if rng else np.inf)
+        return np.array(lo), np.array(hi)
+
+    def unit_of(names):
+        return np.array([step_datasheet(base_of(k)) for k in names])
+
+    memo: dict = {}
+
+    def fit(names, m=mis, bounded=True, start=None, cell_list=cells):
+        key = (tuple(names), bounded, id(m)) if start is None else None
+        if key is not None and key in memo:
+            return memo[key]
+        f = m.fit(jac_of(names, cell_list), bounds=bounds_of(names) if bounded else None, start=start,
+                  scale=unit_of(names))
+        if key is not None:
+            memo[key] = f
+        return f
+
+    fit0 = fit([])
+    r0, m0, s0 = mis.residuals(jac_of([]), np.zeros(0))
+    chi2_0, dev_0 = fit0.chi2, fit0.deviance
 
     def rank(names, cell_idx):
         cl = [cells[q] for q in cell_idx]
-        lr, sg, e00 = ln_ref[cell_idx], sig[cell_idx], E0[cell_idx]
-        c0 = float(np.sum(_residuals(lr, sg, e00, jac_of([], cl), np.zeros(0)) ** 2))
+        sub = mis if len(cell_idx) == len(cells) else mis.subset(cell_idx)
+        base_fit = fit([], sub, cell_list=cl)
         rows = []
         for k in names:
-            d, c, cov = _fit(lr, sg, e00, jac_of([k], cl))
-            rows.append({"effect": k, "chi2": c, "explained": 1.0 - c / c0 if c0 > 0 else 0.0,
-                         "delta_datasheet": float(d[0])})
-        return sorted(rows, key=lambda r: r["chi2"])
+            b = fit([k], sub, cell_list=cl)
+            u = fit([k], sub, bounded=False, cell_list=cl)
+            rows.append({"effect": k, "deviance": b.deviance, "chi2": b.chi2,
+                         "explained": 1.0 - b.chi2 / base_fit.chi2 if base_fit.chi2 > 0 else 0.0,
+                         "delta_datasheet": float(b.delta[0]), "at_bound": bool(b.at_bound[0]),
+                         "needed_datasheet": float(u.delta[0]), "chi2_needed": u.chi2,
+                         "explained_needed": 1.0 - u.chi2 / base_fit.chi2 if base_fit.chi2 > 0 else 0.0})
+        return sorted(rows, key=lambda r: r["deviance"])
 
     screening = None
     names_all = [e.name for e in cands]
     if do_screen:
         idx = [q for q, (n, _) in enumerate(cells) if n in screen]
-        screening = {"maneuvers": list(screen), "ranking": rank(variants(names_all), idx), "kept": []}
+        screening = {"maneuvers": list(screen), "ranking": rank(variants(names_all), idx), "kept": [],
+                     "bounded": True}
         kept = []
         for r in screening["ranking"]:
             k = r["effect"].removesuffix(CALIBRATED)
@@ -567,8 +543,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                 kept.append(k)
         screening["kept"] = kept
         rest = [n for n in maneuvers if n not in screen]
-        by = {e.name: e for e in cands}
-        specs2 = [run.spec(n, SIGNATURE_MODE, overrides=[_override(by[k], defaults, steps_si[k])])
+        specs2 = [run.spec(n, SIGNATURE_MODE, overrides=[_override(by_name[k], defaults, steps_si[k])])
                   for k in kept for n in rest]
         out2 = run(specs2)
         for j, k in enumerate(kept):
@@ -582,35 +557,37 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     full = variants(full)
     ranking = rank(full, list(range(len(cells))))
 
-    # -- the best small set: forward selection while BIC falls (delta chi2 > ln(cells) per effect)
-    chosen: list[str] = []
-    chi2_cur, delta_cur, cov_cur = chi2_0, np.zeros(0), None
-    while len(chosen) < s.max_effects:
-        best = None
-        for k in full:
-            if k in chosen:
-                continue
-            trial = chosen + [k]
-            d1, _, _ = _fit(ln_ref, sig, E0, jac_of([k]))
-            d, c, cov = _fit(ln_ref, sig, E0, jac_of(trial), start=np.concatenate([delta_cur, d1]))
-            if best is None or c < best[1]:
-                best = (trial, c, d, cov)
-        if best is None or chi2_cur - best[1] <= math.log(len(cells)):
-            break
-        chosen, chi2_cur, delta_cur, cov_cur = best[0], best[1], best[2], best[3]
-    # -- refinement (`refine` iterations): the signatures of the chosen effects re-measured through
-    # the FMUs at the fitted magnitudes (secant from the model point to the estimate), then refit -
-    # a change far beyond the finite-difference step need not be linear in the terminal error vector
+    def select(bounded):
+        """Forward selection while BIC falls (deviance down by more than ln(cells) per change)."""
+        chosen, cur = [], fit0
+        while len(chosen) < s.max_effects:
+            best = None
+            for k in full:
+                if k in chosen:
+                    continue
+                one = fit([k], bounded=bounded)
+                f = fit(chosen + [k], bounded=bounded, start=np.concatenate([cur.delta, one.delta]))
+                if best is None or f.deviance < best[1].deviance:
+                    best = (chosen + [k], f)
+            if best is None or cur.deviance - best[1].deviance <= math.log(len(cells)):
+                break
+            chosen, cur = best
+        return chosen, cur
+
+    chosen, fb = select(True)
+    chosen_u, fu = select(False)
+    # -- refinement (`refine` iterations): the signatures of the unbounded fit's effects re-measured
+    # through the FMUs at the fitted magnitudes (secant from the model point to the estimate), then
+    # both fits redone - a change far beyond the finite-difference step need not be linear
     refined = 0
-    for _ in range(s.refine if chosen else 0):
+    for _ in range(s.refine if chosen_u else 0):
         specs_r, where = [], []
-        for q, k in enumerate(chosen):
-            e = by_name[k.removesuffix(CALIBRATED)]
-            d_ds = float(delta_cur[q])
+        for q, k in enumerate(chosen_u):
+            e = base_of(k)
+            d_ds = float(fu.delta[q])
             if d_ds == 0.0:
                 continue
-            mode_r = modes_affected(e, k.endswith(CALIBRATED), fit_modes)[0] if k.endswith(CALIBRATED) \
-                else SIGNATURE_MODE
+            mode_r = modes_affected(e, True, fit_modes)[0] if k.endswith(CALIBRATED) else SIGNATURE_MODE
             for n in maneuvers:
                 specs_r.append(run.spec(n, mode_r, overrides=[_override(e, defaults, d_ds / scale[e.name])]))
                 where.append((k, n, mode_r, d_ds))
@@ -618,61 +595,64 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         for (k, n, mode_r, d_ds), o in zip(where, out_r):
             ref_e0 = e0[(n, mode_r)] if (n, mode_r) in e0 else e0[(n, SIGNATURE_MODE)]
             secant.setdefault(k, {})[n] = (error_vector_ned(n, o["final_state"]) - ref_e0) / d_ds
-        delta_cur, chi2_cur, cov_cur = _fit(ln_ref, sig, E0, jac_of(chosen), start=delta_cur)
+        fu = fit(chosen_u, bounded=False, start=fu.delta)
+        if chosen:
+            fb = fit(chosen, start=fb.delta)
         refined += 1
-    dof = len(cells) - len(chosen)
-    inflate = max(1.0, chi2_cur / dof) if dof > 0 else 1.0
-    fitted = []
-    for q, k in enumerate(chosen):
-        half = 1.96 * math.sqrt(cov_cur[q, q] * inflate) if cov_cur is not None else float("nan")
-        fitted.append(_effect_row(k, by_name, float(delta_cur[q]), half, defaults, fit_modes))
-    r_fit = _residuals(ln_ref, sig, E0, jac_of(chosen), delta_cur)
+
+    # the 95 % bound of chi2 when the model is right: each r^2 ~ F(1, nu_cell) (the noise size is
+    # estimated from the cell's seeds); with k fitted changes, the cells - k heaviest-tailed cells
+    nu = sorted(noise.df[c] for c in cells)
+    bound_of = {d: null_chi2_quantile(nu[:d]) for d in {len(cells), max(len(cells) - len(chosen), 1),
+                                                         max(len(cells) - len(chosen_u), 1)}}
+
+    def fit_block(names, f):
+        dof = len(cells) - len(names)
+        inflate = max(1.0, f.chi2 / dof) if dof > 0 else 1.0
+        rows = []
+        for q, k in enumerate(names):
+            half = 1.96 * math.sqrt(f.cov[q, q] * inflate) if f.cov is not None and f.cov[q, q] >= 0 else float("nan")
+            rows.append(dict(_effect_row(k, by_name, float(f.delta[q]), half, defaults, fit_modes),
+                             at_bound=bool(f.at_bound[q])))
+        r, _, _ = mis.residuals(jac_of(names), f.delta)
+        return {"effects": rows, "chi2": f.chi2, "deviance": f.deviance, "dof": dof,
+                "chi2_95": bound_of[max(dof, 1)], "rms_misfit": float(np.sqrt(np.mean(r ** 2)))}, r
+
+    fit_b, r_fit = fit_block(chosen, fb)
+    fit_b["refined"] = refined
+    fit_u, _ = fit_block(chosen_u, fu)
+    fit_u["refined"] = refined
 
     # -- what plausible sensors can do: every kept effect at once, bounded to its medium-class range
     # (each variant bounded alone: generous, the two together may reach twice a bound - so a cell
     # called "experiment" is one that even generous sensors cannot reach)
-    def base_of(k):
-        return by_name[k.removesuffix(CALIBRATED)]
-
     plaus_names = [k for k in full if base_of(k).family.datasheet_range is not None]
-    lo = np.array([base_of(k).family.datasheet_range[0] - base_of(k).to_datasheet(defaults.get(base_of(k).parameter, 0.0))
-                   for k in plaus_names])
-    hi = np.array([base_of(k).family.datasheet_range[1] - base_of(k).to_datasheet(defaults.get(base_of(k).parameter, 0.0))
-                   for k in plaus_names])
+    f_pl = fit(plaus_names) if plaus_names else fit0
+    r_pl, _, _ = mis.residuals(jac_of(plaus_names), f_pl.delta)
+    # per cell: the smallest |misfit| any plausible combination reaches for that cell alone; a cell
+    # still more than 3 sigma off is one no plausible sensor explains
+    r_cell = np.abs(r0).copy()
     if plaus_names:
-        d_pl, chi2_pl, _ = _fit(ln_ref, sig, E0, jac_of(plaus_names), bounds=(lo, hi))
-    else:
-        d_pl, chi2_pl = np.zeros(0), chi2_0
-    r_pl = _residuals(ln_ref, sig, E0, jac_of(plaus_names), d_pl)
-    # per cell: the best any plausible combination can do for that cell alone; a cell still
-    # more than 3 sigma off is one no plausible sensor explains
-    r_cell = np.zeros(len(cells))
-    jp = jac_of(plaus_names)
-    for q in range(len(cells)):
-        if plaus_names:
-            _, c2, _ = _fit(ln_ref[q:q + 1], sig[q:q + 1], E0[q:q + 1], jp[q:q + 1], bounds=(lo, hi))
-        else:
-            c2 = float(((ln_ref[q] - math.log(np.linalg.norm(E0[q]))) / sig[q]) ** 2)
-        r_cell[q] = math.sqrt(c2)
-    r0 = _residuals(ln_ref, sig, E0, jac_of([]), np.zeros(0))
-
-    # sigma is estimated (pooled over nu degrees of freedom), so chi2 / cells follows F(cells, nu)
-    # under "the model is adequate", not chi2(cells) / cells
-    nu = min(df_mode.values())
-    crit0 = len(cells) * float(f_dist.ppf(0.95, len(cells), nu))
-    crit_fit = max(dof, 1) * float(f_dist.ppf(0.95, max(dof, 1), nu))
+        lo, hi = bounds_of(plaus_names)
+        for q in range(len(cells)):
+            r_cell[q] = _best_alone(mis.subset([q]), jac_of(plaus_names, [cells[q]]), lo, hi)
+    crit0 = bound_of[len(cells)]
     if chi2_0 <= crit0:
         verdict = "adequate"
-    elif chosen and chi2_cur <= crit_fit:
+    elif chosen and fb.chi2 <= fit_b["chi2_95"]:
         verdict = "explained by: " + ", ".join(chosen)
+    elif chosen_u and fu.chi2 <= fit_u["chi2_95"]:
+        verdict = "explained only outside the medium-class ranges by: " + ", ".join(
+            f"{e['effect']} ({e['times_range']:.2g} x its bound)" if e["plausible"] is False else e["effect"]
+            for e in fit_u["effects"])
     elif chosen:
         verdict = "partly explained by: " + ", ".join(chosen)
     else:
         verdict = "unexplained"
-    outside = [k for k, row in zip(chosen, fitted) if row["plausible"] is False]
-    if outside and verdict != "adequate":
-        verdict += " (outside the medium-class range: " + ", ".join(outside) + ")"
-    fit_te = _model_te(E0, jac_of(chosen), delta_cur)
+    at_b = [e["effect"] for e in fit_b["effects"] if e["at_bound"]]
+    if at_b and verdict.startswith(("explained by", "partly")):
+        verdict += " (at the bound of its medium-class range: " + ", ".join(at_b) + ")"
+    fit_te = np.exp(mis.residuals(jac_of(chosen), fb.delta)[1])
     cell_rows = []
     for n in maneuvers:
         for m in modes:
@@ -682,36 +662,82 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                 row.update(fitted=False, note="sensors off: the loop's own error (experiment, not sensor)")
             else:
                 q = cells.index((n, m))
-                row.update(fitted=True, sigma_log=float(sig[q]), spread_factor=math.exp(float(sig[q])),
+                te = te_seeds[(n, m)]
+                row.update(fitted=True, model_median_m=float(math.exp(m0[q])), sigma_log=float(s0[q]),
+                           spread_factor=math.exp(float(s0[q])), seeds_m=[float(v) for v in te],
+                           noise_sd_m=float(math.sqrt(noise.size_m2[(n, m)])),
                            misfit=float(r0[q]), fit_m=float(fit_te[q]), misfit_after_fit=float(r_fit[q]),
                            misfit_plausible=float(r_pl[q]), best_plausible_alone=float(r_cell[q]),
                            experiment=bool(r_cell[q] > 3.0))
             cell_rows.append(row)
+    sd_by_mode = {m: float(np.median([math.sqrt(noise.size_m2[c]) for c in cells if c[1] == m])) for m in fit_modes}
+    s_by_mode = {m: float(np.median([s0[q] for q, c in enumerate(cells) if c[1] == m])) for m in fit_modes}
     result = {
         "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
-        "uncertainty": {"sd_ln_by_mode": sd_mode, "sigma_ln_by_mode": sigma_mode, "df": nu, "mc_seeds": [1, *s.mc_seeds],
-                        "mc_maneuvers": list(mc_man),
-                        "assumption": "log-normal; reference and model each one realisation with our noise-seed "
-                                      "scatter: sigma = sqrt(2) x pooled SD of ln(terminal error) per mode"},
-        "cells": cell_rows, "chi2": chi2_0, "cells_fitted": len(cells), "chi2_95": crit0,
-        "rms_log_ratio": float(np.sqrt(np.mean((r0 * sig) ** 2))),
+        "uncertainty": {"model": "vector", "mc_seeds": [1, *s.mc_seeds],
+                        "df_median": float(np.median(nu)), "df_min": float(nu[0]),
+                        "noise_sd_m_median_by_mode": sd_by_mode, "sigma_ln_median_by_mode": s_by_mode,
+                        "assumption": "E_ref ~ |e_bar + J delta + w|, w ~ N(0, (1 + 1/K) C_cell): e_bar the mean "
+                                      "error vector over our K noise seeds; C_cell = (the cell's own variance per "
+                                      "axis) x (the shape pooled over the modes of its maneuver); predicted mean "
+                                      "and SD of ln E from fixed draws of w"},
+        "cells": cell_rows, "chi2": chi2_0, "deviance": dev_0, "cells_fitted": len(cells), "chi2_95": crit0,
+        "rms_misfit": float(np.sqrt(np.mean(r0 ** 2))),
+        "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - m0) ** 2))),
         "screening": screening, "screened_out_families": list(SCREENED_OUT_FAMILIES) if s.candidates is None else [],
         "ranking": [dict(r, **_effect_row(r["effect"], by_name, r["delta_datasheet"], float("nan"), defaults,
-                                          fit_modes)) for r in ranking],
-        "fit": {"effects": fitted, "chi2": chi2_cur, "dof": dof, "chi2_95": crit_fit, "refined": refined,
-                "rms_log_ratio": float(np.sqrt(np.mean((r_fit * sig) ** 2)))},
-        "plausible": {"effects": [_effect_row(k, by_name, float(d_pl[q]), float("nan"), defaults, fit_modes)
-                                  for q, k in enumerate(plaus_names)], "chi2": chi2_pl,
-                      "rms_log_ratio": float(np.sqrt(np.mean((r_pl * sig) ** 2)))},
+                                          fit_modes),
+                         needed=_effect_row(r["effect"], by_name, r["needed_datasheet"], float("nan"), defaults,
+                                            fit_modes)) for r in ranking],
+        "fit": fit_b, "fit_unbounded": fit_u,
+        "plausible": {"effects": [dict(_effect_row(k, by_name, float(f_pl.delta[q]), float("nan"), defaults,
+                                                   fit_modes), at_bound=bool(f_pl.at_bound[q]))
+                                  for q, k in enumerate(plaus_names)], "chi2": f_pl.chi2,
+                      "rms_misfit": float(np.sqrt(np.mean(r_pl ** 2)))},
         "experiment_cells": [[n, m] for (n, m), rc in zip(cells, r_cell) if rc > 3.0],
         "verdict": verdict,
     }
     if additions:
-        result["added"] = _rerun_with(run, additions, defaults, ln_ref, sig, cells, E0, signature, chi2_0,
-                                      fit_modes)
+        result["added"] = _rerun_with(run, additions, defaults, mis, cells, e0, noise, signature, chi2_0, fit_modes)
     result["cost"] = {"runs": run.runs, "reused": run.reused, "wall_s": time.perf_counter() - t_wall0,
                       "cpu_s": _cpu_seconds() - t_cpu0, "out_dir": str(s.out_dir)}
     return result
+
+
+def _best_alone(sub, jac, lo, hi) -> float:
+    """The smallest |misfit| of one cell over changes within the box (lo, hi).
+
+    |e| = |mu0 + J delta| is convex in delta, so over the box it takes every value between its
+    minimum (a bounded linear least squares, scipy.optimize.lsq_linear) and its maximum (at a
+    vertex: all of them for up to 12 changes, else a greedy vertex search from the signs that
+    align every column with mu0).  The misfit is continuous in delta: if it changes sign between
+    those two points some change fits the cell exactly (0); else the better of the two."""
+    import itertools
+
+    from scipy.optimize import lsq_linear
+
+    k = jac.shape[1]
+    jm = jac[0].T                      # (3, k)
+    mu0 = sub.mu0[0]
+    d_min = lsq_linear(jm, -mu0, bounds=(lo, hi)).x
+    if k <= 12:
+        verts = np.array(list(itertools.product(*zip(lo, hi))))
+        d_max = verts[int(np.argmax(np.linalg.norm(mu0 + verts @ jm.T, axis=1)))]
+    else:
+        d_max = np.where(jm.T @ mu0 >= 0, hi, lo)
+        improved = True
+        while improved:
+            improved = False
+            for q in range(k):
+                trial = d_max.copy()
+                trial[q] = lo[q] if trial[q] == hi[q] else hi[q]
+                if np.linalg.norm(mu0 + jm @ trial) > np.linalg.norm(mu0 + jm @ d_max):
+                    d_max, improved = trial, True
+    r_small = float(sub.residuals(jac, d_min)[0][0])    # the smallest error: the largest misfit
+    r_large = float(sub.residuals(jac, d_max)[0][0])
+    if r_large <= 0.0 <= r_small:
+        return 0.0
+    return min(abs(r_small), abs(r_large))
 
 
 def _effect_row(name: str, by_name, delta_datasheet: float, half_ci: float, defaults, modes) -> dict:
@@ -724,12 +750,17 @@ def _effect_row(name: str, by_name, delta_datasheet: float, half_ci: float, defa
             "parameter": e.parameter, "meaning": e.meaning, "unit": e.family.datasheet_unit,
             "delta_datasheet": delta_datasheet, "ci95_datasheet": half_ci, "default_datasheet": default,
             "total_datasheet": total, "range_datasheet": list(rng) if rng else None,
-            "plausible": None if rng is None else bool(rng[0] <= total <= rng[1]),
+            "plausible": None if rng is None else bool(rng[0] - 1e-9 * (rng[1] - rng[0]) <= total
+                                                       <= rng[1] + 1e-9 * (rng[1] - rng[0])),
             "times_range": None if rng is None else abs(total) / max(abs(rng[0]), abs(rng[1]))}
 
 
-def _rerun_with(run, additions, defaults, ln_ref, sig, cells, E0, signature, chi2_0, fit_modes):
-    """`--add`: the campaign rerun with the true parameters changed; misfit before and after."""
+def _rerun_with(run, additions, defaults, mis, cells, e0, noise, signature, chi2_0, fit_modes):
+    """`--add`: the campaign rerun with the true parameters changed; misfit before and after.
+
+    The rerun flies the FMU default noise seed (1); its error vector minus ours on that seed is the
+    change, added to our seed mean, so that the misfit after is judged by the same noise model as
+    the misfit before."""
     overrides = {}
     estimates = compensator_estimates(run.s.ssp, run.s.calibration) if any(c for _, _, c in additions) else {}
     for e, d_si, calibrated in additions:
@@ -741,21 +772,23 @@ def _rerun_with(run, additions, defaults, ln_ref, sig, cells, E0, signature, chi
     specs = [run.spec(n, m, overrides=sorted(overrides.items())) for n, m in cells]
     out = run(specs)
     te = np.array([o["terminal_error_m"] for o in out])
-    r = (ln_ref - np.log(te)) / sig
+    change = np.stack([error_vector_ned(n, o["final_state"]) - e0[(n, m)] for (n, m), o in zip(cells, out)])
+    r, m_after, _ = mis.residuals(change[:, None, :], np.ones(1))
+    r0, m0, _ = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))
     pred = None
     if all(e.name in signature and all(n in signature[e.name] for n, _ in cells) for e, _, _ in additions):
         jac = np.stack([np.stack([signature[e.name][n] if m in modes_affected(e, c, fit_modes) else np.zeros(3)
                                   for e, _, c in additions]) for n, m in cells])
         d = np.array([e.to_datasheet(d_si) for e, d_si, _ in additions])
-        pred = float(np.sum(_residuals(ln_ref, sig, E0, jac, d) ** 2))
-    r0 = (ln_ref - np.log(np.linalg.norm(E0, axis=1))) / sig
+        rp = mis.residuals(jac, d)[0]
+        pred = float(rp @ rp)
     return {"additions": [{"effect": e.name + (CALIBRATED if c else ""), "parameter": e.parameter,
                            "delta_datasheet": e.to_datasheet(d_si), "unit": e.family.datasheet_unit}
                           for e, d_si, c in additions],
             "chi2_before": chi2_0, "chi2_after": float(r @ r), "chi2_predicted": pred,
-            "rms_log_ratio_before": float(np.sqrt(np.mean((r0 * sig) ** 2))),
-            "rms_log_ratio_after": float(np.sqrt(np.mean((r * sig) ** 2))),
-            "cells": [{"maneuver": n, "mode": m, "model_m": float(np.linalg.norm(E0[q])), "after_m": float(te[q]),
+            "rms_misfit_before": float(np.sqrt(np.mean(r0 ** 2))), "rms_misfit_after": float(np.sqrt(np.mean(r ** 2))),
+            "cells": [{"maneuver": n, "mode": m, "model_m": float(np.linalg.norm(e0[(n, m)])), "after_m": float(te[q]),
+                       "model_median_m": float(math.exp(m0[q])), "after_median_m": float(math.exp(m_after[q])),
                        "misfit_before": float(r0[q]), "misfit_after": float(r[q])} for q, (n, m) in enumerate(cells)]}
 
 

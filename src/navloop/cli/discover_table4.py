@@ -9,7 +9,7 @@ from pathlib import Path
 
 from navloop.errors import InputError
 
-__all__ = ["EPILOG", "add_options", "run"]
+__all__ = ["EPILOG", "add_options", "run", "summary_text"]
 
 EPILOG = """\
 --kind table4 (no DATA): the campaign (through the FMUs, runs cached in --runs DIR) against seed
@@ -71,23 +71,50 @@ def _num(x, digits=3) -> str:
     return f"{x:.{digits}g}"
 
 
+def _effect_line(e: dict, with_ci: bool) -> str:
+    rng = e["range_datasheet"]
+    size = f"{e['delta_datasheet']:+.4g}" + (f" +- {_num(e['ci95_datasheet'])}" if with_ci else "") + f" {e['unit']}"
+    where = (f"{'inside' if e['plausible'] else 'OUTSIDE'} the medium-class range {rng[0]:+.3g}..{rng[1]:+.3g}"
+             f" ({e['times_range']:.2g} x its bound)" if rng else "no documented range")
+    return (f"  {e['effect']:<20} change {size}{' (95 %)' if with_ci else ''}, total {e['total_datasheet']:+.4g} "
+            f"{e['unit']}: {where}{'  AT ITS BOUND' if e.get('at_bound') else ''}  [{e['meaning']}]")
+
+
 def summary_text(res: dict) -> str:
+    """The analysis as the text `navloop discover --kind table4` prints.
+
+    Parameters
+    ----------
+    res : dict
+        The result of `navloop.calibration.table4.analyse`.
+
+    Returns
+    -------
+    str
+    """
     from navloop.study.report import format_metres
 
     u = res["uncertainty"]
     lines = [f"navloop discover --kind table4: campaign vs {res['reference']} ({len(res['maneuvers'])} maneuvers, "
              f"modes {', '.join(res['modes'])})",
-             "uncertainty: log-normal, sigma(ln) per mode = sqrt(2) x our noise-seed SD (seeds "
-             f"{','.join(map(str, u['mc_seeds']))} on maneuvers {','.join(map(str, u['mc_maneuvers']))}): "
-             + ", ".join(f"{m} {_num(v, 2)} (x{math.exp(v):.2f})" for m, v in u["sigma_ln_by_mode"].items()),
-             "per cell: reference, ours, misfit (ln ratio / sigma); after the best fit; with plausible sensors",
-             f"  {'#':>2} {'mode':<13} {'reference':>9} {'ours':>8} {'misfit':>7} {'fit':>7} {'plaus.':>7}"]
+             "uncertainty: the reference is one realisation of our model with its own noise vector: "
+             f"E_ref ~ |e_bar + J delta + w|, e_bar and the covariance of w from our noise seeds "
+             f"{','.join(map(str, u['mc_seeds']))} on every cell (noise size per cell, {u['df_median']:.1f} df median; shape "
+             "pooled over the modes of each maneuver); median noise SD per axis "
+             + ", ".join(f"{m} {format_metres(v)} m" for m, v in u["noise_sd_m_median_by_mode"].items())
+             + "; median predicted SD of ln E " + ", ".join(f"{m} {_num(v, 2)}" for m, v in
+                                                          u["sigma_ln_median_by_mode"].items()),
+             "per cell: reference, ours (median of the prediction; our seeds' range), misfit (ln ref - mean) / SD; "
+             "after the bounded fit; with every kept effect inside its range",
+             f"  {'#':>2} {'mode':<13} {'reference':>9} {'ours':>8} {'seeds':>17} {'misfit':>7} {'fit':>7} "
+             f"{'plaus.':>7}"]
     for c in res["cells"]:
         if c["fitted"]:
             mark = "  <- experiment" if c["experiment"] else ""
+            spread = f"{format_metres(min(c['seeds_m']))}..{format_metres(max(c['seeds_m']))}"
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
-                         f"{format_metres(c['model_m']):>8} {c['misfit']:+7.1f} {c['misfit_after_fit']:+7.1f} "
-                         f"{c['misfit_plausible']:+7.1f}{mark}")
+                         f"{format_metres(c['model_median_m']):>8} {spread:>17} {c['misfit']:+7.1f} "
+                         f"{c['misfit_after_fit']:+7.1f} {c['misfit_plausible']:+7.1f}{mark}")
         else:
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
                          f"{format_metres(c['model_m']):>8}  (not fitted: {c['note']})")
@@ -95,37 +122,35 @@ def summary_text(res: dict) -> str:
                  f" RMS |ln ratio| {res['rms_log_ratio']:.2f} (x{math.exp(res['rms_log_ratio']):.2f})")
     if res.get("screening"):
         sc = res["screening"]
-        lines.append(f"screening on maneuvers {','.join(map(str, sc['maneuvers']))}: kept {', '.join(sc['kept'])}"
+        lines.append(f"screening on maneuvers {','.join(map(str, sc['maneuvers']))} (sizes bounded to the medium-class "
+                     f"ranges): kept {', '.join(sc['kept'])}"
                      + (f"; families left out before any run: {', '.join(res['screened_out_families'])}"
                         if res["screened_out_families"] else ""))
-    lines.append("ranking (each effect alone; share of the misfit explained; change needed, datasheet units; "
-                 "medium-class range). NAME: the true value changes, the Compensator's estimate stays as "
-                 "calibrated (every sensor mode moves); NAME@cal: both change (only the modes that do not "
-                 "compensate that sensor block move):")
+    lines.append("ranking (each effect alone, its size bounded to the medium-class range; share of the misfit "
+                 "explained; the change, datasheet units; then the unbounded size it would need). NAME: the true "
+                 "value changes, the Compensator's estimate stays as calibrated (every sensor mode moves); NAME@cal: "
+                 "both change (only the modes that do not compensate that sensor block move):")
     for r in res["ranking"][:12]:
         rng = r["range_datasheet"]
+        nd = r["needed"]
         lines.append(f"  {r['effect']:<20} {100 * r['explained']:5.1f} %  {r['delta_datasheet']:+10.4g} {r['unit']:<13}"
-                     f" total {r['total_datasheet']:+.4g} "
-                     + (f"(range {rng[0]:+.3g}..{rng[1]:+.3g}, {'plausible' if r['plausible'] else 'OUTSIDE'})"
-                        if rng else "(no documented range)"))
-    f = res["fit"]
-    lines.append("best small set (forward selection, BIC"
-                 + (f"; signatures re-measured at the fitted size {f['refined']}x" if f.get("refined") else "")
-                 + f"): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} "
-                 f"(dof {f['dof']}, 95 % bound {f['chi2_95']:.1f}), RMS |ln ratio| {f['rms_log_ratio']:.2f}")
-    for e in f["effects"]:
-        rng = e["range_datasheet"]
-        lines.append(f"  {e['effect']:<20} change {e['delta_datasheet']:+.4g} +- {_num(e['ci95_datasheet'])} "
-                     f"{e['unit']} (95 %), total {e['total_datasheet']:+.4g} {e['unit']}: "
-                     + (f"{'inside' if e['plausible'] else 'OUTSIDE'} the medium-class range {rng[0]:+.3g}..{rng[1]:+.3g}"
-                        f" ({e['times_range']:.2g} x its bound)" if rng else "no documented range")
-                     + f"  [{e['meaning']}]")
+                     + (" at bound" if r["at_bound"] else "         ")
+                     + (f" (range {rng[0]:+.3g}..{rng[1]:+.3g})" if rng else " (no documented range)")
+                     + f"; unbounded {100 * r['explained_needed']:5.1f} % at {nd['delta_datasheet']:+.4g}"
+                     + (f" ({nd['times_range']:.2g} x bound)" if nd["times_range"] is not None else ""))
+    for key, title in (("fit", "best small set, sizes bounded to the medium-class ranges"),
+                       ("fit_unbounded", "best small set, unbounded (the sizes the effects would need)")):
+        f = res[key]
+        lines.append(f"{title} (forward selection, BIC"
+                     + (f"; signatures re-measured at the fitted size {f['refined']}x" if f.get("refined") else "")
+                     + f"): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} (dof {f['dof']}, 95 % bound {f['chi2_95']:.1f})")
+        lines.extend(_effect_line(e, True) for e in f["effects"])
     pl = res["plausible"]
     lines.append(f"every kept effect within its medium-class range at once: chi2 {pl['chi2']:.1f}, "
-                 f"RMS |ln ratio| {pl['rms_log_ratio']:.2f}")
+                 f"RMS misfit {pl['rms_misfit']:.2f}")
     ex = res["experiment_cells"]
     if ex:
-        lines.append(f"no plausible sensor explains {len(ex)} cell(s) (still > 3 sigma off with every kept effect "
+        lines.append(f"no plausible sensor explains {len(ex)} cell(s) (still > 3 SD off with every kept effect "
                      "inside its medium-class range, fitted to that cell alone): " + ", ".join(f"{n} {m}" for n, m in ex)
                      + " -- the difference is in the experiment (terminal-error definition, trajectory, noise)")
     ideal = [c for c in res["cells"] if not c["fitted"]]
@@ -139,7 +164,7 @@ def summary_text(res: dict) -> str:
             f"{x['effect']} {x['delta_datasheet']:+g} {x['unit']}" for x in a["additions"])
             + f": chi2 {a['chi2_before']:.1f} -> {a['chi2_after']:.1f}"
             + (f" (first-order prediction {a['chi2_predicted']:.1f})" if a["chi2_predicted"] is not None else "")
-            + f", RMS |ln ratio| {a['rms_log_ratio_before']:.2f} -> {a['rms_log_ratio_after']:.2f}")
+            + f", RMS misfit {a['rms_misfit_before']:.2f} -> {a['rms_misfit_after']:.2f}")
         for c in a["cells"]:
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['model_m']):>8} -> "
                          f"{format_metres(c['after_m']):>8}  misfit {c['misfit_before']:+6.1f} -> {c['misfit_after']:+6.1f}")
