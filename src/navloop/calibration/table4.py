@@ -22,7 +22,7 @@ step_k`` (one run per effect and maneuver, cached like every campaign run).  The
 taken to be one realisation of that model with its own sensor noise: the noise is a vector ``w``,
 so ``E_ref ~ |e_bar + J delta + w|`` with ``e_bar`` our mean error vector over the Monte Carlo noise
 seeds and ``w`` Gaussian with the covariance of our noise vectors (`navloop.calibration.table4_noise`:
-the size per cell, the shape pooled over the modes of a maneuver).  The misfit of a cell is
+one per maneuver, the noise vector being the same in every mode).  The misfit of a cell is
 ``r = (ln E_ref - m) / s`` with ``m``, ``s`` the predicted mean and SD of ln E_ref; the fits
 minimise the deviance ``sum(r^2 + 2 ln s)``, with each change bounded to the medium-class range
 of its family (`EffectFamily.datasheet_range`) and, separately, unbounded (the size an effect
@@ -54,8 +54,8 @@ SIGNATURE_MODE = "both"
 #: maneuvers of the screening step: a level flight and the 180-degree turn (the effects are ranked
 #: with their sizes bounded to the medium-class ranges, docs/table4-discovery.md)
 DEFAULT_SCREEN_MANEUVERS = (1, 4)
-#: noise seeds of the Monte Carlo besides the FMU default 1 (every fitted cell; with 5 seeds each
-#: cell's noise size has 12 degrees of freedom)
+#: noise seeds of the Monte Carlo besides the FMU default 1 (every maneuver, one mode: the noise
+#: vector is the same in every mode; 5 seeds give the noise covariance 4 degrees of freedom)
 DEFAULT_MC_SEEDS = (2, 3, 4, 5)
 #: finite-difference steps, datasheet units, for families with no documented medium-class range
 #: (a step is a probe size, not a claim of plausibility): g-sensitivity 1 deg/h/g, higher-order
@@ -246,8 +246,8 @@ class Table4Settings:
     candidates : tuple of str or None
         Per-axis effects (None: the screened catalog).
     mc_seeds : tuple
-        Noise seeds of the Monte Carlo of the stated uncertainty, on every fitted cell (besides
-        the FMU default seed 1).
+        Noise seeds of the Monte Carlo of the stated uncertainty, on every maneuver in
+        SIGNATURE_MODE (besides the FMU default seed 1).
     screen_maneuvers, keep_after_screen : tuple, int
         The screening step (docs/table4-discovery.md).
     max_effects : int
@@ -436,7 +436,8 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     # -- stage 1: the base campaign, the noise-seed Monte Carlo (every fitted cell), the signatures
     # (screening maneuvers only when screening) - one campaign call, so that all run in parallel
     base_specs = [run.spec(n, m) for n in maneuvers for m in modes]
-    mc_specs = [run.spec(n, m, seed=k) for n in maneuvers for m in fit_modes for k in s.mc_seeds]
+    # the noise vector is the same in every sensor mode (table4_noise): the Monte Carlo flies one
+    mc_specs = [run.spec(n, SIGNATURE_MODE, seed=k) for n in maneuvers for k in s.mc_seeds]
     sig_man_1 = screen if do_screen else maneuvers
     sig_specs = [run.spec(n, SIGNATURE_MODE, overrides=[_override(e, defaults, steps_si[e.name])])
                  for e in cands for n in sig_man_1]
@@ -456,15 +457,28 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
 
     # -- the stated uncertainty: the noise vector per cell (table4_noise), from our seeds 1 + mc_seeds
     cells = [(n, m) for n in maneuvers for m in fit_modes]
-    vectors = {c: [e0[c]] for c in cells}
-    te_seeds = {c: [base[c]["terminal_error_m"]] for c in cells}
+    vectors = {n: [e0[(n, SIGNATURE_MODE)]] for n in maneuvers}
     for o in mc:
-        c = (o["maneuver"], o["mode"])
-        vectors[c].append(error_vector_ned(c[0], o["final_state"]))
-        te_seeds[c].append(o["terminal_error_m"])
+        vectors[o["maneuver"]].append(error_vector_ned(o["maneuver"], o["final_state"]))
     noise = VectorNoise(vectors)
+    # per cell: our seed-1 vector moved by the maneuver's mean noise offset; "our seeds": the
+    # seed-1 vector plus each seed's noise vector (measured in SIGNATURE_MODE)
+    offset = {n: noise.mean_m[n] - e0[(n, SIGNATURE_MODE)] for n in maneuvers}
+    e_bar = {c: e0[c] + offset[c[0]] for c in cells}
+    te_seeds = {c: [float(np.linalg.norm(e0[c] + v - e0[(c[0], SIGNATURE_MODE)])) for v in vectors[c[0]]]
+                for c in cells}
     mis = Misfit(np.array([math.log(reference.loc[n, m]) for n, m in cells]),
-                 np.stack([noise.mean_m[c] for c in cells]), noise.factors(cells))
+                 np.stack([e_bar[c] for c in cells]), noise.factors([n for n, _ in cells]))
+    group = {n: g for g, n in enumerate(maneuvers)}
+    nu_by_group = [noise.df[n] for n in maneuvers]
+
+    def chi2_bound(jac, delta, dof):
+        """95 % point of chi2 at the model (mu0 + J delta) when it is right, scaled to dof / cells
+        for a fitted model (k changes absorb about k cells)."""
+        _, m_, s_ = mis.residuals(jac, delta)
+        q = null_chi2_quantile(mis.mean_vectors(jac, delta), mis.factors, [group[n] for n, _ in cells],
+                               nu_by_group, m_, s_)
+        return q * max(dof, 1) / len(cells)
 
     by_name = {e.name: e for e in cands}
     secant: dict[str, dict[int, np.ndarray]] = {}
@@ -600,12 +614,6 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
             fb = fit(chosen, start=fb.delta)
         refined += 1
 
-    # the 95 % bound of chi2 when the model is right: each r^2 ~ F(1, nu_cell) (the noise size is
-    # estimated from the cell's seeds); with k fitted changes, the cells - k heaviest-tailed cells
-    nu = sorted(noise.df[c] for c in cells)
-    bound_of = {d: null_chi2_quantile(nu[:d]) for d in {len(cells), max(len(cells) - len(chosen), 1),
-                                                         max(len(cells) - len(chosen_u), 1)}}
-
     def fit_block(names, f):
         dof = len(cells) - len(names)
         inflate = max(1.0, f.chi2 / dof) if dof > 0 else 1.0
@@ -616,7 +624,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                              at_bound=bool(f.at_bound[q])))
         r, _, _ = mis.residuals(jac_of(names), f.delta)
         return {"effects": rows, "chi2": f.chi2, "deviance": f.deviance, "dof": dof,
-                "chi2_95": bound_of[max(dof, 1)], "rms_misfit": float(np.sqrt(np.mean(r ** 2)))}, r
+                "chi2_95": chi2_bound(jac_of(names), f.delta, dof), "rms_misfit": float(np.sqrt(np.mean(r ** 2)))}, r
 
     fit_b, r_fit = fit_block(chosen, fb)
     fit_b["refined"] = refined
@@ -627,7 +635,12 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     # (each variant bounded alone: generous, the two together may reach twice a bound - so a cell
     # called "experiment" is one that even generous sensors cannot reach)
     plaus_names = [k for k in full if base_of(k).family.datasheet_range is not None]
-    f_pl = fit(plaus_names) if plaus_names else fit0
+    if plaus_names:
+        # also from the bounded set's sizes (the joint fit is not convex: a start at zero can stop short)
+        start_pl = np.array([float(fb.delta[chosen.index(k)]) if k in chosen else 0.0 for k in plaus_names])
+        f_pl = fit(plaus_names, start=start_pl)
+    else:
+        f_pl = fit0
     r_pl, _, _ = mis.residuals(jac_of(plaus_names), f_pl.delta)
     # per cell: the smallest |misfit| any plausible combination reaches for that cell alone; a cell
     # still more than 3 sigma off is one no plausible sensor explains
@@ -636,7 +649,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         lo, hi = bounds_of(plaus_names)
         for q in range(len(cells)):
             r_cell[q] = _best_alone(mis.subset([q]), jac_of(plaus_names, [cells[q]]), lo, hi)
-    crit0 = bound_of[len(cells)]
+    crit0 = chi2_bound(jac_of([]), np.zeros(0), len(cells))
     if chi2_0 <= crit0:
         verdict = "adequate"
     elif chosen and fb.chi2 <= fit_b["chi2_95"]:
@@ -665,22 +678,23 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                 te = te_seeds[(n, m)]
                 row.update(fitted=True, model_median_m=float(math.exp(m0[q])), sigma_log=float(s0[q]),
                            spread_factor=math.exp(float(s0[q])), seeds_m=[float(v) for v in te],
-                           noise_sd_m=float(math.sqrt(noise.size_m2[(n, m)])),
+                           noise_sd_m=float(math.sqrt(noise.size_m2[n])),
                            misfit=float(r0[q]), fit_m=float(fit_te[q]), misfit_after_fit=float(r_fit[q]),
                            misfit_plausible=float(r_pl[q]), best_plausible_alone=float(r_cell[q]),
                            experiment=bool(r_cell[q] > 3.0))
             cell_rows.append(row)
-    sd_by_mode = {m: float(np.median([math.sqrt(noise.size_m2[c]) for c in cells if c[1] == m])) for m in fit_modes}
     s_by_mode = {m: float(np.median([s0[q] for q, c in enumerate(cells) if c[1] == m])) for m in fit_modes}
     result = {
         "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
-        "uncertainty": {"model": "vector", "mc_seeds": [1, *s.mc_seeds],
-                        "df_median": float(np.median(nu)), "df_min": float(nu[0]),
-                        "noise_sd_m_median_by_mode": sd_by_mode, "sigma_ln_median_by_mode": s_by_mode,
-                        "assumption": "E_ref ~ |e_bar + J delta + w|, w ~ N(0, (1 + 1/K) C_cell): e_bar the mean "
-                                      "error vector over our K noise seeds; C_cell = (the cell's own variance per "
-                                      "axis) x (the shape pooled over the modes of its maneuver); predicted mean "
-                                      "and SD of ln E from fixed draws of w"},
+        "uncertainty": {"model": "vector", "mc_seeds": [1, *s.mc_seeds], "mc_mode": SIGNATURE_MODE,
+                        "df": int(min(nu_by_group)),
+                        "noise_sd_m_by_maneuver": {n: float(math.sqrt(noise.size_m2[n])) for n in maneuvers},
+                        "sigma_ln_median_by_mode": s_by_mode,
+                        "assumption": "E_ref ~ |e_bar + J delta + w|, w ~ N(0, (1 + 1/K) C): e_bar our error "
+                                      "vector moved by the mean noise over K seeds; C the covariance of the noise "
+                                      "vector per maneuver (the same in every mode), from the K seeds' runs in "
+                                      f"mode {SIGNATURE_MODE}; predicted mean and SD of ln E from fixed draws of w; "
+                                      "the chi2 bound by a parametric bootstrap (one noise draw per maneuver)"},
         "cells": cell_rows, "chi2": chi2_0, "deviance": dev_0, "cells_fitted": len(cells), "chi2_95": crit0,
         "rms_misfit": float(np.sqrt(np.mean(r0 ** 2))),
         "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - m0) ** 2))),

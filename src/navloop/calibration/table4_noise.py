@@ -6,22 +6,20 @@ cell is the mean ``e_bar`` of that vector over the noise seeds of the Monte Carl
 sensor changes ``J delta``.  The sensor noise (random walks and bias instability of IMUErrors)
 adds a random *vector* ``w`` to each realisation, so::
 
-    E_ref ~ |e_bar + J delta + w|,      w ~ N(0, (1 + 1/K) C_cell)
+    E_ref ~ |e_bar + J delta + w|,      w ~ N(0, (1 + 1/K) C)
 
-``C_cell`` the covariance of one run's noise vector, ``K`` the seeds averaged into ``e_bar`` (the
+``C`` the covariance of one run's noise vector, ``K`` the seeds averaged into ``e_bar`` (the
 reference is one realisation, our mean holds 1/K of the noise).  When a change turns the error
 vector towards a direction in which the noise is large, or shrinks it to the size of the noise,
 the spread of ``E_ref`` grows - which a fixed spread of ln|e| per mode cannot express.
 
-``C_cell`` from ``K`` seeds per cell has only ``K - 1`` degrees of freedom, too few for a 3 x 3
-covariance, so it is pooled: ``C_cell = t_cell * R_maneuver``, where
-
-* ``R_maneuver`` (trace 3), the *shape*, is pooled over the sensor modes of the maneuver: the
-  noise is the same sensor noise in every mode, and the direction it pushes the terminal
-  position is set by the trajectory, i.e. the maneuver (its heading history);
-* ``t_cell``, the *size* (mean variance per axis, m^2), is the cell's own: it differs by mode as
-  the mode's error changes the flown trajectory, and it is what the likelihood is most
-  sensitive to.
+The noise vector is the same in every sensor mode: on every maneuver the difference between two
+noise seeds' terminal error vectors agreed between the four modes to better than 1 % in length
+and direction (cosine 1.00; docs/table4-discovery.md) - the noise enters the INS error
+additively, like a sensor change, and the compensation does not touch it.  So ``C`` is one per
+maneuver, from the runs of one mode on K seeds (a full covariance from K - 1 degrees of freedom;
+its vertical part is zero), and the cells of a maneuver share one noise draw: the chi2 bound
+(`null_chi2_quantile`) draws them together.
 
 The distribution of the length of a non-central Gaussian vector with a general covariance has no
 closed form.  It is summarised by the mean ``m`` and standard deviation ``s`` of ``ln|mu + w|``
@@ -70,88 +68,78 @@ def standard_draws(n: int = NOISE_DRAWS, seed: int = NOISE_DRAW_SEED) -> np.ndar
 
 
 class VectorNoise:
-    """Per-cell noise of the terminal position-error vector, pooled as in the module docstring.
+    """The noise of the terminal position-error vector per maneuver (module docstring).
 
     Parameters
     ----------
     vectors : dict
-        ``{(maneuver, mode): [e_seed1, e_seed2, ...]}``, each e a NED 3-vector, metres; at least
-        two seeds per cell.
+        ``{maneuver: [e_seed1, e_seed2, ...]}``, each e a NED 3-vector, metres, from the runs of one
+        mode on K >= 2 noise seeds (the noise vector is the same in every mode).
 
     Attributes
     ----------
     mean_m : dict
-        ``{cell: e_bar}``, the mean vector over the seeds.
+        ``{maneuver: e_bar}``, the mean vector over the seeds.
     cov_m2 : dict
-        ``{cell: C_cell}``, the covariance of one run's noise vector, m^2.
+        ``{maneuver: C}``, the sample covariance of one run's noise vector, m^2.
     seeds : dict
-        ``{cell: K}``.
+        ``{maneuver: K}``.
     size_m2 : dict
-        ``{cell: t_cell}``, the mean noise variance per axis, m^2.
+        ``{maneuver: tr C / 3}``, the mean noise variance per axis, m^2.
     df : dict
-        ``{cell: nu}``, the effective degrees of freedom of ``t_cell`` (Satterthwaite:
-        (K - 1) (tr R)^2 / tr(R^2), between K - 1 for noise along one axis and 3 (K - 1) for
-        isotropic noise).
+        ``{maneuver: K - 1}``: the degrees of freedom of the noise variance along any fixed
+        direction (u^T C u of a Wishart matrix).
 
     Raises
     ------
     ValueError
-        A cell with fewer than two seeds.
+        A maneuver with fewer than two seeds.
     """
 
     def __init__(self, vectors: dict):
-        self.mean_m, self.cov_m2, self.seeds = {}, {}, {}
-        dev = {}
-        for cell, vs in vectors.items():
+        self.mean_m, self.cov_m2, self.seeds, self.size_m2, self.df = {}, {}, {}, {}, {}
+        for key, vs in vectors.items():
             a = np.asarray(vs, float)
             if a.shape[0] < 2:
-                raise ValueError(f"cell {cell}: need at least two noise seeds")
-            self.mean_m[cell] = a.mean(axis=0)
-            self.seeds[cell] = a.shape[0]
-            dev[cell] = a - self.mean_m[cell]
-        size = {c: float(np.sum(d ** 2)) / (3 * (d.shape[0] - 1)) for c, d in dev.items()}
-        shape: dict = {}
-        for c, d in dev.items():
-            s = d.T @ d / (d.shape[0] - 1) / max(size[c], 1e-300)
-            shape.setdefault(c[0], []).append(s)
-        shape = {n: np.mean(v, axis=0) for n, v in shape.items()}
-        self.df = {}
-        for c in dev:
-            self.cov_m2[c] = size[c] * shape[c[0]]
-            # Satterthwaite: the size is a sum of three unequal variances, (K - 1) (tr R)^2 / tr(R^2) df
-            r = shape[c[0]]
-            self.df[c] = (self.seeds[c] - 1) * float(np.trace(r)) ** 2 / max(float(np.trace(r @ r)), 1e-300)
-        self.size_m2 = size
+                raise ValueError(f"maneuver {key}: need at least two noise seeds")
+            self.mean_m[key] = a.mean(axis=0)
+            d = a - self.mean_m[key]
+            self.cov_m2[key] = d.T @ d / (a.shape[0] - 1)
+            self.seeds[key] = a.shape[0]
+            self.size_m2[key] = float(np.trace(self.cov_m2[key])) / 3.0
+            self.df[key] = a.shape[0] - 1
 
-    def prediction_cov(self, cell) -> np.ndarray:
-        """Covariance of ``w`` for `cell`: (1 + 1/K) C_cell, m^2 (reference one realisation, our mean of K).
+    def prediction_cov(self, key) -> np.ndarray:
+        """Covariance of ``w`` for maneuver `key`: (1 + 1/K) C, m^2 (the reference one
+        realisation, our mean of K).
 
         Parameters
         ----------
-        cell : tuple
-            (maneuver, mode).
+        key : int
+            The maneuver.
 
         Returns
         -------
         numpy.ndarray
             3 x 3.
         """
-        return (1.0 + 1.0 / self.seeds[cell]) * self.cov_m2[cell]
+        return (1.0 + 1.0 / self.seeds[key]) * self.cov_m2[key]
 
-    def factors(self, cells) -> np.ndarray:
-        """Cholesky-like factors L (cells, 3, 3) with L L^T = prediction_cov (symmetric square root:
-        it exists for a singular covariance too).
+    def factors(self, keys) -> np.ndarray:
+        """Factors L (len(keys), 3, 3) with L L^T = prediction_cov (the symmetric square root: it
+        exists for a singular covariance too - the vertical noise is zero).
 
         Parameters
         ----------
-        cells : sequence of tuple
+        keys : sequence of int
+            The maneuver of each cell.
 
         Returns
         -------
         numpy.ndarray
         """
         out = []
-        for c in cells:
+        for c in keys:
             w, v = np.linalg.eigh(self.prediction_cov(c))
             out.append(v @ np.diag(np.sqrt(np.clip(w, 0.0, None))) @ v.T)
         return np.stack(out) if out else np.zeros((0, 3, 3))
@@ -200,27 +188,46 @@ def _moments(mu, w):
     return ln.mean(axis=1), np.maximum(ln.std(axis=1, ddof=1), 1e-6)
 
 
-def null_chi2_quantile(df_sizes, q: float = 0.95, n: int = 20000, seed: int = NOISE_DRAW_SEED) -> float:
-    """The q-quantile of sum r^2 when the model is right and each cell's noise size is estimated
-    from its own seeds: r_i^2 ~ F(1, nu_i) independently (Monte Carlo with a fixed seed).
+def null_chi2_quantile(mu, factors, groups, df, m, s, q: float = 0.95, n: int = 4000,
+                       seed: int = NOISE_DRAW_SEED) -> float:
+    """The q-quantile of chi2 = sum r^2 when the model is right (parametric bootstrap, fixed seed).
+
+    Each replicate draws one reference noise vector per maneuver, shared by all its cells (the
+    noise vector is the same in every mode), scaled by sqrt(nu / chi2_nu) for the error of the
+    estimated covariance (nu = K - 1 along any direction), and scores the cells with the
+    predicted mean and SD of ln E that the test uses.  So the bound holds the correlation of the
+    cells of a maneuver, the error of the log-normal summary and that of the covariance estimate.
 
     Parameters
     ----------
-    df_sizes : sequence of float
-        nu_i per cell (`VectorNoise.df`).
+    mu : numpy.ndarray
+        (cells, 3) the model's mean error vectors, metres.
+    factors : numpy.ndarray
+        (cells, 3, 3) noise factors (`VectorNoise.factors`).
+    groups : sequence of int
+        The maneuver index (0..G-1) of each cell.
+    df : sequence of float
+        nu per maneuver index.
+    m, s : numpy.ndarray
+        (cells,) the predicted mean and SD of ln E (`Misfit.residuals`).
     q : float
     n : int
+        Replicates.
     seed : int
 
     Returns
     -------
     float
     """
-    rng = np.random.default_rng(seed)
-    nu = np.asarray(df_sizes, float)
-    z = rng.standard_normal((n, nu.size))
-    chi = rng.chisquare(nu[None, :], (n, nu.size)) / nu[None, :]
-    return float(np.quantile(np.sum(z ** 2 / chi, axis=1), q)) if nu.size else math.nan
+    rng = np.random.default_rng(seed + 1)
+    groups = np.asarray(groups, int)
+    nu = np.asarray(df, float)
+    z = rng.standard_normal((n, nu.size, 3))
+    scale = np.sqrt(nu[None, :] / rng.chisquare(nu[None, :], (n, nu.size)))
+    w = np.einsum("cij,ncj->nci", factors, z[:, groups, :]) * scale[:, groups, None]
+    ln_e = 0.5 * np.log(np.maximum(np.sum((mu[None] + w) ** 2, axis=2), 1e-18))
+    chi2 = np.sum(((ln_e - m[None]) / s[None]) ** 2, axis=1)
+    return float(np.quantile(chi2, q))
 
 
 @dataclass

@@ -97,11 +97,11 @@ def summary_text(res: dict) -> str:
     u = res["uncertainty"]
     lines = [f"navloop discover --kind table4: campaign vs {res['reference']} ({len(res['maneuvers'])} maneuvers, "
              f"modes {', '.join(res['modes'])})",
-             "uncertainty: the reference is one realisation of our model with its own noise vector: "
-             f"E_ref ~ |e_bar + J delta + w|, e_bar and the covariance of w from our noise seeds "
-             f"{','.join(map(str, u['mc_seeds']))} on every cell (noise size per cell, {u['df_median']:.1f} df median; shape "
-             "pooled over the modes of each maneuver); median noise SD per axis "
-             + ", ".join(f"{m} {format_metres(v)} m" for m, v in u["noise_sd_m_median_by_mode"].items())
+             "uncertainty: the reference is one realisation of our model with its own noise vector w: "
+             f"E_ref ~ |e_bar + J delta + w|; e_bar and the covariance of w (one per maneuver: the noise vector is "
+             f"the same in every mode) from our noise seeds {','.join(map(str, u['mc_seeds']))} in mode "
+             f"{u['mc_mode']} ({u['df']} df); noise SD per axis by maneuver "
+             + ", ".join(f"{n}: {format_metres(v)} m" for n, v in u["noise_sd_m_by_maneuver"].items())
              + "; median predicted SD of ln E " + ", ".join(f"{m} {_num(v, 2)}" for m, v in
                                                           u["sigma_ln_median_by_mode"].items()),
              "per cell: reference, ours (median of the prediction; our seeds' range), misfit (ln ref - mean) / SD; "

@@ -2,7 +2,6 @@
 error vectors: pooling, the predicted spread of ln|e|, bounded and unbounded fits, the chi2 bound."""
 import numpy as np
 import pytest
-from scipy.stats import chi2 as chi2_dist
 
 from navloop.calibration.table4_noise import Misfit, VectorNoise, log_moments, null_chi2_quantile, standard_draws
 
@@ -19,24 +18,21 @@ def test_draws_are_antithetic_and_fixed():
     assert np.array_equal(z, standard_draws())
 
 
-def test_pooling_keeps_the_cells_size_and_the_maneuvers_shape():
+def test_noise_covariance_per_maneuver():
     rng = np.random.default_rng(3)
-    cells = _cells()
-    size = {c: 1.0 + (c[1] == "b") * 8.0 for c in cells}     # mode b: 3x the noise SD
-    vectors = {c: [np.array([100.0, -50.0, 10.0]) + np.sqrt(size[c]) * (NOISE @ rng.standard_normal(3))
-                   for _ in range(200)] for c in cells}
+    vectors = {n: [np.array([100.0, -50.0, 0.0]) + n * (NOISE @ rng.standard_normal(3)) for _ in range(400)]
+               for n in (1, 2)}
     noise = VectorNoise(vectors)
-    for c in cells:
-        assert np.trace(noise.cov_m2[c]) / 3 == pytest.approx(noise.size_m2[c])
-        # the mean per-axis variance of NOISE is (1600 + 400 + 25) / 3 = 675 m^2
-        assert noise.size_m2[c] == pytest.approx(675.0 * size[c], rel=0.25)
-        # the shape: north noisiest, down quietest
-        d = np.diag(noise.cov_m2[c])
-        assert d[0] > d[1] > d[2]
-        # Satterthwaite df between K - 1 (one axis) and 3 (K - 1) (isotropic)
-        assert 199 <= noise.df[c] <= 597
+    for n in (1, 2):
+        assert np.sqrt(np.diag(noise.cov_m2[n])) == pytest.approx(n * np.diag(NOISE), rel=0.15)
+        assert noise.size_m2[n] == pytest.approx(np.trace(noise.cov_m2[n]) / 3)
+        assert noise.df[n] == 399 and noise.seeds[n] == 400
+        assert noise.mean_m[n] == pytest.approx(np.array([100.0, -50.0, 0.0]), abs=5.0 * n)
+        f = noise.factors([n])[0]
+        assert f @ f.T == pytest.approx(noise.prediction_cov(n))
+        assert noise.prediction_cov(n) == pytest.approx((1 + 1 / 400) * noise.cov_m2[n])
     with pytest.raises(ValueError):
-        VectorNoise({(1, "a"): [np.zeros(3)]})
+        VectorNoise({1: [np.zeros(3)]})
 
 
 def test_spread_of_ln_e_follows_the_direction_of_the_error():
@@ -53,13 +49,17 @@ def test_spread_of_ln_e_follows_the_direction_of_the_error():
     assert 0.3 < s0[0] < 1.5
 
 
-def _synthetic(rng, true_delta, k_seeds=5):
-    cells = _cells(6, ("a", "b", "c"))
+def _synthetic(rng, true_delta, k_seeds=5, modes=3, maneuvers=6):
+    """Cells (maneuver, mode); one noise vector per maneuver, shared by its modes."""
+    cells = [(n, m) for n in range(maneuvers) for m in range(modes)]
     mu = {c: rng.normal(0.0, 500.0, 3) for c in cells}
     jac = {c: rng.normal(0.0, 100.0, 3) for c in cells}     # metres per unit change
-    noise = VectorNoise({c: [mu[c] + NOISE @ rng.standard_normal(3) for _ in range(k_seeds)] for c in cells})
-    ref = np.array([np.linalg.norm(mu[c] + true_delta * jac[c] + NOISE @ rng.standard_normal(3)) for c in cells])
-    mis = Misfit(np.log(ref), np.stack([noise.mean_m[c] for c in cells]), noise.factors(cells))
+    seed_noise = {n: [NOISE @ rng.standard_normal(3) for _ in range(k_seeds)] for n in range(maneuvers)}
+    noise = VectorNoise({n: [mu[(n, 0)] + w for w in seed_noise[n]] for n in range(maneuvers)})
+    ref_noise = {n: NOISE @ rng.standard_normal(3) for n in range(maneuvers)}
+    ref = np.array([np.linalg.norm(mu[c] + true_delta * jac[c] + ref_noise[c[0]]) for c in cells])
+    e_bar = np.stack([mu[c] + noise.mean_m[c[0]] - mu[(c[0], 0)] for c in cells])
+    mis = Misfit(np.log(ref), e_bar, noise.factors([n for n, _ in cells]))
     return mis, np.stack([jac[c][None, :] for c in cells]), noise, cells
 
 
@@ -74,16 +74,23 @@ def test_fit_recovers_a_change_within_its_interval_and_flags_a_bound():
 
 
 def test_chi2_bound_is_calibrated_on_synthetic_tables():
-    """The model right (no change): chi2 above its 95 % bound in about 5 % of tables."""
+    """The model right (no change): chi2 above its bootstrap 95 % bound in about 5 % of tables
+    (the cells of a maneuver share one noise vector)."""
     rng = np.random.default_rng(11)
     over = 0
     for _ in range(60):
         mis, jac, noise, cells = _synthetic(rng, true_delta=0.0)
-        r = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))[0]
-        over += float(r @ r) > null_chi2_quantile(sorted(noise.df[c] for c in cells), n=4000)
+        r, m, s = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))
+        bound = null_chi2_quantile(mis.mu0, mis.factors, [n for n, _ in cells], [noise.df[n] for n in range(6)],
+                                   m, s, n=2000)
+        over += float(r @ r) > bound
     assert over <= 9     # 5 % of 60 = 3; binomial 99.9 % point 9
 
 
-def test_null_bound_tends_to_chi2_with_many_degrees_of_freedom():
-    assert null_chi2_quantile([1e6] * 20) == pytest.approx(chi2_dist.ppf(0.95, 20), rel=0.03)
-    assert null_chi2_quantile([4] * 20) > 1.5 * chi2_dist.ppf(0.95, 20)
+def test_shared_noise_widens_the_bound():
+    """Cells that share one noise vector scatter together: a wider bound than independent cells."""
+    mis, jac, noise, cells = _synthetic(np.random.default_rng(2), true_delta=0.0, modes=4)
+    _, m, s = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))
+    shared = null_chi2_quantile(mis.mu0, mis.factors, [n for n, _ in cells], [4] * 6, m, s)
+    independent = null_chi2_quantile(mis.mu0, mis.factors, list(range(len(cells))), [4] * len(cells), m, s)
+    assert shared > 1.2 * independent
