@@ -550,12 +550,21 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
         idx = [q for q, (n, _) in enumerate(cells) if n in screen]
         screening = {"maneuvers": list(screen), "ranking": rank(variants(names_all), idx), "kept": [],
                      "bounded": True}
-        kept = []
+        kept, unranged = [], []
         for r in screening["ranking"]:
             k = r["effect"].removesuffix(CALIBRATED)
+            if by_name[k].family.datasheet_range is None:
+                # no documented range: no size is plausible or implausible, so it cannot compete with
+                # effects bounded to theirs; shown, and testable with --candidates
+                if k not in unranged and len(kept) < s.keep_after_screen:
+                    unranged.append(k)
+                continue
             if k not in kept and len(kept) < s.keep_after_screen:
                 kept.append(k)
         screening["kept"] = kept
+        screening["not_kept_no_range"] = [dict(r, unit=by_name[r["effect"].removesuffix(CALIBRATED)].family.datasheet_unit)
+                                          for r in screening["ranking"]
+                                          if r["effect"].removesuffix(CALIBRATED) in unranged]
         rest = [n for n in maneuvers if n not in screen]
         specs2 = [run.spec(n, SIGNATURE_MODE, overrides=[_override(by_name[k], defaults, steps_si[k])])
                   for k in kept for n in rest]

@@ -126,6 +126,11 @@ def summary_text(res: dict) -> str:
                      f"ranges): kept {', '.join(sc['kept'])}"
                      + (f"; families left out before any run: {', '.join(res['screened_out_families'])}"
                         if res["screened_out_families"] else ""))
+        if sc.get("not_kept_no_range"):
+            lines.append("  ranked above the last kept but not kept (no documented range, so no size is plausible; test "
+                         "with --candidates): " + ", ".join(f"{r['effect']} {100 * r['explained']:.1f} % at "
+                                                             f"{r['delta_datasheet']:+.4g} {r['unit']}"
+                                                             for r in sc["not_kept_no_range"]))
     lines.append("ranking (each effect alone, its size bounded to the medium-class range; share of the misfit "
                  "explained; the change, datasheet units; then the unbounded size it would need). NAME: the true "
                  "value changes, the Compensator's estimate stays as calibrated (every sensor mode moves); NAME@cal: "
