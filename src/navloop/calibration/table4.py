@@ -469,15 +469,14 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                 for c in cells}
     mis = Misfit(np.array([math.log(reference.loc[n, m]) for n, m in cells]),
                  np.stack([e_bar[c] for c in cells]), noise.factors([n for n, _ in cells]))
-    group = {n: g for g, n in enumerate(maneuvers)}
-    nu_by_group = [noise.df[n] for n in maneuvers]
+    k_seeds = 1 + len(s.mc_seeds)
+    deviations = np.stack([np.stack([vectors[n][j] - noise.mean_m[n] for n, _ in cells]) for j in range(k_seeds)])
 
     def chi2_bound(jac, delta, dof):
         """95 % point of chi2 at the model (mu0 + J delta) when it is right, scaled to dof / cells
         for a fitted model (k changes absorb about k cells)."""
         _, m_, s_ = mis.residuals(jac, delta)
-        q = null_chi2_quantile(mis.mean_vectors(jac, delta), mis.factors, [group[n] for n, _ in cells],
-                               nu_by_group, m_, s_)
+        q = null_chi2_quantile(mis.mean_vectors(jac, delta), deviations, m_, s_)
         return q * max(dof, 1) / len(cells)
 
     by_name = {e.name: e for e in cands}
@@ -696,14 +695,15 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     result = {
         "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
         "uncertainty": {"model": "vector", "mc_seeds": [1, *s.mc_seeds], "mc_mode": SIGNATURE_MODE,
-                        "df": int(min(nu_by_group)),
+                        "df": k_seeds - 1,
                         "noise_sd_m_by_maneuver": {n: float(math.sqrt(noise.size_m2[n])) for n in maneuvers},
                         "sigma_ln_median_by_mode": s_by_mode,
                         "assumption": "E_ref ~ |e_bar + J delta + w|, w ~ N(0, (1 + 1/K) C): e_bar our error "
                                       "vector moved by the mean noise over K seeds; C the covariance of the noise "
                                       "vector per maneuver (the same in every mode), from the K seeds' runs in "
                                       f"mode {SIGNATURE_MODE}; predicted mean and SD of ln E from fixed draws of w; "
-                                      "the chi2 bound by a parametric bootstrap (one noise draw per maneuver)"},
+                                      "the chi2 bound by a parametric bootstrap (the noise of all cells drawn together from the span of "
+                                      "our seeds)"},
         "cells": cell_rows, "chi2": chi2_0, "deviance": dev_0, "cells_fitted": len(cells), "chi2_95": crit0,
         "rms_misfit": float(np.sqrt(np.mean(r0 ** 2))),
         "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - m0) ** 2))),
@@ -718,6 +718,8 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
                                   for q, k in enumerate(plaus_names)], "chi2": f_pl.chi2,
                       "rms_misfit": float(np.sqrt(np.mean(r_pl ** 2)))},
         "experiment_cells": [[n, m] for (n, m), rc in zip(cells, r_cell) if rc > 3.0],
+        # one unit for the whole table: every kept effect inside its range, fitted jointly
+        "experiment_cells_joint": [[n, m] for (n, m), rp in zip(cells, r_pl) if abs(rp) > 3.0],
         "verdict": verdict,
     }
     if additions:

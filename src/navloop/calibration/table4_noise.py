@@ -18,7 +18,8 @@ noise seeds' terminal error vectors agreed between the four modes to better than
 and direction (cosine 1.00; docs/table4-discovery.md) - the noise enters the INS error
 additively, like a sensor change, and the compensation does not touch it.  So ``C`` is one per
 maneuver, from the runs of one mode on K seeds (a full covariance from K - 1 degrees of freedom;
-its vertical part is zero), and the cells of a maneuver share one noise draw: the chi2 bound
+its vertical part is zero), and the cells share their noise - those of a maneuver one vector,
+those of different maneuvers correlated ones (the same noise stream): the chi2 bound
 (`null_chi2_quantile`) draws them together.
 
 The distribution of the length of a non-central Gaussian vector with a general covariance has no
@@ -188,26 +189,26 @@ def _moments(mu, w):
     return ln.mean(axis=1), np.maximum(ln.std(axis=1, ddof=1), 1e-6)
 
 
-def null_chi2_quantile(mu, factors, groups, df, m, s, q: float = 0.95, n: int = 4000,
-                       seed: int = NOISE_DRAW_SEED) -> float:
+def null_chi2_quantile(mu, deviations, m, s, q: float = 0.95, n: int = 4000, seed: int = NOISE_DRAW_SEED) -> float:
     """The q-quantile of chi2 = sum r^2 when the model is right (parametric bootstrap, fixed seed).
 
-    Each replicate draws one reference noise vector per maneuver, shared by all its cells (the
-    noise vector is the same in every mode), scaled by sqrt(nu / chi2_nu) for the error of the
-    estimated covariance (nu = K - 1 along any direction), and scores the cells with the
-    predicted mean and SD of ln E that the test uses.  So the bound holds the correlation of the
-    cells of a maneuver, the error of the log-normal summary and that of the covariance estimate.
+    The noise of one reference table is one realisation of the sensor noise: the same vector in
+    every mode of a maneuver, and correlated between maneuvers (the same noise stream drives
+    them all; measured: a seed far out on one maneuver is far out on the others).  Each replicate
+    therefore draws the noise of all cells at once from the Gaussian our K seeds span,
+    ``w = sqrt((1 + 1/K) / (K - 1)) sum_j a_j d_j`` with ``a ~ N(0, I_K)`` and ``d_j`` seed j's
+    deviation from the mean on every cell (its covariance is (1 + 1/K) times the sample
+    covariance, cross-maneuver terms included), scaled by one sqrt(nu / chi2_nu), nu = K - 1, for
+    the error of the estimated size, and scores the cells with the predicted mean and SD of ln E
+    the test uses.  So the bound holds the correlation of the cells, the error of the log-normal
+    summary and that of the covariance estimate.
 
     Parameters
     ----------
     mu : numpy.ndarray
         (cells, 3) the model's mean error vectors, metres.
-    factors : numpy.ndarray
-        (cells, 3, 3) noise factors (`VectorNoise.factors`).
-    groups : sequence of int
-        The maneuver index (0..G-1) of each cell.
-    df : sequence of float
-        nu per maneuver index.
+    deviations : numpy.ndarray
+        (K, cells, 3) each seed's noise vector minus the mean, per cell (that of its maneuver).
     m, s : numpy.ndarray
         (cells,) the predicted mean and SD of ln E (`Misfit.residuals`).
     q : float
@@ -220,11 +221,11 @@ def null_chi2_quantile(mu, factors, groups, df, m, s, q: float = 0.95, n: int = 
     float
     """
     rng = np.random.default_rng(seed + 1)
-    groups = np.asarray(groups, int)
-    nu = np.asarray(df, float)
-    z = rng.standard_normal((n, nu.size, 3))
-    scale = np.sqrt(nu[None, :] / rng.chisquare(nu[None, :], (n, nu.size)))
-    w = np.einsum("cij,ncj->nci", factors, z[:, groups, :]) * scale[:, groups, None]
+    k = deviations.shape[0]
+    nu = k - 1
+    a = rng.standard_normal((n, k)) * math.sqrt((1.0 + 1.0 / k) / nu)
+    scale = np.sqrt(nu / rng.chisquare(nu, n))
+    w = np.einsum("nj,jcd->ncd", a * scale[:, None], deviations)
     ln_e = 0.5 * np.log(np.maximum(np.sum((mu[None] + w) ** 2, axis=2), 1e-18))
     chi2 = np.sum(((ln_e - m[None]) / s[None]) ** 2, axis=1)
     return float(np.quantile(chi2, q))

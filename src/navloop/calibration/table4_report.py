@@ -159,8 +159,12 @@ def write_report(res: dict, out_dir) -> Path:
         parts.append(h.table(["effect", "change (95 %)", "total", "medium-class range", "within range"], fit,
                              caption=f"{title}: chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} (95 % bound "
                                      f"{f['chi2_95']:.1f})"))
-    parts.append(h.paragraph(f"Verdict: {res['verdict']}. Cells no plausible sensor explains: "
-                             + (", ".join(f"{n} {m}" for n, m in res["experiment_cells"]) or "none") + "."))
+    parts.append(h.paragraph(f"Verdict: {res['verdict']}. Cells no plausible sensor explains (each cell alone): "
+                             + (", ".join(f"{n} {m}" for n, m in res["experiment_cells"]) or "none")
+                             + ". Cells no single plausible unit explains (every kept effect inside its range, fitted "
+                               "to the whole table, still more than 3 SD off): "
+                             + (", ".join(f"{n} {m}" for n, m in res.get("experiment_cells_joint", [])) or "none")
+                             + "."))
     if "added" in res:
         a = res["added"]
         parts.append(h.table(["#", "mode", "ours, m", "after, m", "misfit before", "misfit after"],

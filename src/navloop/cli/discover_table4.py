@@ -158,6 +158,13 @@ def summary_text(res: dict) -> str:
         lines.append(f"no plausible sensor explains {len(ex)} cell(s) (still > 3 SD off with every kept effect "
                      "inside its medium-class range, fitted to that cell alone): " + ", ".join(f"{n} {m}" for n, m in ex)
                      + " -- the difference is in the experiment (terminal-error definition, trajectory, noise)")
+    else:
+        lines.append("every cell alone is within reach of some combination of the kept effects inside their ranges")
+    joint = res.get("experiment_cells_joint") or []
+    if joint:
+        lines.append(f"no single plausible unit explains {len(joint)} cell(s) (still > 3 SD off with every kept effect "
+                     "inside its medium-class range, fitted to the whole table): "
+                     + ", ".join(f"{n} {m}" for n, m in joint))
     ideal = [c for c in res["cells"] if not c["fitted"]]
     if ideal:
         ratio = [c["reference_m"] / c["model_m"] for c in ideal if c["model_m"] > 0]

@@ -60,7 +60,9 @@ def _synthetic(rng, true_delta, k_seeds=5, modes=3, maneuvers=6):
     ref = np.array([np.linalg.norm(mu[c] + true_delta * jac[c] + ref_noise[c[0]]) for c in cells])
     e_bar = np.stack([mu[c] + noise.mean_m[c[0]] - mu[(c[0], 0)] for c in cells])
     mis = Misfit(np.log(ref), e_bar, noise.factors([n for n, _ in cells]))
-    return mis, np.stack([jac[c][None, :] for c in cells]), noise, cells
+    deviations = np.stack([np.stack([seed_noise[n][j] - np.mean(seed_noise[n], axis=0) for n, _ in cells])
+                           for j in range(k_seeds)])
+    return mis, np.stack([jac[c][None, :] for c in cells]), deviations, cells
 
 
 def test_fit_recovers_a_change_within_its_interval_and_flags_a_bound():
@@ -79,18 +81,21 @@ def test_chi2_bound_is_calibrated_on_synthetic_tables():
     rng = np.random.default_rng(11)
     over = 0
     for _ in range(60):
-        mis, jac, noise, cells = _synthetic(rng, true_delta=0.0)
+        mis, jac, deviations, cells = _synthetic(rng, true_delta=0.0)
         r, m, s = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))
-        bound = null_chi2_quantile(mis.mu0, mis.factors, [n for n, _ in cells], [noise.df[n] for n in range(6)],
-                                   m, s, n=2000)
-        over += float(r @ r) > bound
+        over += float(r @ r) > null_chi2_quantile(mis.mu0, deviations, m, s, n=2000)
     assert over <= 9     # 5 % of 60 = 3; binomial 99.9 % point 9
 
 
-def test_shared_noise_widens_the_bound():
-    """Cells that share one noise vector scatter together: a wider bound than independent cells."""
-    mis, jac, noise, cells = _synthetic(np.random.default_rng(2), true_delta=0.0, modes=4)
-    _, m, s = mis.residuals(np.zeros((len(cells), 0, 3)), np.zeros(0))
-    shared = null_chi2_quantile(mis.mu0, mis.factors, [n for n, _ in cells], [4] * 6, m, s)
-    independent = null_chi2_quantile(mis.mu0, mis.factors, list(range(len(cells))), [4] * len(cells), m, s)
-    assert shared > 1.2 * independent
+def test_cells_sharing_one_noise_draw_count_once():
+    """Four copies of a cell with the same noise draw: chi2 is four times one cell's r^2 in every
+    replicate, so the bound is four times one cell's (four independent cells would have a
+    narrower one)."""
+    rng = np.random.default_rng(2)
+    mis, jac, deviations, cells = _synthetic(rng, true_delta=0.0)
+    one = mis.subset([0])
+    _, m, s = one.residuals(np.zeros((1, 0, 3)), np.zeros(0))
+    q1 = null_chi2_quantile(one.mu0, deviations[:, :1], m, s)
+    four = null_chi2_quantile(np.repeat(one.mu0, 4, axis=0), np.repeat(deviations[:, :1], 4, axis=1),
+                              np.repeat(m, 4), np.repeat(s, 4))
+    assert four == pytest.approx(4 * q1)
