@@ -23,7 +23,7 @@ taken to be one realisation of that model with its own sensor noise: the noise i
 so ``E_ref ~ |e_bar + J delta + w|`` with ``e_bar`` our mean error vector over the Monte Carlo noise
 seeds and ``w`` Gaussian with the covariance of our noise vectors (`navloop.calibration.table4_noise`:
 one per maneuver, the noise vector being the same in every mode).  The misfit of a cell is
-``r = (ln E_ref - m) / s`` with ``m``, ``s`` the predicted mean and SD of ln E_ref; the fits
+``r = (E_ref - m) / s`` with ``m``, ``s`` the predicted mean and SD of E_ref, metres; the fits
 minimise the deviance ``sum(r^2 + 2 ln s)``, with each change bounded to the medium-class range
 of its family (`EffectFamily.datasheet_range`) and, separately, unbounded (the size an effect
 would need).
@@ -467,7 +467,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     e_bar = {c: e0[c] + offset[c[0]] for c in cells}
     te_seeds = {c: [float(np.linalg.norm(e0[c] + v - e0[(c[0], SIGNATURE_MODE)])) for v in vectors[c[0]]]
                 for c in cells}
-    mis = Misfit(np.array([math.log(reference.loc[n, m]) for n, m in cells]),
+    mis = Misfit(np.array([float(reference.loc[n, m]) for n, m in cells]),
                  np.stack([e_bar[c] for c in cells]), noise.factors([n for n, _ in cells]))
     k_seeds = 1 + len(s.mc_seeds)
     deviations = np.stack([np.stack([vectors[n][j] - noise.mean_m[n] for n, _ in cells]) for j in range(k_seeds)])
@@ -630,8 +630,9 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
             half = 1.96 * math.sqrt(f.cov[q, q] * inflate) if f.cov is not None and f.cov[q, q] >= 0 else float("nan")
             rows.append(dict(_effect_row(k, by_name, float(f.delta[q]), half, defaults, fit_modes),
                              at_bound=bool(f.at_bound[q])))
-        r, _, _ = mis.residuals(jac_of(names), f.delta)
+        r, m_fit, _ = mis.residuals(jac_of(names), f.delta)
         return {"effects": rows, "chi2": f.chi2, "deviance": f.deviance, "dof": dof,
+                "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - np.log(m_fit)) ** 2))),
                 "chi2_95": chi2_bound(jac_of(names), f.delta, dof), "rms_misfit": float(np.sqrt(np.mean(r ** 2)))}, r
 
     fit_b, r_fit = fit_block(chosen, fb)
@@ -673,7 +674,7 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
     at_b = [e["effect"] for e in fit_b["effects"] if e["at_bound"]]
     if at_b and verdict.startswith(("explained by", "partly")):
         verdict += " (at the bound of its medium-class range: " + ", ".join(at_b) + ")"
-    fit_te = np.exp(mis.residuals(jac_of(chosen), fb.delta)[1])
+    fit_te = mis.residuals(jac_of(chosen), fb.delta)[1]
     cell_rows = []
     for n in maneuvers:
         for m in modes:
@@ -684,29 +685,28 @@ def analyse(settings: Table4Settings, against: str = "seed", progress: bool = Tr
             else:
                 q = cells.index((n, m))
                 te = te_seeds[(n, m)]
-                row.update(fitted=True, model_median_m=float(math.exp(m0[q])), sigma_log=float(s0[q]),
-                           spread_factor=math.exp(float(s0[q])), seeds_m=[float(v) for v in te],
+                row.update(fitted=True, model_mean_m=float(m0[q]), sd_m=float(s0[q]), seeds_m=[float(v) for v in te],
                            noise_sd_m=float(math.sqrt(noise.size_m2[n])),
                            misfit=float(r0[q]), fit_m=float(fit_te[q]), misfit_after_fit=float(r_fit[q]),
                            misfit_plausible=float(r_pl[q]), best_plausible_alone=float(r_cell[q]),
                            experiment=bool(r_cell[q] > 3.0))
             cell_rows.append(row)
-    s_by_mode = {m: float(np.median([s0[q] for q, c in enumerate(cells) if c[1] == m])) for m in fit_modes}
+    s_by_mode = {m: float(np.median([s0[q] / m0[q] for q, c in enumerate(cells) if c[1] == m])) for m in fit_modes}
     result = {
         "reference": against, "maneuvers": list(maneuvers), "modes": list(modes), "signature_mode": SIGNATURE_MODE,
         "uncertainty": {"model": "vector", "mc_seeds": [1, *s.mc_seeds], "mc_mode": SIGNATURE_MODE,
                         "df": k_seeds - 1,
                         "noise_sd_m_by_maneuver": {n: float(math.sqrt(noise.size_m2[n])) for n in maneuvers},
-                        "sigma_ln_median_by_mode": s_by_mode,
+                        "relative_sd_median_by_mode": s_by_mode,
                         "assumption": "E_ref ~ |e_bar + J delta + w|, w ~ N(0, (1 + 1/K) C): e_bar our error "
                                       "vector moved by the mean noise over K seeds; C the covariance of the noise "
                                       "vector per maneuver (the same in every mode), from the K seeds' runs in "
-                                      f"mode {SIGNATURE_MODE}; predicted mean and SD of ln E from fixed draws of w; "
+                                      f"mode {SIGNATURE_MODE}; predicted mean and SD of E from fixed draws of w; "
                                       "the chi2 bound by a parametric bootstrap (the noise of all cells drawn together from the span of "
                                       "our seeds)"},
         "cells": cell_rows, "chi2": chi2_0, "deviance": dev_0, "cells_fitted": len(cells), "chi2_95": crit0,
         "rms_misfit": float(np.sqrt(np.mean(r0 ** 2))),
-        "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - m0) ** 2))),
+        "rms_log_ratio": float(np.sqrt(np.mean((mis.ln_ref - np.log(m0)) ** 2))),
         "screening": screening, "screened_out_families": list(SCREENED_OUT_FAMILIES) if s.candidates is None else [],
         "ranking": [dict(r, **_effect_row(r["effect"], by_name, r["delta_datasheet"], float("nan"), defaults,
                                           fit_modes),
@@ -812,8 +812,10 @@ def _rerun_with(run, additions, defaults, mis, cells, e0, noise, signature, chi2
                           for e, d_si, c in additions],
             "chi2_before": chi2_0, "chi2_after": float(r @ r), "chi2_predicted": pred,
             "rms_misfit_before": float(np.sqrt(np.mean(r0 ** 2))), "rms_misfit_after": float(np.sqrt(np.mean(r ** 2))),
+            "rms_log_ratio_before": float(np.sqrt(np.mean((mis.ln_ref - np.log(m0)) ** 2))),
+            "rms_log_ratio_after": float(np.sqrt(np.mean((mis.ln_ref - np.log(m_after)) ** 2))),
             "cells": [{"maneuver": n, "mode": m, "model_m": float(np.linalg.norm(e0[(n, m)])), "after_m": float(te[q]),
-                       "model_median_m": float(math.exp(m0[q])), "after_median_m": float(math.exp(m_after[q])),
+                       "model_mean_m": float(m0[q]), "after_mean_m": float(m_after[q]),
                        "misfit_before": float(r0[q]), "misfit_after": float(r[q])} for q, (n, m) in enumerate(cells)]}
 
 

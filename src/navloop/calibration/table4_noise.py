@@ -23,13 +23,17 @@ those of different maneuvers correlated ones (the same noise stream): the chi2 b
 (`null_chi2_quantile`) draws them together.
 
 The distribution of the length of a non-central Gaussian vector with a general covariance has no
-closed form.  It is summarised by the mean ``m`` and standard deviation ``s`` of ``ln|mu + w|``
-over a fixed set of standard-normal draws (common random numbers: the same draws for every cell
-and every trial ``delta``, so the misfit is a smooth, deterministic function of ``delta`` that an
-optimiser can follow; antithetic pairs keep the mean of the draws at zero).  The misfit of a
-cell is ``r = (ln E_ref - m) / s``; the fits minimise the deviance ``sum(r^2 + 2 ln s)`` (minus twice
-the log-likelihood of the normal approximation to ln E_ref; without the ``2 ln s`` term a fit
-would be rewarded for inflating the spread).
+closed form.  It is summarised by the mean ``m`` and standard deviation ``s`` of ``|mu + w|``
+(metres) over a fixed set of standard-normal draws (common random numbers: the same draws for
+every cell and every trial ``delta``, so the misfit is a smooth, deterministic function of
+``delta`` that an optimiser can follow; antithetic pairs keep the mean of the draws at zero).
+The misfit of a cell is ``r = (E_ref - m) / s``; the fits minimise the deviance
+``sum(r^2 + 2 ln s)`` (minus twice the log-likelihood of the normal approximation to E_ref).
+In metres, not in ln: for |mu| well above the noise, |mu + w| is |mu| plus the noise along mu, a
+normal variable in metres, so the score is right far into both tails (in ln the spread grows as
+|mu| shrinks, and a fit was rewarded for moving a cell far off the reference *away* from it,
+towards where its relative spread is wide: on seed Table 4 it lowered maneuver 4's 189 m to 40 m
+against the seed's 271 m); near |mu| = 0 the length is chi-like and the normal summary is rough.
 """
 from __future__ import annotations
 
@@ -38,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["NOISE_DRAWS", "NOISE_DRAW_SEED", "Fit", "Misfit", "VectorNoise", "log_moments", "noise_draws",
+__all__ = ["NOISE_DRAWS", "NOISE_DRAW_SEED", "Fit", "Misfit", "VectorNoise", "length_moments", "noise_draws",
            "null_chi2_quantile", "standard_draws"]
 
 #: draws of the noise vector per cell (antithetic pairs); the sampling error of s is ~1/sqrt(2 x 512) = 3 %
@@ -146,8 +150,8 @@ class VectorNoise:
         return np.stack(out) if out else np.zeros((0, 3, 3))
 
 
-def log_moments(mu: np.ndarray, factors: np.ndarray, draws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and SD of ln|mu + L z| over the draws z, per cell.
+def length_moments(mu: np.ndarray, factors: np.ndarray, draws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and SD of |mu + L z| over the draws z, per cell, metres.
 
     Parameters
     ----------
@@ -161,7 +165,7 @@ def log_moments(mu: np.ndarray, factors: np.ndarray, draws: np.ndarray) -> tuple
     Returns
     -------
     tuple of numpy.ndarray
-        m (cells,), s (cells,).
+        mean (cells,), SD (cells,).
     """
     return _moments(mu, noise_draws(factors, draws))
 
@@ -185,8 +189,8 @@ def noise_draws(factors: np.ndarray, draws: np.ndarray) -> np.ndarray:
 
 def _moments(mu, w):
     x = mu[:, None, :] + w
-    ln = 0.5 * np.log(np.maximum(np.einsum("cnd,cnd->cn", x, x), 1e-18))
-    return ln.mean(axis=1), np.maximum(ln.std(axis=1, ddof=1), 1e-6)
+    length = np.sqrt(np.einsum("cnd,cnd->cn", x, x))
+    return length.mean(axis=1), np.maximum(length.std(axis=1, ddof=1), 1e-6)
 
 
 def null_chi2_quantile(mu, deviations, m, s, q: float = 0.95, n: int = 4000, seed: int = NOISE_DRAW_SEED) -> float:
@@ -199,7 +203,7 @@ def null_chi2_quantile(mu, deviations, m, s, q: float = 0.95, n: int = 4000, see
     ``w = sqrt((1 + 1/K) / (K - 1)) sum_j a_j d_j`` with ``a ~ N(0, I_K)`` and ``d_j`` seed j's
     deviation from the mean on every cell (its covariance is (1 + 1/K) times the sample
     covariance, cross-maneuver terms included), scaled by one sqrt(nu / chi2_nu), nu = K - 1, for
-    the error of the estimated size, and scores the cells with the predicted mean and SD of ln E
+    the error of the estimated size, and scores the cells with the predicted mean and SD of E
     the test uses.  So the bound holds the correlation of the cells, the error of the log-normal
     summary and that of the covariance estimate.
 
@@ -210,7 +214,7 @@ def null_chi2_quantile(mu, deviations, m, s, q: float = 0.95, n: int = 4000, see
     deviations : numpy.ndarray
         (K, cells, 3) each seed's noise vector minus the mean, per cell (that of its maneuver).
     m, s : numpy.ndarray
-        (cells,) the predicted mean and SD of ln E (`Misfit.residuals`).
+        (cells,) the predicted mean and SD of E, metres (`Misfit.residuals`).
     q : float
     n : int
         Replicates.
@@ -226,8 +230,8 @@ def null_chi2_quantile(mu, deviations, m, s, q: float = 0.95, n: int = 4000, see
     a = rng.standard_normal((n, k)) * math.sqrt((1.0 + 1.0 / k) / nu)
     scale = np.sqrt(nu / rng.chisquare(nu, n))
     w = np.einsum("nj,jcd->ncd", a * scale[:, None], deviations)
-    ln_e = 0.5 * np.log(np.maximum(np.sum((mu[None] + w) ** 2, axis=2), 1e-18))
-    chi2 = np.sum(((ln_e - m[None]) / s[None]) ** 2, axis=1)
+    length = np.sqrt(np.sum((mu[None] + w) ** 2, axis=2))
+    chi2 = np.sum(((length - m[None]) / s[None]) ** 2, axis=1)
     return float(np.quantile(chi2, q))
 
 
@@ -259,8 +263,8 @@ class Misfit:
 
     Parameters
     ----------
-    ln_ref : numpy.ndarray
-        (cells,) ln of the reference terminal errors, ln metres.
+    ref_m : numpy.ndarray
+        (cells,) the reference terminal errors, metres.
     mu0 : numpy.ndarray
         (cells, 3) our mean error vectors, metres.
     factors : numpy.ndarray
@@ -269,8 +273,9 @@ class Misfit:
         Standard-normal draws (`standard_draws`; None: the default draws).
     """
 
-    def __init__(self, ln_ref, mu0, factors, draws=None):
-        self.ln_ref = np.asarray(ln_ref, float)
+    def __init__(self, ref_m, mu0, factors, draws=None):
+        self.ref_m = np.asarray(ref_m, float)
+        self.ln_ref = np.log(self.ref_m)
         self.mu0 = np.asarray(mu0, float)
         self.factors = np.asarray(factors, float)
         self.draws = standard_draws() if draws is None else draws
@@ -289,8 +294,8 @@ class Misfit:
         """
         idx = list(idx)
         out = Misfit.__new__(Misfit)
-        out.ln_ref, out.mu0, out.factors, out.draws, out.w = (self.ln_ref[idx], self.mu0[idx], self.factors[idx],
-                                                              self.draws, self.w[idx])
+        out.ref_m, out.ln_ref, out.mu0, out.factors, out.draws, out.w = (
+            self.ref_m[idx], self.ln_ref[idx], self.mu0[idx], self.factors[idx], self.draws, self.w[idx])
         return out
 
     def mean_vectors(self, jac, delta) -> np.ndarray:
@@ -312,7 +317,7 @@ class Misfit:
         return self.mu0 + np.einsum("ckd,k->cd", jac, np.asarray(delta, float))
 
     def residuals(self, jac, delta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per cell: r = (ln E_ref - m) / s, m and s (the predicted mean and SD of ln E).
+        """Per cell: r = (E_ref - m) / s, m and s (the predicted mean and SD of E, metres).
 
         Parameters
         ----------
@@ -325,7 +330,7 @@ class Misfit:
             r, m, s, each (cells,).
         """
         m, s = _moments(self.mean_vectors(jac, delta), self.w)
-        return (self.ln_ref - m) / s, m, s
+        return (self.ref_m - m) / s, m, s
 
     def deviance(self, jac, delta) -> float:
         """sum(r^2 + 2 ln s): minus twice the log-likelihood, up to a constant.

@@ -34,8 +34,8 @@ def cells_frame(res: dict) -> pd.DataFrame:
 
 def misfit_plot(res: dict, path: Path) -> Path:
     """Terminal error per cell on a log axis, one panel per mode: ours (our noise seeds as dots, the
-    predicted median with its x exp(+-SD) band) beside the reference, the reference marker
-    coloured by the misfit in SD.
+    predicted mean with its +-SD band) beside the reference, the reference marker coloured by
+    the misfit in SD.
 
     Parameters
     ----------
@@ -63,9 +63,9 @@ def misfit_plot(res: dict, path: Path) -> Path:
     for ax, mode in zip(axes[0], modes):
         sub = [c for c in cells if c["mode"] == mode]
         x = list(range(len(sub)))
-        ours = [c.get("model_median_m", c["model_m"]) for c in sub]
-        sd = [c.get("sigma_log", 0.0) for c in sub]
-        ax.vlines(x, [o / math.exp(s) for o, s in zip(ours, sd)], [o * math.exp(s) for o, s in zip(ours, sd)],
+        ours = [c.get("model_mean_m", c["model_m"]) for c in sub]
+        sd = [c.get("sd_m", 0.0) for c in sub]
+        ax.vlines(x, [max(o - s, 0.05 * o) for o, s in zip(ours, sd)], [o + s for o, s in zip(ours, sd)],
                   color=mode_colour(mode), lw=5, alpha=0.35)
         ax.scatter(x, ours, marker="o", color=mode_colour(mode), label="ours", zorder=3)
         for q, c in enumerate(sub):
@@ -85,8 +85,8 @@ def misfit_plot(res: dict, path: Path) -> Path:
     # room for the caption under the maneuver labels and for the colour bar right of the panels
     fig.subplots_adjust(left=0.07, right=0.9, bottom=0.24, top=0.9)
     if sc is not None:
-        fig.colorbar(sc, cax=fig.add_axes([0.915, 0.24, 0.012, 0.66]), label="misfit (ln ref - mean) / SD")
-    add_caption(fig, f"campaign vs {res['reference']}; bars: our predicted median x exp(+-SD), dots: our noise seeds; "
+        fig.colorbar(sc, cax=fig.add_axes([0.915, 0.24, 0.012, 0.66]), label="misfit (ref - mean) / SD")
+    add_caption(fig, f"campaign vs {res['reference']}; bars: our predicted mean +-SD, dots: our noise seeds; "
                      f"chi2 {res['chi2']:.0f} over {res['cells_fitted']} cells; verdict: {res['verdict']}")
     return save_figure(fig, path)
 
@@ -129,20 +129,20 @@ def write_report(res: dict, out_dir) -> Path:
         png = misfit_plot(res, out / "table4_fit.png")
         parts.append(h.image(png, "terminal error per cell, reference beside ours",
                              caption="Log scale; diamonds: the reference, coloured by misfit; dots: ours (predicted "
-                                     "median, bar x exp(+-SD); small dots: our noise seeds)."))
+                                     "mean, bar +-SD; small dots: our noise seeds)."))
     header = ["#", "mode", "reference, m", "ours, m", "our seeds, m", "misfit", "after fit", "plausible sensors",
               "points at"]
     rows = []
     for c in res["cells"]:
         if c["fitted"]:
-            rows.append([str(c["maneuver"]), c["mode"], f"{c['reference_m']:.4g}", f"{c['model_median_m']:.4g}",
+            rows.append([str(c["maneuver"]), c["mode"], f"{c['reference_m']:.4g}", f"{c['model_mean_m']:.4g}",
                          f"{min(c['seeds_m']):.4g}..{max(c['seeds_m']):.4g}",
                          f"{c['misfit']:+.1f}", f"{c['misfit_after_fit']:+.1f}", f"{c['misfit_plausible']:+.1f}",
                          "experiment" if c["experiment"] else ""])
         else:
             rows.append([str(c["maneuver"]), c["mode"], f"{c['reference_m']:.4g}", f"{c['model_m']:.4g}", "-",
                          "-", "-", "-", c["note"]])
-    parts.append(h.table(header, rows, caption="Per cell (misfit = (ln reference - predicted mean) / predicted SD)"))
+    parts.append(h.table(header, rows, caption="Per cell (misfit = (reference - predicted mean) / predicted SD, metres)"))
     rk = [[r["effect"], f"{100 * r['explained']:.1f} %", _size(r, ci=False) + (" (at bound)" if r["at_bound"] else ""),
            _range(r), f"{100 * r['explained_needed']:.1f} % at {_size(r['needed'], ci=False)}"
            + (f" ({r['needed']['times_range']:.2g} x bound)" if r["needed"]["times_range"] is not None else ""),

@@ -102,9 +102,9 @@ def summary_text(res: dict) -> str:
              f"the same in every mode) from our noise seeds {','.join(map(str, u['mc_seeds']))} in mode "
              f"{u['mc_mode']} ({u['df']} df); noise SD per axis by maneuver "
              + ", ".join(f"{n}: {format_metres(v)} m" for n, v in u["noise_sd_m_by_maneuver"].items())
-             + "; median predicted SD of ln E " + ", ".join(f"{m} {_num(v, 2)}" for m, v in
-                                                          u["sigma_ln_median_by_mode"].items()),
-             "per cell: reference, ours (median of the prediction; our seeds' range), misfit (ln ref - mean) / SD; "
+             + "; median predicted SD / mean of E " + ", ".join(f"{m} {_num(v, 2)}" for m, v in
+                                                                 u["relative_sd_median_by_mode"].items()),
+             "per cell: reference, ours (mean of the prediction; our seeds' range), misfit (ref - mean) / SD; "
              "after the bounded fit; with every kept effect inside its range",
              f"  {'#':>2} {'mode':<13} {'reference':>9} {'ours':>8} {'seeds':>17} {'misfit':>7} {'fit':>7} "
              f"{'plaus.':>7}"]
@@ -113,7 +113,7 @@ def summary_text(res: dict) -> str:
             mark = "  <- experiment" if c["experiment"] else ""
             spread = f"{format_metres(min(c['seeds_m']))}..{format_metres(max(c['seeds_m']))}"
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
-                         f"{format_metres(c['model_median_m']):>8} {spread:>17} {c['misfit']:+7.1f} "
+                         f"{format_metres(c['model_mean_m']):>8} {spread:>17} {c['misfit']:+7.1f} "
                          f"{c['misfit_after_fit']:+7.1f} {c['misfit_plausible']:+7.1f}{mark}")
         else:
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['reference_m']):>9} "
@@ -148,7 +148,8 @@ def summary_text(res: dict) -> str:
         f = res[key]
         lines.append(f"{title} (forward selection, BIC"
                      + (f"; signatures re-measured at the fitted size {f['refined']}x" if f.get("refined") else "")
-                     + f"): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} (dof {f['dof']}, 95 % bound {f['chi2_95']:.1f})")
+                     + f"): chi2 {res['chi2']:.1f} -> {f['chi2']:.1f} (dof {f['dof']}, 95 % bound {f['chi2_95']:.1f}), "
+                     f"RMS |ln ratio| {res['rms_log_ratio']:.2f} -> {f['rms_log_ratio']:.2f}")
         lines.extend(_effect_line(e, True) for e in f["effects"])
     pl = res["plausible"]
     lines.append(f"every kept effect within its medium-class range at once: chi2 {pl['chi2']:.1f}, "
@@ -176,7 +177,8 @@ def summary_text(res: dict) -> str:
             f"{x['effect']} {x['delta_datasheet']:+g} {x['unit']}" for x in a["additions"])
             + f": chi2 {a['chi2_before']:.1f} -> {a['chi2_after']:.1f}"
             + (f" (first-order prediction {a['chi2_predicted']:.1f})" if a["chi2_predicted"] is not None else "")
-            + f", RMS misfit {a['rms_misfit_before']:.2f} -> {a['rms_misfit_after']:.2f}")
+            + f", RMS misfit {a['rms_misfit_before']:.2f} -> {a['rms_misfit_after']:.2f}, RMS |ln ratio| "
+              f"{a['rms_log_ratio_before']:.2f} -> {a['rms_log_ratio_after']:.2f}")
         for c in a["cells"]:
             lines.append(f"  {c['maneuver']:>2} {c['mode']:<13} {format_metres(c['model_m']):>8} -> "
                          f"{format_metres(c['after_m']):>8}  misfit {c['misfit_before']:+6.1f} -> {c['misfit_after']:+6.1f}")

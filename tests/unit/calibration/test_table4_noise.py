@@ -3,7 +3,7 @@ error vectors: pooling, the predicted spread of ln|e|, bounded and unbounded fit
 import numpy as np
 import pytest
 
-from navloop.calibration.table4_noise import Misfit, VectorNoise, log_moments, null_chi2_quantile, standard_draws
+from navloop.calibration.table4_noise import Misfit, VectorNoise, length_moments, null_chi2_quantile, standard_draws
 
 NOISE = np.diag([40.0, 20.0, 5.0])   # metres: a flat, anisotropic noise ellipsoid
 
@@ -35,18 +35,18 @@ def test_noise_covariance_per_maneuver():
         VectorNoise({1: [np.zeros(3)]})
 
 
-def test_spread_of_ln_e_follows_the_direction_of_the_error():
-    """|e| >> noise: SD of ln|e| = SD of the noise along e / |e| - along north 8x that along down."""
+def test_spread_of_e_follows_the_direction_of_the_error():
+    """|e| >> noise: the SD of |e| is the noise SD along e - along north 8x that along down; at
+    |e| ~ 0 the length is chi-like (mean about 1.6 x the larger SDs, not 0)."""
     cov = NOISE @ NOISE
     factors = np.stack([NOISE, NOISE])
     mu = np.array([[2000.0, 0.0, 0.0], [0.0, 0.0, 2000.0]])
-    m, s = log_moments(mu, factors, standard_draws())
-    assert m == pytest.approx(np.log(2000.0), abs=1e-3)
-    assert s[0] == pytest.approx(np.sqrt(cov[0, 0]) / 2000.0, rel=0.1)
-    assert s[1] == pytest.approx(np.sqrt(cov[2, 2]) / 2000.0, rel=0.1)
-    # at |e| ~ 0 the length is chi-like: the spread of ln|e| is of order one, not 1/|e|
-    m0, s0 = log_moments(np.zeros((1, 3)), NOISE[None], standard_draws())
-    assert 0.3 < s0[0] < 1.5
+    m, s = length_moments(mu, factors, standard_draws())
+    assert m == pytest.approx([2000.0, 2000.0], rel=1e-3)
+    assert s[0] == pytest.approx(np.sqrt(cov[0, 0]), rel=0.1)
+    assert s[1] == pytest.approx(np.sqrt(cov[2, 2]), rel=0.1)
+    m0, s0 = length_moments(np.zeros((1, 3)), NOISE[None], standard_draws())
+    assert 30.0 < m0[0] < 60.0 and 10.0 < s0[0] < 40.0
 
 
 def _synthetic(rng, true_delta, k_seeds=5, modes=3, maneuvers=6):
@@ -59,7 +59,7 @@ def _synthetic(rng, true_delta, k_seeds=5, modes=3, maneuvers=6):
     ref_noise = {n: NOISE @ rng.standard_normal(3) for n in range(maneuvers)}
     ref = np.array([np.linalg.norm(mu[c] + true_delta * jac[c] + ref_noise[c[0]]) for c in cells])
     e_bar = np.stack([mu[c] + noise.mean_m[c[0]] - mu[(c[0], 0)] for c in cells])
-    mis = Misfit(np.log(ref), e_bar, noise.factors([n for n, _ in cells]))
+    mis = Misfit(ref, e_bar, noise.factors([n for n, _ in cells]))
     deviations = np.stack([np.stack([seed_noise[n][j] - np.mean(seed_noise[n], axis=0) for n, _ in cells])
                            for j in range(k_seeds)])
     return mis, np.stack([jac[c][None, :] for c in cells]), deviations, cells
