@@ -28,6 +28,12 @@ def add_arguments(p) -> None:
     g.add_argument("--calibration", default=None, metavar="FILE.ssv|none",
                    help="Compensator set the flight is replayed with (default: the SSP's estimates); 'none': the "
                         "Compensator applies nothing and every effect in the record is a candidate")
+    g.add_argument("--calibration-sigma", default=None, metavar="default|none|FILE.ssv",
+                   help="1-sigma uncertainty of the calibration's estimates, which the null realisations draw "
+                        "besides the noise: 'default' the declared uncertainty NavLoop's calibration was made with "
+                        "(navloop_models.compensator.DEFAULT_CALIBRATION_UNCERTAINTY), 'none' the noise alone, or an "
+                        ".ssv of Compensator.<estimate> 1-sigma values (default: 'default' with the SSP's estimates, "
+                        "'none' with --calibration FILE or none)")
     g.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter of the replay, e.g. the IMUErrors noise parameters of the envelope")
     g.add_argument("--noise-seeds", type=int, default=NOISE_SEEDS, metavar="N",
@@ -65,11 +71,12 @@ def run(args) -> int:
     if args.noise_seeds < fd.MIN_NOISE_SEEDS:
         raise InputError("--noise-seeds", f"{args.noise_seeds}: the envelope and the null need at least "
                                           f"{fd.MIN_NOISE_SEEDS} seeds")
+    fd.calibration_uncertainty(args.calibration_sigma, args.calibration)  # bad input: before any replay
     record = read_record(args.data)
     progress = not (args.json or args.no_progress) and sys.stderr.isatty()
     result = fd.discover_flight(record, args.calibration, candidates, additions, overrides, args.ssp,
                                 args.noise_seeds, ref_sigma, max_effects=args.max_effects or fd.MAX_EFFECTS,
-                                progress=progress)
+                                progress=progress, calibration_sigma=args.calibration_sigma)
     res = result.as_dict()
     if args.out:
         from navloop.calibration import compensator_set
@@ -98,6 +105,7 @@ def summary_text(res: dict) -> str:
     fit = res["fit"]
     lines = [f"navloop discover: {res['record']} (flight, {fit['rows']} weighted points at {fit['signature_step_s']:g}"
              f" s, {fit['noise_seeds']} noise seeds)",
+             f"null: {res['null']}",
              f"error: {res['rms_before']:.4g} noise sigmas RMS (envelope-weighted, all channels); horizontal RMS "
              f"{res['horizontal_rms_before_m']:.4g} m, final {res['final_horizontal_error_before_m']:.4g} m"]
     lines.append(f"{'phase':<10}{'from s':>9}{'to s':>9}{'growth m':>12}{'max/3sigma':>12}{'beyond':>8}"

@@ -64,7 +64,7 @@ from navloop.flight import signatures as sg
 from navloop.flight.replay import ERROR_COLUMNS, error_summary, replay_many
 from navloop_models import effects as fx
 
-__all__ = ["DEFAULT_FAMILIES", "FALSE_ALARM", "IDENTICAL_COS", "MAX_EFFECTS", "MIN_NOISE_SEEDS", "NOISE_SEEDS", "SIGNATURE_STEP_S",
+__all__ = ["CALIBRATION_SIGMAS", "calibration_uncertainty", "DEFAULT_FAMILIES", "FALSE_ALARM", "IDENTICAL_COS", "MAX_EFFECTS", "MIN_NOISE_SEEDS", "NOISE_SEEDS", "SIGNATURE_STEP_S",
            "FlightDiscovery", "FlightModel", "decimate", "prepare_flight", "discover_flight", "horizontal_rms_m", "parse_additions",
            "resolve_candidates", "separating_maneuver"]
 
@@ -87,6 +87,10 @@ IDENTICAL_COS = 1e-6
 #: fit: there the noise model predicts (almost) nothing and the replay's own truncation error,
 #: which the envelope does not hold, would weigh without bound (row 0's error is exactly zero)
 ENVELOPE_FLOOR = 0.01
+#: the named calibration uncertainties `calibration_uncertainty` knows (besides an .ssv file)
+CALIBRATION_SIGMAS = ("default", "none")
+#: seed of the calibration-error draws added to the null realisations (PCG64; fixed, so runs repeat)
+CALIBRATION_DRAW_SEED = 20140
 
 
 def resolve_candidates(names=None) -> list[fx.SensorEffect]:
@@ -169,6 +173,76 @@ def parse_additions(items) -> list[tuple[fx.SensorEffect, float | None]]:
                 raise InputError(f"--add {item}", f"{value!r} must be finite")
         out.append((effect, number))
     return out
+
+
+def calibration_uncertainty(spec, calibration) -> tuple[str, dict[str, float]]:
+    """The 1-sigma uncertainty of the calibration a flight is replayed with: what its estimates
+    may be off by, which the null of the discovery holds besides the sensor noise.
+
+    Parameters
+    ----------
+    spec : str or path-like or None
+        ``"default"``: `navloop_models.compensator.DEFAULT_CALIBRATION_UNCERTAINTY` (the declared
+        1-sigma of the virtual laboratory and the factory calibration, the uncertainty the SSP's
+        own estimates were made with, seed eq. (1), (4), section 4); ``"none"``: no calibration
+        error (the null is the noise alone); a ``.ssv`` file: ``Compensator.<estimate>`` Real
+        values, the 1-sigma of each, SI.  ``None``: ``"default"`` with the SSP's own estimates
+        (`calibration` None), else ``"none"``.
+    calibration : path-like or str or None
+        The replay's calibration (`navloop.flight.replay.replay_parameter_sets`).
+
+    Returns
+    -------
+    (str, dict of str to float)
+        What was used, in words, and {Compensator estimate name: 1-sigma} for every estimate
+        with a non-zero one.
+
+    Raises
+    ------
+    navloop.errors.InputError
+        An uncertainty with ``calibration="none"`` (nothing is compensated, so nothing has an
+        estimate to be off), a missing or malformed file, an unknown estimate name, or a
+        negative or non-finite 1-sigma.
+    """
+    from pathlib import Path
+
+    from navloop.flight.replay import error_model_parameter_names
+
+    none_calibration = calibration is not None and str(calibration).lower() == "none"
+    if spec is None:
+        spec = "default" if calibration is None else "none"
+    spec = str(spec)
+    if spec == "none":
+        return "none (the null is the sensor noise alone)", {}
+    if none_calibration:
+        raise InputError("--calibration-sigma", f"{spec}: with --calibration none nothing is compensated, so no "
+                                                "estimate can be off; leave --calibration-sigma out")
+    known = set(error_model_parameter_names())
+    if spec == "default":
+        from navloop_models.compensator import DEFAULT_CALIBRATION_UNCERTAINTY
+
+        sigma = {k: float(v) for k, v in DEFAULT_CALIBRATION_UNCERTAINTY.items() if v > 0 and k in known}
+        return ("default (navloop_models.compensator.DEFAULT_CALIBRATION_UNCERTAINTY: the declared 1-sigma of "
+                f"the virtual laboratory and the factory calibration, {len(sigma)} estimates)"), sigma
+    path = Path(spec)
+    if path.suffix != ".ssv":
+        raise InputError("--calibration-sigma", f"{spec!r}: 'default', 'none' or an .ssv file of 1-sigma values")
+    if not path.is_file():
+        raise InputError(spec, "no such calibration-uncertainty file")
+    from navloop.cosim.ssp import read_ssv
+
+    sigma = {}
+    for p in read_ssv(path):
+        name = p.name.removeprefix("Compensator.")
+        if name not in known or p.type != "Real":
+            raise InputError(spec, f"parameter {p.name}: not a Real Compensator error-model estimate (e.g. "
+                                   "Compensator.gyro_misalignment_yz_rad)")
+        value = float(p.value)
+        if not (np.isfinite(value) and value >= 0):
+            raise InputError(spec, f"parameter {p.name}: 1-sigma {p.value!r} must be a non-negative number")
+        if value > 0:
+            sigma[name] = value
+    return f"{spec} ({len(sigma)} estimates)", sigma
 
 
 def decimate(record: fr.FlightRecord, factor: int) -> fr.FlightRecord:
@@ -331,7 +405,7 @@ class FlightDiscovery:
             unit of the RMS values and the final horizontal errors before and after.
         """
         return {"kind": "flight", "record": self.record, "verdict": self.verdict, "reasons": self.reasons,
-                "ranking": self.ranking, "fit": self.fit, "aliased": self.aliased, "unobservable": self.unobservable,
+                "null": self.fit.get("null"), "ranking": self.ranking, "fit": self.fit, "aliased": self.aliased, "unobservable": self.unobservable,
                 "phases": self.phases, "rms_before": self.rms_before, "rms_after": self.rms_after,
                 "rms_after_from": self.rms_after_from, "rms_unit": "noise sigma (envelope-weighted, all channels)",
                 "horizontal_rms_before_m": self.horizontal_rms_before_m,
@@ -388,6 +462,11 @@ class FlightModel:
         By Compensator parameter name.
     timing : dict
         Wall-clock times, s, the workers used and the number of replays.
+    calibration_sigma : dict of str to float
+        The calibration's 1-sigma per estimate (`calibration_uncertainty`; empty: none): the
+        nuisance of the fit, whose signatures are in `signatures` too.
+    null : str
+        What the null holds, in words.
     """
 
     coarse: fr.FlightRecord
@@ -397,11 +476,13 @@ class FlightModel:
     runs: list
     signatures: dict
     timing: dict
+    calibration_sigma: dict = field(default_factory=dict)
+    null: str = "the sensor noise"
 
 
 def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, overrides=(), ssp=None,
                    noise_seeds: int = NOISE_SEEDS, signature_step_s: float = SIGNATURE_STEP_S,
-                   progress=False) -> FlightModel:
+                   progress=False, calibration_sigma=None) -> FlightModel:
     """The noise realisations and the candidates' signatures of `record` (module docstring, 1-2).
 
     Parameters
@@ -418,6 +499,9 @@ def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, over
         Step of the decimated record, s (rounded to a whole number of the record's steps).
     progress : bool
         Show progress bars.
+    calibration_sigma : str or path-like or None
+        The calibration's uncertainty the realisations draw besides the noise
+        (`calibration_uncertainty`; ``None``: its default for `calibration`).
 
     Returns
     -------
@@ -427,7 +511,7 @@ def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, over
     Raises
     ------
     navloop.errors.InputError
-        Fewer than `MIN_NOISE_SEEDS` noise seeds.
+        Fewer than `MIN_NOISE_SEEDS` noise seeds, or a bad `calibration_sigma`.
     """
     import time
 
@@ -438,45 +522,48 @@ def prepare_flight(record: fr.FlightRecord, calibration=None, effects=None, over
     factor = max(1, int(round(signature_step_s / record.step_s)))
     coarse = decimate(record, factor)
     rows = np.arange(len(coarse.frame)) * (factor if coarse is not record else 1)
+    label, sigma = calibration_uncertainty(calibration_sigma, calibration)
     seeds = [(("IMUErrors.seed", int(s)),) for s in range(1, noise_seeds + 1)]
+    # the signatures: every candidate's, and every calibrated estimate's (the nuisance of the fit)
+    params = list(dict.fromkeys([e.parameter for e in effects] + list(sigma)))
 
-    def noise_part(extra_effects):
+    def noise_part(first):
         t = time.perf_counter()
         base = replay_many(coarse, [()], calibration, overrides, ssp)[0].frame
         realisations = replay_many(coarse, seeds, calibration, overrides, ssp, imu_noise=True, progress=progress)
-        out = sg.error_signatures(coarse, {e.parameter: None for e in extra_effects}, calibration, overrides, ssp) \
-            if extra_effects else {}
+        out = sg.error_signatures(coarse, {n: None for n in first}, calibration, overrides, ssp) if first else {}
         return base, realisations, out, time.perf_counter() - t
 
     def signature_part(part):
         t = time.perf_counter()
-        return sg.error_signatures(coarse, {e.parameter: None for e in part}, calibration, overrides, ssp,
+        return sg.error_signatures(coarse, {n: None for n in part}, calibration, overrides, ssp,
                                    progress=progress), time.perf_counter() - t
 
     # two child processes at once on a machine with two cores or more (each replay_many is one
     # child): the noise realisations plus the first signatures in one, the other signatures in the
     # other, split so both run about as many replays
     workers = min(2, os.cpu_count() or 1)
-    k = max(1, min(len(effects), (2 * len(effects) - noise_seeds) // 4)) if workers > 1 else len(effects)
-    if 0 < k < len(effects):
+    k = max(1, min(len(params), (2 * len(params) - noise_seeds) // 4)) if workers > 1 else len(params)
+    if 0 < k < len(params):
         with ThreadPoolExecutor(2) as pool:
-            a = pool.submit(noise_part, effects[:k])
-            b = pool.submit(signature_part, effects[k:])
+            a = pool.submit(noise_part, params[:k])
+            b = pool.submit(signature_part, params[k:])
             base_c, runs, sigs, noise_s = a.result()
             more, sig_s = b.result()
         sigs = {**sigs, **more}
     else:
-        base_c, runs, sigs, noise_s = noise_part(effects)
+        base_c, runs, sigs, noise_s = noise_part(params)
         sig_s = 0.0
     timing = {"noise_and_first_signatures_s": noise_s, "other_signatures_s": sig_s, "workers": workers,
-              "replays_decimated": 1 + noise_seeds + (2 if 0 < k < len(effects) else 1) + 2 * len(effects)}
-    return FlightModel(coarse, rows, record.step_s, base_c, runs, sigs, timing)
+              "replays_decimated": 1 + noise_seeds + (2 if 0 < k < len(params) else 1) + 2 * len(params)}
+    null = "the sensor noise" + (f" and the calibration uncertainty, {label}" if sigma else "")
+    return FlightModel(coarse, rows, record.step_s, base_c, runs, sigs, timing, sigma, null)
 
 
 def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, additions=(), overrides=(),
                     ssp=None, noise_seeds: int = NOISE_SEEDS, reference_sigma=(0.0, 0.0, 0.0),
                     signature_step_s: float = SIGNATURE_STEP_S, max_effects: int = MAX_EFFECTS,
-                    progress=False, model: FlightModel | None = None) -> FlightDiscovery:
+                    progress=False, model: FlightModel | None = None, calibration_sigma=None) -> FlightDiscovery:
     """Find the sensor effects the Compensator's model lacks on `record` (module docstring).
 
     Parameters
@@ -502,6 +589,9 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         Show progress bars.
     model : FlightModel, optional
         A `prepare_flight` result to reuse (else it is computed from `record`).
+    calibration_sigma : str or path-like or None
+        The calibration's uncertainty the null holds besides the noise (`calibration_uncertainty`;
+        ``None``: ``"default"`` with the SSP's own estimates, else ``"none"``); ignored with `model`.
 
     Returns
     -------
@@ -531,7 +621,8 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     if len(ref_sigma) != 3 or not all(np.isfinite(s) and s >= 0 for s in ref_sigma):
         raise InputError("--reference-sigma", f"{reference_sigma!r}: three non-negative numbers (m, m/s, deg)")
     if model is None:
-        model = prepare_flight(record, calibration, effects, overrides, ssp, noise_seeds, signature_step_s, progress)
+        model = prepare_flight(record, calibration, effects, overrides, ssp, noise_seeds, signature_step_s, progress,
+                               calibration_sigma)
     elif model.step_s != record.step_s or len(model.rows) and model.rows[-1] >= len(record.frame):
         raise InputError(record.path, "the prepared flight model is for another record (step or length differ)")
     coarse, rows, base_c, runs, sigs = model.coarse, model.rows, model.base, model.runs, model.signatures
@@ -540,6 +631,8 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     if missing:
         raise InputError("--candidates", f"the prepared flight model has no signature of {', '.join(missing)}")
     timing = dict(model.timing)
+    # what the null realisations hold: the noise, and the calibration's uncertainty when it has one
+    the_noise = "the noise and the calibration uncertainty" if model.calibration_sigma else "the noise"
     t0 = time.perf_counter()
     measured = replay_many(record, [()], calibration, overrides, ssp, progress=False)[0]
     timing["replay_s"] = time.perf_counter() - t0
@@ -548,7 +641,8 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     measured_c = measured.frame.iloc[rows].reset_index(drop=True)
     channel_ref_sigma = [ref_sigma[0]] * 3 + [ref_sigma[1]] * 3 + [ref_sigma[2]] * 3
     rng = np.random.default_rng(12345)  # the reference-noise draws of the null: fixed, so runs repeat
-    y_parts, z_parts, null_parts = [], [], []
+    nuisance = [n for n in model.calibration_sigma if n in sigs]
+    y_parts, z_parts, s_parts, null_parts = [], [], [], []
     weights = {}
     envelope = pd.DataFrame({fr.TIME: base_c[fr.TIME].to_numpy()})
     for c, s_ref in zip(ERROR_COLUMNS, channel_ref_sigma):
@@ -565,6 +659,8 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         weights[c] = (use, w)
         y_parts.append(y[use] * w)
         z_parts.append(np.column_stack([sigs[e.parameter].per_unit[c].to_numpy()[use] * w for e in effects]))
+        s_parts.append(np.column_stack([sigs[n].per_unit[c].to_numpy()[use] * w for n in nuisance])
+                       if nuisance else np.zeros((int(use.sum()), 0)))
         null = d[use] + s_ref * rng.standard_normal(d[use].shape)
         null_parts.append(null * w[:, None])
     if not y_parts:
@@ -575,6 +671,21 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     y = np.concatenate(y_parts)
     z = np.vstack(z_parts)
     null = np.vstack(null_parts)
+    # the calibration's own error, a nuisance with a known prior (module docstring, 3): each null
+    # realisation gets a draw of it on top of its noise (the signatures are linear in it), and the
+    # fit carries the calibrated estimates' signatures with their prior as extra rows (ridge):
+    # [y; 0] = [S; diag(1/sigma)] delta + [Z; 0] beta
+    s_cal = np.vstack(s_parts)
+    sigma_cal = np.array([model.calibration_sigma[n] for n in nuisance])
+    if nuisance:
+        draws = np.random.default_rng(CALIBRATION_DRAW_SEED).standard_normal((len(nuisance), null.shape[1]))
+        null = null + s_cal @ (sigma_cal[:, None] * draws)
+    m = len(nuisance)
+    y = np.r_[y, np.zeros(m)]
+    z = np.vstack([z, np.zeros((m, z.shape[1]))])
+    null = np.vstack([null, np.zeros((m, null.shape[1]))])
+    s_aug = np.vstack([s_cal, np.diag(1.0 / sigma_cal)]) if m else np.zeros((len(y), 0))
+    nuisance_basis = np.linalg.qr(s_aug)[0] if m else np.zeros((len(y), 0))
 
     # 3. observability and identical shapes
     norms = np.linalg.norm(z, axis=0)
@@ -595,10 +706,13 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         active.append(j)
     zu = z[:, active] / norms[active]
 
-    # 4. forward selection against the noise null
+    def project(basis, v):
+        return v - basis @ (basis.T @ v) if basis.shape[1] else v
+
+    # 4. forward selection against the null, after the calibration's nuisance
     selected: list[int] = []           # positions in `active`
-    basis = np.zeros((len(y), 0))
-    resid_y, resid_null = y.copy(), null.copy()
+    basis = nuisance_basis
+    resid_y, resid_null = project(basis, y), project(basis, null)
     steps = []
     last_gains = None
     while True:
@@ -615,30 +729,29 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
         if g_y[best] <= threshold or len(selected) > max_effects:
             break
         selected.append(free[best])
-        q, _ = np.linalg.qr(zu[:, selected])
-        basis = q
-        resid_y = y - basis @ (basis.T @ y)
-        resid_null = null - basis @ (basis.T @ null)
+        basis, _ = np.linalg.qr(np.column_stack([nuisance_basis, zu[:, selected]]))
+        resid_y, resid_null = project(basis, y), project(basis, null)
     residual_energy = float(resid_y @ resid_y)
     null_residual = np.einsum("ij,ij->j", resid_null, resid_null)
     residual_threshold = _gamma_quantile(null_residual, 1.0 - FALSE_ALARM)
 
-    # 5. magnitudes, with the noise realisations' spread
-    fit = {"method": "forward selection (orthogonal matching pursuit) on the envelope-weighted error; an effect "
-                     f"enters when its gain exceeds the {100 * (1 - FALSE_ALARM):g} % quantile of the gains the "
-                     f"noise realisations give ({noise_seeds} seeds)", "effects": [], "steps": steps,
+    # 5. magnitudes, with the null realisations' spread; an entered effect that is also a
+    # calibrated estimate is its coefficient plus that estimate's nuisance share
+    fit = {"method": "forward selection (orthogonal matching pursuit) on the envelope-weighted error"
+                     + (f", the calibration's error a nuisance with its prior ({m} estimates)" if m else "")
+                     + f"; an effect enters when its gain exceeds the {100 * (1 - FALSE_ALARM):g} % quantile of the "
+                     f"gains the null realisations give ({noise_seeds} seeds)", "effects": [], "steps": steps,
            "residual_energy": residual_energy, "residual_threshold": residual_threshold,
-           "total_energy": float(y @ y), "rows": int(len(y)), "noise_seeds": noise_seeds,
-           "signature_step_s": coarse.step_s}
+           "total_energy": float(y @ y), "rows": int(len(y) - m), "noise_seeds": noise_seeds,
+           "signature_step_s": coarse.step_s, "null": model.null,
+           "calibration_sigma": dict(model.calibration_sigma)}
     estimates = {}
+    sel_effects = [effects[active[k]] for k in selected]
+    beta, beta_null = _joint_fit(sel_effects, z[:, [active[k] for k in selected]], s_aug, nuisance, y, null)
     if selected:
-        cols = z[:, [active[k] for k in selected]]
-        beta, *_ = np.linalg.lstsq(cols, y, rcond=None)
-        beta_null, *_ = np.linalg.lstsq(cols, null, rcond=None)
         sd = beta_null.std(axis=1, ddof=1)
         tq = float(stats.t.ppf(0.975, noise_seeds - 1))
-        for k, b, s in zip(selected, beta, sd):
-            e = effects[active[k]]
+        for e, b, s in zip(sel_effects, beta, sd):
             estimates[e.name] = float(b)
             fit["effects"].append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning,
                                    "estimate": float(b), "unit": e.family.unit, "ci95": [float(b - tq * s),
@@ -647,6 +760,9 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
                                    "ci95_datasheet": sorted([e.to_datasheet(float(b - tq * s)),
                                                              e.to_datasheet(float(b + tq * s))]),
                                    "datasheet_unit": e.family.datasheet_unit, "sd_noise": float(s)})
+    fit["calibration_residual"], fit["calibration_t_threshold"] = _calibration_residual(
+        nuisance, sigma_cal, s_aug, z[:, [active[k] for k in selected]], y, null,
+        sigma_cal[:, None] * draws if m else None)
 
     # 6. ranking: the entered effects in order, then the others by their gain added to the fit
     ranking = []
@@ -665,23 +781,24 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
             ranking.append({"effect": e.name, "parameter": e.parameter, "meaning": e.meaning, "selected": False,
                             "gain": float(g_y[i]), "threshold": threshold, "estimate": None, "unit": e.family.unit})
     # a runner-up that explains the error nearly as well as the first entered effect: can the
-    # flight tell them apart?  Only if the winner still explains more than the noise does once the
-    # runner-up is in the model (its gain given the runner-up, against the same gain in the noise
+    # flight tell them apart?  Only if the winner still explains more than the null does once the
+    # runner-up is in the model (its gain given the runner-up, against the same gain in the null
     # realisations - one direction, not the best of many, so its own null)
     if selected:
-        g0 = _gains(np.zeros((len(y), 0)), zu, y[:, None])[:, 0]
+        y0, null0 = project(nuisance_basis, y), project(nuisance_basis, null)
+        g0 = _gains(nuisance_basis, zu, y0[:, None])[:, 0]
         win = selected[0]
         for k in range(len(active)):
             if k == win or g0[k] < 0.5 * g0[win]:
                 continue
-            q = zu[:, [k]] / np.linalg.norm(zu[:, k])
-            g_y = float(_gains(q, zu[:, [win]], (y - q @ (q.T @ y))[:, None])[0, 0])
-            g_null = _gains(q, zu[:, [win]], null - q @ (q.T @ null))[0]
+            q = np.linalg.qr(np.column_stack([nuisance_basis, zu[:, [k]]]))[0]
+            g_y = float(_gains(q, zu[:, [win]], project(q, y0)[:, None])[0, 0])
+            g_null = _gains(q, zu[:, [win]], project(q, null0))[0]
             threshold = _gamma_quantile(g_null, 1.0 - FALSE_ALARM)
             if g_y <= threshold:
                 a, b = effects[active[win]], effects[active[k]]
                 aliased.append({"effects": [a.name, b.name], "reason": "this flight cannot tell them apart: with "
-                                f"the second in the model the first explains no more than the noise does (gain "
+                                f"the second in the model the first explains no more than {the_noise} does (gain "
                                 f"{g_y:.4g} <= {threshold:.4g})", "separated_by": separating_maneuver(a, b)})
 
     # 7. verdict
@@ -700,20 +817,39 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     elif residual_energy > residual_threshold:
         verdict = "unexplained"
         reasons.append(f"after {', '.join(names) if names else 'no candidate'} the weighted residual "
-                       f"{residual_energy:.4g} is beyond what the noise leaves ({residual_threshold:.4g}, "
+                       f"{residual_energy:.4g} is beyond what {the_noise} leaves ({residual_threshold:.4g}, "
                        f"{100 * (1 - FALSE_ALARM):g} % level): structure no candidate explains")
     elif selected:
         verdict = "missing: " + ", ".join(names)
         for item in fit["effects"]:
             reasons.append(f"{item['effect']} = {item['estimate_datasheet']:.4g} {item['datasheet_unit']} "
                            f"(95 % {item['ci95_datasheet'][0]:.4g} .. {item['ci95_datasheet'][1]:.4g})")
-        reasons.append(f"the rest is inside the noise (residual {residual_energy:.4g} <= {residual_threshold:.4g})")
+        reasons.append(f"the rest is inside {the_noise} (residual {residual_energy:.4g} <= {residual_threshold:.4g})")
     else:
         verdict = "adequate"
-        reasons.append(f"no candidate explains more than the noise does (best {steps[0]['effect'] if steps else '-'}"
+        reasons.append(f"no candidate explains more than {the_noise} does (best {steps[0]['effect'] if steps else '-'}"
                        f" gain {steps[0]['gain'] if steps else 0:.4g} <= {steps[0]['threshold'] if steps else 0:.4g})"
                        f"; residual {residual_energy:.4g} <= {residual_threshold:.4g}")
     fit["residual_beyond_noise"] = bool(residual_energy > residual_threshold)
+    entered = {e.parameter for e in sel_effects}
+    fit["calibration_residual"] = [r for r in fit["calibration_residual"] if r["parameter"] not in entered]
+    off = [r for r in fit["calibration_residual"] if r["beyond"]]
+    if off:
+        # an estimate off by more than the noise and the calibration's uncertainty give: the
+        # calibration (or a hidden effect with that estimate's signature) is wrong, whatever entered
+        verdict = "unexplained"
+        reasons.append("the calibration's estimates are off beyond their declared uncertainty: " + ", ".join(
+            f"{r['effect'] or r['parameter']} by {_datasheet_text(r)} (t = {r['t']:+.2g} > "
+            f"{fit['calibration_t_threshold']:.2g}, {r['over_sigma']:+.2g} declared sigma)"
+            for r in sorted(off, key=lambda r: -abs(r["t"])))
+            + ": the sensor differs from its calibration there (a hidden effect with that signature, or an "
+              "estimate wrong beyond its uncertainty); estimates of one signature on this flight rise together")
+    elif fit["calibration_residual"]:
+        reasons.append("the calibration's declared uncertainty explains the rest; its estimates are most likely off "
+                       "by " + ", ".join(f"{r['effect'] or r['parameter']} {_datasheet_text(r)} "
+                                         f"({r['over_sigma']:+.2g} declared sigma)"
+                                         for r in fit["calibration_residual"][:3])
+                       + " (the largest shares of the error)")
 
     # 8. where it fails: per phase, at the decimated rows with the envelope
     labels = sg.flight_phases(coarse)
@@ -726,7 +862,7 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
     if additions:
         base_values = sg.compensator_estimates(record, calibration, overrides, ssp, [e.parameter for e, _ in additions])
         variant = list(sg.none_compensation_variant(calibration))
-        fitted = _fit_added([e for e, v in additions if v is None], effects, active, z, y)
+        fitted = _fit_added([e for e, v in additions if v is None], effects, active, z, y, s_aug, nuisance)
         for e, value in additions:
             if value is None:
                 value = fitted[e.name]
@@ -792,9 +928,84 @@ def _weighted_rms(frame, weights) -> float | None:
     return float(np.sqrt(np.mean(v ** 2))) if len(v) else None
 
 
-def _fit_added(added, effects, active, z, y) -> dict[str, float]:
+def _joint_fit(chosen, columns, s_aug, nuisance, y, null):
+    """Least-squares coefficients of the `chosen` effects (`columns`, augmented with zero prior
+    rows) fitted together with the calibration's nuisance (`s_aug`, prior rows included), for the
+    measured error `y` and each null realisation (columns of `null`); an effect that is also a
+    calibrated estimate gets that estimate's nuisance coefficient added (its whole deviation from
+    the calibration).  Returns (beta, beta_null): (k,) and (k, realisations)."""
+    k = len(chosen)
+    if not k:
+        return np.zeros(0), np.zeros((0, null.shape[1]))
+    design = np.column_stack([columns, s_aug])
+    coef, *_ = np.linalg.lstsq(design, np.column_stack([y, null]), rcond=None)
+    out = coef[:k].copy()
+    for i, e in enumerate(chosen):
+        if e.parameter in nuisance:
+            out[i] += coef[k + nuisance.index(e.parameter)]
+    return out[:, 0], out[:, 1:]
+
+
+def _calibration_residual(nuisance, sigma_cal, s_aug, columns, y, null, drawn) -> tuple[list[dict], float]:
+    """What the calibration's estimates are off by on this flight: the nuisance coefficients of
+    the joint fit with the entered effects (`_joint_fit`; in the sensor's sense, a positive value
+    is a sensor parameter above its estimate), the largest share of the weighted error first.
+    Each has a 95 % interval from the same fit's error on the null realisations (fitted minus
+    drawn: their calibration errors are known), its ratio to the declared 1-sigma, and ``t``: the
+    coefficient over its spread in the null realisations (noise and calibration error drawn
+    again).  The largest t^2 of each realisation is the null of "an estimate is off beyond the
+    calibration's uncertainty": `beyond` marks a t^2 above its (1 - `FALSE_ALARM`) gamma quantile,
+    returned too.  An aliased pair (an accelerometer bias and its misalignment towards z in level
+    flight) can take large opposite values that cancel; its t stays small."""
+    if not nuisance:
+        return [], float("nan")
+    from scipy import stats
+
+    from navloop_models import effects as fx_
+
+    k = columns.shape[1]
+    coef, *_ = np.linalg.lstsq(np.column_stack([columns, s_aug]), np.column_stack([y, null]), rcond=None)
+    delta, delta_null = coef[k:, 0], coef[k:, 1:]
+    spread = delta_null.std(axis=1, ddof=1)
+    spread = np.where(spread > 0, spread, np.inf)
+    t_threshold = _gamma_quantile((delta_null / spread[:, None]).__pow__(2).max(axis=0), 1.0 - FALSE_ALARM)
+    sd = (delta_null - drawn).std(axis=1, ddof=1)
+    half = float(stats.t.ppf(0.975, max(1, delta_null.shape[1] - 1))) * sd
+    # each estimate's share: the part of its signature no other estimate's holds, times its value
+    # (a cancelling aliased pair holds almost none)
+    n_rows = s_aug.shape[0] - len(nuisance)
+    sig_rows = s_aug[:n_rows]
+    share = np.zeros(len(nuisance))
+    for i in range(len(nuisance)):
+        others = np.delete(sig_rows, i, axis=1)
+        q = np.linalg.qr(others)[0] if others.shape[1] else np.zeros((n_rows, 0))
+        unique = sig_rows[:, i] - q @ (q.T @ sig_rows[:, i])
+        share[i] = abs(delta[i]) * float(np.linalg.norm(unique))
+    out = []
+    for i in np.argsort(-share):
+        e = fx_.sensor_effect(nuisance[i])
+        t = float(delta[i] / spread[i])
+        item = {"parameter": nuisance[i], "effect": e.name if e else None, "estimate": float(delta[i]),
+                "ci95": [float(delta[i] - half[i]), float(delta[i] + half[i])], "sigma": float(sigma_cal[i]),
+                "over_sigma": float(delta[i] / sigma_cal[i]), "t": t, "beyond": bool(t * t > t_threshold),
+                "weighted_norm": float(share[i])}
+        if e is not None:
+            item.update(estimate_datasheet=e.to_datasheet(float(delta[i])), datasheet_unit=e.family.datasheet_unit)
+        out.append(item)
+    return out, float(np.sqrt(t_threshold))
+
+
+def _datasheet_text(item) -> str:
+    """A calibration-residual item's value in its datasheet unit (or SI)."""
+    if "estimate_datasheet" in item:
+        return f"{item['estimate_datasheet']:.3g} {item['datasheet_unit']}"
+    return f"{item['estimate']:.3g}"
+
+
+def _fit_added(added, effects, active, z, y, s_aug, nuisance) -> dict[str, float]:
     """The coefficients of the `added` effects (those --add gives no value) fitted together to
-    the weighted error: the model the user asks for, whatever the selection entered."""
+    the weighted error, with the calibration's nuisance (`_joint_fit`): the model the user asks
+    for, whatever the selection entered."""
     if not added:
         return {}
     index = {e.name: j for j, e in enumerate(effects)}
@@ -802,5 +1013,5 @@ def _fit_added(added, effects, active, z, y) -> dict[str, float]:
     if bad:
         raise InputError(f"--add {bad[0]}", "not a candidate with an observable signature of its own on this flight "
                                             "(see --candidates, unobservable, aliased); give its value as EFFECT=VALUE")
-    beta, *_ = np.linalg.lstsq(z[:, [index[e.name] for e in added]], y, rcond=None)
+    beta, _ = _joint_fit(added, z[:, [index[e.name] for e in added]], s_aug, nuisance, y, np.zeros((len(y), 0)))
     return {e.name: float(b) for e, b in zip(added, beta)}
