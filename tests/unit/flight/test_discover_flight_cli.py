@@ -54,3 +54,41 @@ def test_record_errors_are_one_line(tmp_path):
                                                         for k in range(5)) + "\n")
     assert_one_line_error(navloop("discover", record, "--kind", "flight"), "ref_heading_deg")
     assert_one_line_error(navloop("discover", tmp_path / "missing.csv", "--kind", "flight"), "missing.csv")
+
+
+def test_calibration_uncertainty_defaults_to_the_ssps_own_calibration(tmp_path):
+    from navloop.flight.discover import calibration_uncertainty
+    from navloop_models.compensator import DEFAULT_CALIBRATION_UNCERTAINTY
+
+    label, sigma = calibration_uncertainty(None, None)  # the SSP's own estimates: their declared 1-sigma
+    assert label.startswith("default") and sigma == {k: v for k, v in DEFAULT_CALIBRATION_UNCERTAINTY.items() if v > 0}
+    assert sigma["gyro_misalignment_yz_rad"] > 0 and "gyro_z_K20_rad_s" not in sigma
+    assert calibration_uncertainty(None, "none")[1] == {}
+    assert calibration_uncertainty(None, tmp_path / "mine.ssv")[1] == {}  # a user's calibration: none unless given
+    assert calibration_uncertainty("none", None)[1] == {}
+    ssv = tmp_path / "sigma.ssv"
+    ssv.write_text('<?xml version="1.0" encoding="utf-8"?>\n<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/'
+                   'SSP1/SystemStructureParameterValues" version="1.0" name="s"><ssv:Parameters>'
+                   '<ssv:Parameter name="Compensator.gyro_z_K00_rad_s"><ssv:Real value="2.4e-7"/></ssv:Parameter>'
+                   '</ssv:Parameters></ssv:ParameterSet>\n')
+    assert calibration_uncertainty(ssv, tmp_path / "mine.ssv")[1] == {"gyro_z_K00_rad_s": 2.4e-7}
+    with pytest.raises(InputError, match="--calibration none"):
+        calibration_uncertainty("default", "none")
+    with pytest.raises(InputError, match="no such"):
+        calibration_uncertainty(tmp_path / "absent.ssv", None)
+    with pytest.raises(InputError, match="'default', 'none'"):
+        calibration_uncertainty("loose", None)
+    bad = tmp_path / "bad.ssv"
+    bad.write_text(ssv.read_text().replace("gyro_z_K00_rad_s", "gyro_z_K99_rad_s"))
+    with pytest.raises(InputError, match="gyro_z_K99_rad_s"):
+        calibration_uncertainty(bad, None)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--calibration", "none", "--calibration-sigma", "default"], "--calibration-sigma"),
+    (["--calibration-sigma", "loose"], "--calibration-sigma"),
+])
+def test_bad_calibration_sigma_is_one_line(tmp_path, args, needle):
+    record = tmp_path / "f.csv"
+    record.write_text("time_s\n0\n")
+    assert_one_line_error(navloop("discover", record, "--kind", "flight", *args), needle)
