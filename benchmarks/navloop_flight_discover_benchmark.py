@@ -7,7 +7,7 @@ Cases, seeds 101 ... 100 + N:
     within their declared 1-sigma) - expected `adequate` under the default null (noise and the
     calibration's uncertainty); also run with `--calibration-sigma none` (the noise alone),
     where the residual is beyond the envelope;
-  * gyro_K00_z +1 deg/h set on the IMUErrors FMU - expected `unexplained` with gyro_K00_z among
+  * gyro_K00_z +2 deg/h set on the IMUErrors FMU - expected `unexplained` with gyro_K00_z among
     the estimates off beyond the calibration's uncertainty.
 Prints each verdict, the rates, and wall and CPU time per discover (CPU of every process under
 the command, psutil, as benchmarks/flight_discover_benchmark.py).
@@ -50,9 +50,9 @@ def main() -> int:
     ap.add_argument("--json", type=Path, default=ROOT / "navloop_flight_discover_results.json")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="navloop-flight-bench-"))
-    k00z = flat_defaults()["gyro_z_K00_rad_s"] + math.radians(1.0) / 3600.0
+    k00z = flat_defaults()["gyro_z_K00_rad_s"] + math.radians(2.0) / 3600.0
     cases = {"none": ((), ()), "none, noise-only null": ((), ("--calibration-sigma", "none")),
-             "gyro_K00_z +1 deg/h": ((f"IMUErrors.gyro_z_K00_rad_s={k00z!r}",), ())}
+             "gyro_K00_z +2 deg/h": ((f"IMUErrors.gyro_z_K00_rad_s={k00z!r}",), ())}
     results = {}
     for name, (sets, extra) in cases.items():
         rows = []
@@ -70,7 +70,7 @@ def main() -> int:
             "not adequate (noise-only null)": sum(r["verdict"] != "adequate"
                                                   for r in results["none, noise-only null"]) / args.seeds,
             "gyro_K00_z named": sum(r["verdict"] == "unexplained" and "gyro_K00_z" in r["off"]
-                                    for r in results["gyro_K00_z +1 deg/h"]) / args.seeds}
+                                    for r in results["gyro_K00_z +2 deg/h"]) / args.seeds}
     print("RATES", rate)
     args.json.write_text(json.dumps({"rates": rate, "runs": results}, indent=2))
     return 0

@@ -953,9 +953,9 @@ def _calibration_residual(nuisance, sigma_cal, s_aug, columns, y, null, drawn) -
     Each has a 95 % interval from the same fit's error on the null realisations (fitted minus
     drawn: their calibration errors are known), its ratio to the declared 1-sigma, and ``t``: the
     coefficient over its spread in the null realisations (noise and calibration error drawn
-    again).  The largest t^2 of each realisation is the null of "an estimate is off beyond the
-    calibration's uncertainty": `beyond` marks a t^2 above its (1 - `FALSE_ALARM`) gamma quantile,
-    returned too.  An aliased pair (an accelerometer bias and its misalignment towards z in level
+    again).  The largest t^2 of each realisation (standardised by the other realisations' spread)
+    is the null of "an estimate is off beyond the calibration's uncertainty": `beyond` marks a t^2
+    above its (1 - `FALSE_ALARM`) gamma quantile, whose square root is returned too.  An aliased pair (an accelerometer bias and its misalignment towards z in level
     flight) can take large opposite values that cancel; its t stays small."""
     if not nuisance:
         return [], float("nan")
@@ -968,7 +968,16 @@ def _calibration_residual(nuisance, sigma_cal, s_aug, columns, y, null, drawn) -
     delta, delta_null = coef[k:, 0], coef[k:, 1:]
     spread = delta_null.std(axis=1, ddof=1)
     spread = np.where(spread > 0, spread, np.inf)
-    t_threshold = _gamma_quantile((delta_null / spread[:, None]).__pow__(2).max(axis=0), 1.0 - FALSE_ALARM)
+    # each realisation is standardised by the spread of the others (leave one out), as the
+    # measured error is by all of them: an in-sample spread would bound the null's t (below
+    # (n-1)/sqrt(n)) and make the test too eager with few realisations
+    n_real = delta_null.shape[1]
+    loo_max = np.zeros(n_real)
+    for j in range(n_real):
+        rest = np.delete(delta_null, j, axis=1).std(axis=1, ddof=1)
+        rest = np.where(rest > 0, rest, np.inf)
+        loo_max[j] = float(np.max((delta_null[:, j] / rest) ** 2))
+    t_threshold = _gamma_quantile(loo_max, 1.0 - FALSE_ALARM)
     sd = (delta_null - drawn).std(axis=1, ddof=1)
     half = float(stats.t.ppf(0.975, max(1, delta_null.shape[1] - 1))) * sd
     # each estimate's share: the part of its signature no other estimate's holds, times its value
