@@ -131,6 +131,13 @@ def summary_text(res: dict) -> str:
         lines.append(f"fit: {e['effect']} = {e['estimate_datasheet']:.4g} {e['datasheet_unit']} (95 % "
                      f"{e['ci95_datasheet'][0]:.4g} .. {e['ci95_datasheet'][1]:.4g}) = {e['estimate']:.4g} "
                      f"{e['unit']}")
+    for c in fit.get("calibration_residual", [])[:5]:
+        unit = c.get("datasheet_unit", "")
+        value = c.get("estimate_datasheet", c["estimate"])
+        low, high = c.get("ci95_datasheet", c["ci95"])
+        lines.append(f"calibration: {c['effect'] or c['parameter']} off by {value:.3g} {unit} (95 % {low:.3g} .. "
+                     f"{high:.3g}), {c['over_sigma']:+.2g} declared sigma, t {c['t']:+.2g}"
+                     + (" BEYOND the calibration's uncertainty" if c["beyond"] else ""))
     for a in res["aliased"]:
         lines.append(f"  aliased: {' ~ '.join(a['effects'])}: {a['reason']}"
                      + (f"; separated by {a['separated_by']}" if a.get("separated_by") else ""))

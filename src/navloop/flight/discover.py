@@ -31,6 +31,14 @@
    bias realisation the noise model explains is, by construction, not a discovery.  After the
    last step the weighted residual is tested the same way against the realisations' residuals
    after the same projection: beyond the quantile, structure is left that no candidate explains.
+   **The calibration's own error** (`calibration_uncertainty`, ``--calibration-sigma``): with a
+   calibration of declared 1-sigma, every calibrated estimate's signature is a nuisance of the
+   fit with that Gaussian prior (ridge rows ``diag(1/sigma)`` under the signatures), the
+   candidates are selected after it, and each noise realisation gets a draw of the calibration
+   error through the signatures (linear in it): the null is the flight of an IMU the model and
+   its calibration hold.  What the flight says the estimates are off by is listed
+   (`fit["calibration_residual"]`); one beyond the realisations' 99 % level of the largest t^2
+   makes the verdict `unexplained`, naming it.
 4. **Magnitudes** are the least-squares coefficients of the selected signatures; their
    uncertainty is the spread of the same fit over the noise realisations (the noise the
    measured error holds, drawn again), a t interval with `noise_seeds - 1` degrees of freedom,
@@ -999,7 +1007,8 @@ def _calibration_residual(nuisance, sigma_cal, s_aug, columns, y, null, drawn) -
                 "over_sigma": float(delta[i] / sigma_cal[i]), "t": t, "beyond": bool(t * t > t_threshold),
                 "weighted_norm": float(share[i])}
         if e is not None:
-            item.update(estimate_datasheet=e.to_datasheet(float(delta[i])), datasheet_unit=e.family.datasheet_unit)
+            item.update(estimate_datasheet=e.to_datasheet(float(delta[i])), datasheet_unit=e.family.datasheet_unit,
+                        ci95_datasheet=sorted(e.to_datasheet(v) for v in item["ci95"]))
         out.append(item)
     return out, float(np.sqrt(t_threshold))
 

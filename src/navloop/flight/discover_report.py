@@ -75,6 +75,7 @@ def _html(result, images, path) -> str:
     res = result.as_dict()
     fit_keys = ["effect", "meaning", "estimate_datasheet", "ci95_datasheet", "datasheet_unit", "estimate", "unit"]
     rank_keys = ["effect", "meaning", "selected", "gain", "threshold", "estimate", "unit"]
+    cal_keys = ["effect", "estimate", "ci95", "parameter", "sigma", "over_sigma", "t", "beyond"]
     phase_keys = ["phase", "start_s", "end_s", "horizontal_error_growth_m", "max_error_over_k_sigma",
                   "fraction_beyond_k_sigma", "worst_channel", "worst_channel_over_k_sigma"]
     sections = [
@@ -85,6 +86,10 @@ def _html(result, images, path) -> str:
                   H.paragraph(res["fit"]["method"])),
         H.section("Fitted effects (95 % interval from the noise realisations)",
                   H.table(fit_keys, H.rows_text(res["fit"]["effects"], fit_keys), numeric_columns={2, 3, 5})),
+        H.section("The calibration's estimates: what this flight says they are off by (true minus estimate)",
+                  H.paragraph(f"null: {res['null']}"),
+                  H.table(cal_keys, H.rows_text(res["fit"].get("calibration_residual", []), cal_keys),
+                          numeric_columns={1, 2, 4, 5, 6})),
         H.section("Where it fails: per flight phase, against 3 sigma of the noise envelope",
                   H.table(phase_keys, H.rows_text(res["phases"], phase_keys), numeric_columns={1, 2, 3, 4, 5, 7})),
         H.section("Candidates, best first", H.table(rank_keys, H.rows_text(res["ranking"], rank_keys),
