@@ -853,11 +853,13 @@ def discover_flight(record: fr.FlightRecord, calibration=None, candidates=None, 
             + ": the sensor differs from its calibration there (a hidden effect with that signature, or an "
               "estimate wrong beyond its uncertainty); estimates of one signature on this flight rise together")
     elif fit["calibration_residual"]:
-        reasons.append("the calibration's declared uncertainty explains the rest; its estimates are most likely off "
-                       "by " + ", ".join(f"{r['effect'] or r['parameter']} {_datasheet_text(r)} "
-                                         f"({r['over_sigma']:+.2g} declared sigma)"
-                                         for r in fit["calibration_residual"][:3])
-                       + " (the largest shares of the error)")
+        # only the estimates this flight resolves (95 % interval clear of zero) are named
+        resolved = [r for r in fit["calibration_residual"] if r["ci95"][0] > 0 or r["ci95"][1] < 0][:3]
+        reasons.append("the calibration's declared uncertainty explains the rest; " + (
+            "this flight resolves its estimates' errors as " + ", ".join(
+                f"{r['effect'] or r['parameter']} {_datasheet_text(r)} ({r['over_sigma']:+.2g} declared sigma)"
+                for r in resolved) + " (the largest shares of the error)" if resolved else
+            "this flight resolves none of its estimates' errors (every 95 % interval holds zero)"))
 
     # 8. where it fails: per phase, at the decimated rows with the envelope
     labels = sg.flight_phases(coarse)
