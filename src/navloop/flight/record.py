@@ -179,6 +179,14 @@ def check_record(frame) -> list[str]:
             problems.append(f"column {c}: appears {columns.count(c)} times")
             break
     missing = [c for c in REQUIRED if c not in present]
+    if len(missing) > len(REQUIRED) // 2 and not any(_stem(c)[0] in stems for c in missing):
+        # not a record with a few columns wrong but another kind of file: one line, not one per column
+        kind = ("a `navloop run` time series" if any(c.startswith("Aircraft.") for c in columns)
+                else "not a flight record")
+        problems.append(f"column {missing[0]} and {len(missing) - 1} more of the format's {len(REQUIRED)} "
+                        f"required columns: missing; this is {kind} (docs/flight-record.md; "
+                        f"`navloop record --maneuver N` writes one from a run)")
+        missing = []
     for c in missing:
         stem, unit = _stem(c)
         others = [o for o in stems.get(stem, []) if o != c]

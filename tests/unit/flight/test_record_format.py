@@ -154,6 +154,18 @@ def test_unreadable_files_are_one_line(tmp_path, capsys):
         assert len(lines) == 1 and words in lines[0]
 
 
+@pytest.mark.parametrize("header, words", [
+    ("time_s,Aircraft.latitude_rad,Aircraft.height_m", "a `navloop run` time series"),
+    ("a,b,c", "not a flight record"),
+])
+def test_another_kind_of_file_is_one_line_not_one_per_column(tmp_path, capsys, header, words):
+    path = tmp_path / "other.csv"
+    path.write_text(header + "\n" + "\n".join(",".join(["1.0"] * len(header.split(","))) for _ in range(3)) + "\n")
+    assert main(["replay", str(path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0] and "navloop record" in lines[0], lines
+
+
 def test_step_of_a_master_written_record_is_exact():
     f = synthetic_record(n=2591)
     f[fr.TIME] = [0.0] + [0.0 + 0.1 * (k + 1) for k in range(2590)]  # how the master labels its steps
