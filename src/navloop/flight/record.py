@@ -186,7 +186,7 @@ def check_record(frame) -> list[str]:
         problems.append(f"column {missing[0]} and {len(missing) - 1} more of the format's {len(REQUIRED)} "
                         f"required columns: missing; this is {kind} (docs/flight-record.md; "
                         f"`navloop record --maneuver N` writes one from a run)")
-        missing = []
+        return problems  # its rows are not worth checking against the format
     for c in missing:
         stem, unit = _stem(c)
         others = [o for o in stems.get(stem, []) if o != c]
