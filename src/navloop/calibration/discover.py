@@ -489,7 +489,8 @@ def fit_model(data: Dataset, terms, where: str = "--model", strict: bool = True)
     y = data.target
     n, p = x.shape
     if n < p + 10:
-        raise InputError(data.name, f"only {n} points for {p} model columns; need at least {p + 10}")
+        raise InputError(data.name, f"only {n} point{'' if n == 1 else 's'} (after averaging) for {p} model "
+                                    f"columns; need at least {p + 10}")
     rank = np.linalg.matrix_rank(x / np.maximum(np.linalg.norm(x, axis=0), 1e-300))
     if rank < p and strict:
         for i, t in enumerate(terms):

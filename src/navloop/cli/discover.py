@@ -157,7 +157,7 @@ def run(args) -> int:
 
         return run_table4(args)
     if args.data is None:
-        raise InputError("navloop discover", f"--kind {args.kind} needs a DATA file")
+        raise InputError("DATA", f"--kind {args.kind} needs a record file (a CSV)")
     if args.kind == "flight":
         from navloop.cli.discover_flight import run as run_flight
 
@@ -180,11 +180,12 @@ def run(args) -> int:
     user = [parse_candidate(c, args.kind) for c in args.candidate]
     # check every expression before the work starts: a bad term is one line, nothing written
     by_name = {t.name: t for t in user}
-    terms = resolve_terms(model, args.kind)
+    checks = [(t, "--model") for t in resolve_terms(model, args.kind)]
     for a in args.add:
-        terms += [by_name.get(t.name, t) for t in resolve_terms(a, args.kind, "--add")]
-    for t in terms + user:
-        t.columns(data, "--candidate" if t.user else "--model")
+        checks += [(by_name.get(t.name, t), "--add") for t in resolve_terms(a, args.kind, "--add")]
+    terms = [t for t, _ in checks]
+    for t, where in checks + [(t, "--candidate") for t in user]:
+        t.columns(data, "--candidate" if t.user else where)
     if args.out and not args.out.endswith(".ssv"):
         raise InputError("--out", f"'{args.out}' is not an .ssv file")
     total = len(candidates_for(data, terms, user))

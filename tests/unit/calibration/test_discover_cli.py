@@ -59,6 +59,7 @@ def test_add_refits_and_the_error_falls_then_out_writes_the_set(chamber, tmp_pat
     (["--model", "1 + tau + Bx"], "--model: term 'Bx': no variable 'Bx'"),
     (["--model", "1 + tau^-1"], "--model: cannot read term 'tau^-1'"),
     (["--add", "tau"], "--add: term 'tau' is already in the model"),
+    (["--add", "bogus"], "--add: term 'bogus': no variable 'bogus'"),
     (["--candidate", "oops"], "--candidate: 'oops' is not NAME=EXPR"),
     (["--target", "nope"], "--target: 'nope' is not a column"),
 ])

@@ -95,7 +95,7 @@ def test_our_medium_class_defaults_are_inside_the_medium_class_ranges():
     (["--kind", "table4", "--maneuvers", "0-3"], ()),
     (["--kind", "table4", "--ssp", "/nonexistent.ssp"], ("/nonexistent.ssp",)),
     (["data.csv", "--kind", "table4"], ("data.csv", "takes no DATA")),
-    (["--kind", "thermal"], ("needs a DATA file",)),
+    (["--kind", "thermal"], ("DATA: --kind thermal needs a record file",)),
 ])
 def test_cli_bad_input_is_one_line(args, needles):
     assert_one_line_error(navloop("discover", *args), *needles)
