@@ -44,10 +44,14 @@ def _epilog() -> str:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "discover", help="find the physical effect a sensor model is missing, from lab data or a flight record",
-        description="Fit a sensor-error model to laboratory data with autocorrelation-robust inference, "
-                    "test its residuals, rank the catalog's candidate effects (each added alone, "
-                    "orthogonalised, Holm-corrected, checked on held-out contiguous blocks) and give a "
-                    "verdict: adequate, missing: TERM, or unexplained.",
+        description="Compare a model with measurements and name the physical effect it is missing. "
+                    "Lab data (--kind thermal|accel|magnetic): fit a sensor-error model with "
+                    "autocorrelation-robust inference, test its residuals, rank the catalog's candidate "
+                    "effects (each added alone, orthogonalised, Holm-corrected, checked on held-out "
+                    "contiguous blocks). A flight record (--kind flight): replay it through the FMUs "
+                    "against the noise envelope. Published terminal errors (--kind table4): the campaign "
+                    "against seed Table 4 or a table of your own. Verdict: adequate, missing/explained "
+                    "by EFFECT, or unexplained.",
         epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("data", metavar="DATA", nargs="?", default=None,
                    help="laboratory CSV (formats: docs/calibration.md) or flight record (docs/flight-record.md); "
