@@ -17,8 +17,8 @@ Table 4 or --against FILE.csv (columns maneuver,ideal,uncompensated,gyro,accel,b
   navloop discover --kind table4                                  # against the seed, all 12 x 5
   navloop discover --kind table4 --add gyro_scale_z=800 --report rep/   # VALUE in datasheet units
   navloop discover --kind table4 --against flight_test.csv --modes uncompensated,both --maneuvers 1,4,11
-Cost: one analysis from an empty --runs DIR is about 250 campaign runs (about 550 CPU-s: some 5 min
-on two quiet cores); a rerun reuses them, and --runs results/campaign reuses `make campaign`'s 60.
+Cost: one analysis from an empty --runs DIR is 248 campaign runs (measured: 136 s wall, 243 CPU-s on
+two quiet cores); a rerun reuses them, and --runs results/campaign reuses `make campaign`'s 60.
 """
 
 
