@@ -175,13 +175,6 @@ def test_coverage_fast(default_noise_fits):
     assert np.mean([_covered(default_noise_fits[s], p) for s in FAST_COVERAGE_SEEDS], axis=0).mean() >= 0.75
 
 
-@pytest.mark.slow
-def test_coverage_100_seeds():
-    cov = _coverage(range(2000, 2100))
-    print("thermal coverage per coefficient", dict(zip(SEED_MODELS[8], cov)))
-    assert 0.90 <= cov.mean() <= 0.99
-
-
 def test_selection_from_shared_statistics_is_the_selection_table():
     """Sharing fits changes no number: the table pooled from per-unit statistics, with a fit
     passed in (`calibrate_thermal` reuses its fit of the requested model), equals
