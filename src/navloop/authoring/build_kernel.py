@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import functools
 import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+from navloop.authoring.build_runtime import compile_shared_library
 from navloop.authoring.sources import source_root
 
 __all__ = ["compile_kernel", "install_kernel", "KERNEL_CFLAGS", "KERNEL_SOURCE", "kernel_binary", "KernelUnavailable",
@@ -61,17 +61,7 @@ def compile_kernel(target: Path, source: Path = KERNEL_SOURCE) -> Path:
         raise KernelUnavailable("no C compiler (gcc or cc) on PATH")
     if not source.is_file():
         raise KernelUnavailable(f"{source} is missing")
-    with tempfile.TemporaryDirectory(prefix="navloop_kernel_") as tmp:
-        # a copy under a fixed name in its own folder: the same source gives the same bytes
-        shutil.copyfile(source, Path(tmp) / source.name)
-        cmd = [compiler, *KERNEL_CFLAGS, source.name, "-o", "kernel.so", "-lm"]
-        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
-        if proc.returncode != 0:
-            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln] or proc.stderr.splitlines()
-            raise KernelUnavailable(f"{source.name}: {(lines or ['compiler failed'])[0].strip()}")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(Path(tmp) / "kernel.so", target)
-    return target
+    return compile_shared_library(compiler, source, KERNEL_CFLAGS, ["-lm"], target, "kernel", KernelUnavailable)
 
 
 @functools.lru_cache(maxsize=4)
