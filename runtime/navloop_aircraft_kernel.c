@@ -37,6 +37,8 @@
 #include <float.h>
 #include <math.h>
 
+#include "navloop_pyfloat.h"
+
 #define KERNEL_EXPORT __attribute__((visibility("default")))
 
 /* layout of `params` (navloop_models/aircraft_kernel.py, PARAMETER_LAYOUT, the same order) */
@@ -55,122 +57,7 @@ enum { N_STATE = 17, N_OUTPUTS = 13 };
  * file reproduces), and the caller runs the Python step instead */
 enum { K_OK = 0, K_PYTHON = 1, K_OUTPUTS_DECLINED = 2 };
 
-/* -- what CPython does for a float operation or a math function ---------------------------- */
-
-/* x / y as Python's float division: ZeroDivisionError for a zero divisor */
-static double py_div(double x, double y, int *err)
-{
-    if (y == 0.0) {
-        *err = 1;
-        return 0.0;
-    }
-    return x / y;
-}
-
-/* math_1 of Modules/mathmodule.c: a NaN from a non-NaN argument is a domain error, an
- * infinity from a finite one a range or domain error; both raise */
-static double py_math_1(double (*func)(double), double x, int *err)
-{
-    double r = func(x);
-    if ((isnan(r) && !isnan(x)) || (isinf(r) && isfinite(x)))
-        *err = 1;
-    return r;
-}
-
-/* x ** 2.0 on floats, as float_pow (Objects/floatobject.c) computes it for an even integer
- * exponent: NaN ** 2 is the NaN, 0 ** 2 is +0, a negative base is made positive, then libm's
- * pow; an overflow, or an underflow that left a non-zero result with errno ERANGE, raises */
-static double py_square_pow(double x, int *err)
-{
-    double r;
-    if (isnan(x))
-        return x;
-    if (isinf(x))
-        return HUGE_VAL;
-    if (x == 0.0)
-        return 0.0;
-    if (x < 0.0)
-        x = -x;
-    if (x == 1.0)
-        return 1.0;
-    errno = 0;
-    r = pow(x, 2.0);
-    if (errno == 0) {
-        if (isinf(r))
-            errno = ERANGE;
-    } else if (errno == ERANGE && r == 0.0) {
-        errno = 0;
-    }
-    if (errno != 0)
-        *err = 1;
-    return r;
-}
-
-/* math.hypot(x, y) of CPython 3.11: not libm's hypot, but mathmodule.c's vector_norm for two
- * coordinates -- scaling by a power of two, each square split exactly into three parts
- * (Veltkamp's split with 2**27 + 1), the parts summed with separate compensations (Neumaier),
- * then one differential correction of the square root.  The same operations in the same order.
- * A subnormal largest coordinate takes another path in CPython; it is sent back to Python. */
-static double py_hypot(double x, double y, int *err)
-{
-    const double t27 = 134217729.0; /* 2**27 + 1 */
-    double v[2], big = 0.0, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0;
-    double s, t, hi, lo, old, h;
-    int found_nan = 0, e, i;
-
-    v[0] = fabs(x);
-    v[1] = fabs(y);
-    for (i = 0; i < 2; i++) {
-        found_nan |= isnan(v[i]);
-        if (v[i] > big)
-            big = v[i];
-    }
-    if (isinf(big))
-        return big;
-    if (found_nan)
-        return NAN;
-    if (big == 0.0)
-        return big;
-    if (big < DBL_MIN) {
-        *err = 1;
-        return 0.0;
-    }
-    frexp(big, &e);
-    scale = ldexp(1.0, -e);
-    for (i = 0; i < 2; i++) {
-        s = v[i] * scale;
-        t = s * t27;
-        hi = t - (t - s);
-        lo = s - hi;
-        s = hi * hi;
-        old = csum;
-        csum += s;
-        frac1 += (old - csum) + s;
-        s = 2.0 * hi * lo;
-        old = csum;
-        csum += s;
-        frac2 += (old - csum) + s;
-        frac3 += lo * lo;
-    }
-    h = sqrt(csum - 1.0 + (frac1 + frac2 + frac3));
-    t = h * t27;
-    hi = t - (t - h);
-    lo = h - hi;
-    s = -hi * hi;
-    old = csum;
-    csum += s;
-    frac1 += (old - csum) + s;
-    s = -2.0 * hi * lo;
-    old = csum;
-    csum += s;
-    frac2 += (old - csum) + s;
-    s = -lo * lo;
-    old = csum;
-    csum += s;
-    frac3 += (old - csum) + s;
-    s = csum - 1.0 + (frac1 + frac2 + frac3);
-    return (h + s / (2.0 * h)) / scale;
-}
+/* -- what CPython does for a float operation or a math function: navloop_pyfloat.h -------- */
 
 /* atmosphere._interp: linear interpolation in the uniform ISA table (int() of the position
  * truncates; int() of a NaN or an infinity raises) */
@@ -316,27 +203,6 @@ static void derivatives(const double *p, const double *isa, int n, const double 
     out[14] = c_a * f_along + s_a * f_normal;
     out[15] = 0.0;
     out[16] = s_a * f_along - c_a * f_normal;
-}
-
-/* math.atan2 (m_atan2 of Modules/mathmodule.c) for finite arguments: a zero y gives a signed
- * zero or pi by the sign of x, anything else libm's atan2 */
-static double py_atan2(double y, double x)
-{
-    if (y == 0.0)
-        return copysign(1.0, x) == 1.0 ? copysign(0.0, y) : copysign(3.141592653589793, y);
-    return atan2(y, x);
-}
-
-/* Python's min(a, b) and max(a, b) on floats: the first argument unless the second is smaller
- * (larger) */
-static double py_min(double a, double b)
-{
-    return b < a ? b : a;
-}
-
-static double py_max(double a, double b)
-{
-    return b > a ? b : a;
 }
 
 /* rotations.mat_mul: a b of row-major 3x3 matrices, every term as written there */

@@ -8,7 +8,7 @@ to the Python ones to the last bit (tests/unit/navloop_models/test_aircraft_kern
 `resources/libnavloop_aircraft_kernel.so` of the Aircraft FMU; the adapter loads it from there.
 
 The Python physics stays the reference and the fallback: without the library (no gcc at build
-time, another platform), with ``NAVLOOP_AIRCRAFT_KERNEL=python`` in the environment, or when the
+time, another platform), with ``NAVLOOP_AIRCRAFT_KERNEL=python`` (or ``NAVLOOP_KERNELS=python``) in the environment, or when the
 library's parameter layout is not this module's, `load` returns None and says why; and a step the
 kernel declines (where Python would raise: a division by zero, a math domain error) is run in
 Python, which raises as before.
@@ -16,10 +16,8 @@ Python, which raises as before.
 from __future__ import annotations
 
 import ctypes
-import os
-from pathlib import Path
 
-from navloop_models import atmosphere, earth
+from navloop_models import atmosphere, compiled, earth
 
 __all__ = ["AircraftKernel", "ENV_VAR", "KERNEL_FILE", "load", "N_OUTPUTS", "OUTPUT_NAMES", "PARAMETER_LAYOUT"]
 
@@ -176,7 +174,7 @@ def _declare(library: ctypes.CDLL) -> None:
 
 def load(folder) -> tuple[ctypes.CDLL | None, str]:
     """The kernel library in `folder` (an FMU's resources/), or None; and one line saying which
-    physics runs and why.
+    physics runs and why (`navloop_models.compiled.load_library`).
 
     Parameters
     ----------
@@ -188,18 +186,6 @@ def load(folder) -> tuple[ctypes.CDLL | None, str]:
     (ctypes.CDLL or None, str)
         The library (bind it with `AircraftKernel`), or None for the Python physics; the line.
     """
-    if os.environ.get(ENV_VAR, "").strip().lower() == "python":
-        return None, f"Aircraft physics: pure Python ({ENV_VAR}=python)"
-    path = Path(folder) / KERNEL_FILE if folder is not None else None
-    if path is None or not path.is_file():
-        return None, f"Aircraft physics: pure Python (no compiled kernel {KERNEL_FILE} in the FMU's resources)"
-    try:
-        library = ctypes.CDLL(str(path))
-        _declare(library)
-        layout = library.navloop_aircraft_kernel_layout()
-    except (OSError, AttributeError) as exc:
-        return None, f"Aircraft physics: pure Python ({KERNEL_FILE} does not load here: {exc})"
     expected = (len(PARAMETER_LAYOUT) * 100 + _N_STATE) * 100 + N_OUTPUTS
-    if layout != expected:
-        return None, f"Aircraft physics: pure Python ({KERNEL_FILE} has layout {layout}, this code {expected})"
-    return library, f"Aircraft physics: compiled kernel ({KERNEL_FILE}, C, bit-identical to the Python reference)"
+    return compiled.load_library(folder, KERNEL_FILE, "Aircraft physics", ENV_VAR, "navloop_aircraft_kernel_layout",
+                                 expected, _declare)

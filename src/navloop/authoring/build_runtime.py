@@ -111,6 +111,8 @@ def compile_shared_library(compiler: str, source: Path, flags, libraries, target
         # compiled from a copy under a fixed name, in its own folder: the same source gives the
         # same bytes whatever the checkout's path (the file name is the only path in the binary)
         shutil.copyfile(source, Path(tmp) / source.name)
+        for header in sorted(source.parent.glob("*.h")):  # what the C file includes from beside it
+            shutil.copyfile(header, Path(tmp) / header.name)
         cmd = [compiler, *flags, source.name, "-o", out, *libraries]
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
         if proc.returncode != 0:

@@ -1,0 +1,153 @@
+/*
+ * navloop_pyfloat.h -- what CPython 3.11 does for a float operation or a math function, in C99.
+ *
+ * Shared by the FMUs' compiled kernels (runtime/navloop_*_kernel.c), whose results must equal
+ * the Python physics to the last bit (navloop_aircraft_kernel.c's head lists the rules these
+ * follow).  Each function takes `err` and sets it to 1 where Python would raise (the kernel then
+ * hands the step back to Python, which raises as it always did); it never clears it.
+ * Compile with -ffp-contract=off -fno-fast-math -fno-builtin (navloop/authoring/build_kernel.py).
+ */
+#ifndef NAVLOOP_PYFLOAT_H
+#define NAVLOOP_PYFLOAT_H
+
+#include <errno.h>
+#include <float.h>
+#include <math.h>
+
+/* x / y as Python's float division: ZeroDivisionError for a zero divisor */
+static inline double py_div(double x, double y, int *err)
+{
+    if (y == 0.0) {
+        *err = 1;
+        return 0.0;
+    }
+    return x / y;
+}
+
+/* math_1 of Modules/mathmodule.c: a NaN from a non-NaN argument is a domain error, an
+ * infinity from a finite one a range or domain error; both raise */
+static inline double py_math_1(double (*func)(double), double x, int *err)
+{
+    double r = func(x);
+    if ((isnan(r) && !isnan(x)) || (isinf(r) && isfinite(x)))
+        *err = 1;
+    return r;
+}
+
+/* x ** 2.0 on floats, as float_pow (Objects/floatobject.c) computes it for an even integer
+ * exponent: NaN ** 2 is the NaN, 0 ** 2 is +0, a negative base is made positive, then libm's
+ * pow; an overflow, or an underflow that left a non-zero result with errno ERANGE, raises */
+static inline double py_square_pow(double x, int *err)
+{
+    double r;
+    if (isnan(x))
+        return x;
+    if (isinf(x))
+        return HUGE_VAL;
+    if (x == 0.0)
+        return 0.0;
+    if (x < 0.0)
+        x = -x;
+    if (x == 1.0)
+        return 1.0;
+    errno = 0;
+    r = pow(x, 2.0);
+    if (errno == 0) {
+        if (isinf(r))
+            errno = ERANGE;
+    } else if (errno == ERANGE && r == 0.0) {
+        errno = 0;
+    }
+    if (errno != 0)
+        *err = 1;
+    return r;
+}
+
+/* math.hypot(x, y) of CPython 3.11: not libm's hypot, but mathmodule.c's vector_norm for two
+ * coordinates -- scaling by a power of two, each square split exactly into three parts
+ * (Veltkamp's split with 2**27 + 1), the parts summed with separate compensations (Neumaier),
+ * then one differential correction of the square root.  The same operations in the same order.
+ * A subnormal largest coordinate takes another path in CPython; it is sent back to Python. */
+static inline double py_hypot(double x, double y, int *err)
+{
+    const double t27 = 134217729.0; /* 2**27 + 1 */
+    double v[2], big = 0.0, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0;
+    double s, t, hi, lo, old, h;
+    int found_nan = 0, e, i;
+
+    v[0] = fabs(x);
+    v[1] = fabs(y);
+    for (i = 0; i < 2; i++) {
+        found_nan |= isnan(v[i]);
+        if (v[i] > big)
+            big = v[i];
+    }
+    if (isinf(big))
+        return big;
+    if (found_nan)
+        return NAN;
+    if (big == 0.0)
+        return big;
+    if (big < DBL_MIN) {
+        *err = 1;
+        return 0.0;
+    }
+    frexp(big, &e);
+    scale = ldexp(1.0, -e);
+    for (i = 0; i < 2; i++) {
+        s = v[i] * scale;
+        t = s * t27;
+        hi = t - (t - s);
+        lo = s - hi;
+        s = hi * hi;
+        old = csum;
+        csum += s;
+        frac1 += (old - csum) + s;
+        s = 2.0 * hi * lo;
+        old = csum;
+        csum += s;
+        frac2 += (old - csum) + s;
+        frac3 += lo * lo;
+    }
+    h = sqrt(csum - 1.0 + (frac1 + frac2 + frac3));
+    t = h * t27;
+    hi = t - (t - h);
+    lo = h - hi;
+    s = -hi * hi;
+    old = csum;
+    csum += s;
+    frac1 += (old - csum) + s;
+    s = -2.0 * hi * lo;
+    old = csum;
+    csum += s;
+    frac2 += (old - csum) + s;
+    s = -lo * lo;
+    old = csum;
+    csum += s;
+    frac3 += (old - csum) + s;
+    s = csum - 1.0 + (frac1 + frac2 + frac3);
+    return (h + s / (2.0 * h)) / scale;
+}
+
+/* math.atan2 (m_atan2 of Modules/mathmodule.c) for finite arguments: a zero y gives a signed
+ * zero or pi by the sign of x, anything else libm's atan2 */
+static inline double py_atan2(double y, double x)
+{
+    if (y == 0.0)
+        return copysign(1.0, x) == 1.0 ? copysign(0.0, y) : copysign(3.141592653589793, y);
+    return atan2(y, x);
+}
+
+/* Python's min(a, b) and max(a, b) on floats: the first argument unless the second is smaller
+ * (larger) */
+static inline double py_min(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+static inline double py_max(double a, double b)
+{
+    return b > a ? b : a;
+}
+
+#endif /* NAVLOOP_PYFLOAT_H */
