@@ -52,9 +52,16 @@ def probe_ssp(tmp_path_factory):
     return root
 
 
-def _simulate(ssp: str, algorithm: str, stop_time_s: float, step_s: float, parameters: dict) -> dict:
-    """In the child: run the probes, return the recorded frame as plain lists (or the failure)."""
+def _simulate(ssp: str, algorithm: str, stop_time_s: float, step_s: float, parameters: dict,
+              loop: str = "default") -> dict:
+    """In the child: run the probes, return the recorded frame as plain lists (or the failure);
+    `loop` "python" runs the Python time loop (navloop.cosim.native_loop)."""
+    import os
+
+    if loop == "python":
+        os.environ["NAVLOOP_MASTER_KERNEL"] = "python"
     from navloop.cosim.master import ComponentError, CoSimulation
+    from navloop.cosim.native_loop import library
     from navloop.cosim.ssp import Parameter, SspPackage, read_ssd
 
     with SspPackage(ssp) as package:
@@ -64,16 +71,28 @@ def _simulate(ssp: str, algorithm: str, stop_time_s: float, step_s: float, param
             try:
                 result = sim.run(stop_time_s, step_s, RECORD)
             except ComponentError as exc:
-                return {"error": exc.as_dict(), "partial_rows": len(exc.partial)}
+                return {"error": exc.as_dict(), "partial_rows": len(exc.partial), "loop": library()[1]}
     frame = result.frame
-    return {"time_s": list(frame.index), "steps": result.steps,
+    return {"time_s": list(frame.index), "steps": result.steps, "loop": library()[1],
             **{name: list(frame[name]) for name in RECORD}}
 
 
-def simulate(ssp, algorithm="gauss-seidel", stop_time_s=1.0, step_s=0.1, **parameters) -> dict:
+def simulate(ssp, algorithm="gauss-seidel", stop_time_s=1.0, step_s=0.1, loop="default", **parameters) -> dict:
     with ProcessPoolExecutor(1, mp_context=isolated_context(["navloop.cosim.master"]), max_tasks_per_child=1,
                              initializer=hard_exit_at_shutdown) as pool:
-        return pool.submit(_simulate, str(ssp), algorithm, stop_time_s, step_s, parameters).result()
+        return pool.submit(_simulate, str(ssp), algorithm, stop_time_s, step_s, parameters, loop).result()
+
+
+@pytest.mark.parametrize("algorithm, stop_time_s, parameters",
+                         [("gauss-seidel", 1.05, {"A.y0": 5.0, "B.y0": 7.0}), ("jacobi", 1.05, {"A.y0": 5.0}),
+                          ("gauss-seidel", 1.0, {"B.nan_after_s": 0.45}), ("jacobi", 1.0, {"A.nan_after_s": 0.25})])
+def test_the_compiled_time_loop_equals_the_python_loop(probe_ssp, algorithm, stop_time_s, parameters):
+    """Through the built Probe FMUs: the same frame to the last bit, or the same failure."""
+    compiled = simulate(probe_ssp, algorithm, stop_time_s, 0.1, **parameters)
+    python = simulate(probe_ssp, algorithm, stop_time_s, 0.1, loop="python", **parameters)
+    assert compiled.pop("loop").startswith("master loop: compiled")
+    assert python.pop("loop").startswith("master loop: compiled")  # available, but not taken
+    assert compiled == python
 
 
 def test_gauss_seidel_feeds_each_component_the_newest_outputs(probe_ssp):

@@ -471,8 +471,8 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
     Returns
     -------
     dict
-        fmus (paths), ssp, and runtime_skipped / kernel_skipped ({FMU: reason}) / vendor /
-        vendor_skipped where they apply.
+        fmus (paths), ssp, master_loop (which time loop the master runs, and why), and
+        runtime_skipped / kernel_skipped ({FMU: reason}) / vendor / vendor_skipped where they apply.
     """
     fmus = []
     for src in fmu_sources(names=names):
@@ -490,6 +490,10 @@ def build_all(out_dir: Path = Path("build"), names: tuple[str, ...] = FMU_NAMES,
     for name in (n for n in names if n in KERNELS):
         if (skipped := install_kernel(name, {})) is not None:
             out.setdefault("kernel_skipped", {})[name] = skipped
+    from navloop.cosim.native_loop import library
+
+    _lib, line = library()  # the master's compiled time loop, into the cache now rather than at the first run
+    out["master_loop"] = line
     if "Compensator" in names:  # the C stand-in for a vendor FMU (vendor/CCompensator)
         from navloop.authoring.build_c import build_c_compensator
 

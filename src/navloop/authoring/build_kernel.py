@@ -16,16 +16,15 @@ import sys
 import tempfile
 from pathlib import Path
 
-from navloop.authoring.build_runtime import compile_shared_library
 from navloop.authoring.sources import source_root
+from navloop.cosim.native import IEEE_CFLAGS, compile_shared_library
 
 __all__ = ["compile_kernel", "install_kernel", "KERNEL_CFLAGS", "KERNEL_SOURCE", "kernel_binary", "KernelUnavailable",
            "KERNELS"]
 
 KERNEL_SOURCE = source_root() / "runtime" / "navloop_aircraft_kernel.c"
-#: the FP rules of the C file's head; -fvisibility=hidden: only the KERNEL_EXPORT functions leave it
-KERNEL_CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin",
-                 "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
+#: the FP rules of the C file's head (navloop.cosim.native.IEEE_CFLAGS)
+KERNEL_CFLAGS = IEEE_CFLAGS
 #: FMU name -> (C source, file under resources/)
 KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so")}
 

@@ -19,14 +19,14 @@ from __future__ import annotations
 
 import functools
 import shutil
-import subprocess
 import sysconfig
 import tempfile
 from pathlib import Path
 
 from navloop.authoring.sources import source_root
+from navloop.cosim.native import compile_shared_library
 
-__all__ = ["CFLAGS", "LINUX_BINARY_DIR", "RUNTIME_SOURCE", "RuntimeUnavailable", "compile_runtime", "compile_shared_library",
+__all__ = ["CFLAGS", "LINUX_BINARY_DIR", "RUNTIME_SOURCE", "RuntimeUnavailable", "compile_runtime",
            "install_runtime", "runtime_binary", "runtime_skipped"]
 
 RUNTIME_SOURCE = source_root() / "runtime" / "navloop_fmi_runtime.c"
@@ -75,52 +75,6 @@ def compile_runtime(target: Path, source: Path = RUNTIME_SOURCE) -> Path:
         raise RuntimeUnavailable(f"{source} is missing")
     return compile_shared_library(compiler, source, [*CFLAGS, f"-I{include}", f"-I{fmi_headers}"], [], target,
                                   "runtime", RuntimeUnavailable)
-
-
-def compile_shared_library(compiler: str, source: Path, flags, libraries, target: Path, stem: str,
-                           unavailable: type[Exception]) -> Path:
-    """Compile one C file into the shared library `target` (the runtime's and the kernels' build).
-
-    Parameters
-    ----------
-    compiler : str
-        The C compiler.
-    source : pathlib.Path
-        The C file (it exists).
-    flags, libraries : sequence of str
-        Compiler flags before the source, linker arguments after it (e.g. ``-lm``).
-    target : pathlib.Path
-        The library to write.
-    stem : str
-        Names the scratch folder and the compiler's output file.
-    unavailable : type of Exception
-        Raised with the compiler's first error line.
-
-    Returns
-    -------
-    pathlib.Path
-        `target`; the same source gives the same bytes.
-
-    Raises
-    ------
-    Exception
-        `unavailable`, when the compiler fails.
-    """
-    out = f"{stem}.so"
-    with tempfile.TemporaryDirectory(prefix=f"navloop_{stem}_") as tmp:
-        # compiled from a copy under a fixed name, in its own folder: the same source gives the
-        # same bytes whatever the checkout's path (the file name is the only path in the binary)
-        shutil.copyfile(source, Path(tmp) / source.name)
-        for header in sorted(source.parent.glob("*.h")):  # what the C file includes from beside it
-            shutil.copyfile(header, Path(tmp) / header.name)
-        cmd = [compiler, *flags, source.name, "-o", out, *libraries]
-        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, check=False)
-        if proc.returncode != 0:
-            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln] or proc.stderr.splitlines()
-            raise unavailable(f"{source.name}: {(lines or ['compiler failed'])[0].strip()}")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(Path(tmp) / out, target)
-    return target
 
 
 @functools.lru_cache(maxsize=1)

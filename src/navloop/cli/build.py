@@ -47,6 +47,8 @@ def _run(args) -> int:
             print(f"skipped the C Compensator: {out['vendor_skipped']}")
         for name, why in out.get("kernel_skipped", {}).items():
             print(f"built {name}.fmu without its compiled kernel (it runs the Python physics): {why}")
+        if out.get("master_loop", "").startswith("master loop: Python"):
+            print(f"navloop: note: {out['master_loop']}")
         if "runtime_skipped" in out:
             print(f"kept pythonfmu's binary in the FMUs (C hosts may crash at exit): {out['runtime_skipped']}")
     return 0

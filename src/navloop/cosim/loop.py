@@ -57,7 +57,8 @@ def run_loop(units: list, steps: list[float], n_full: int, every: int, start_tim
         Gauss-Seidel, else Jacobi (module docstring).
     recorder : navloop.cosim.recorder.Recorder
     progress : callable or None
-        Called with the simulation time after each step.
+        Called with the simulation time after each step (the compiled loop: after each recording
+        point's steps).
     where : list
         The crash beacon: ``where[0]`` unit index, ``where[1]`` time.
 
@@ -66,6 +67,12 @@ def run_loop(units: list, steps: list[float], n_full: int, every: int, start_tim
     navloop.cosim.unit.ComponentError
         Any failing call; the recorder holds the rows up to the failure.
     """
+    from navloop.cosim.native_loop import native_loop
+
+    compiled = native_loop(units)  # the same loop in C (navloop.cosim.native_loop), else this one
+    if compiled is not None:
+        compiled.run(steps, n_full, every, start_time_s, step_s, stop_time_s, gauss_seidel, recorder, progress, where)
+        return
     take = recorder.take
     last = len(steps) - 1
     # plain tuples of the bound methods: the loop is the master's own cost per step

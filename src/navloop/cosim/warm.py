@@ -9,6 +9,7 @@ The IGRF coefficients interpolated to the Aircraft's default date
 (`navloop_models.geomagnetic`, cached per coefficient file and date: 30 ms of pandas a run)
 are computed here too, once: the same function on the same inputs, so a child that flies on
 that date gets the very arrays it would have computed; another date is computed in the child.
+So is the master's compiled time loop loaded (compiled into the cache first if need be).
 """
 import ambiance  # noqa: F401  (imports scipy.optimize)
 import ppigrf  # noqa: F401
@@ -16,6 +17,7 @@ import pymap3d  # noqa: F401
 import xmlschema  # noqa: F401
 from fmpy import read_model_description  # noqa: F401
 
+from navloop.cosim.native_loop import library
 from navloop.cosim.ssp import SCHEMAS, load_schema
 
 __all__: list[str] = []  # imported for its effect: nothing to use
@@ -34,3 +36,6 @@ def _warm_igrf() -> None:
 
 
 _warm_igrf()
+
+# the master's compiled time loop (navloop.cosim.native_loop), loaded once here for every child
+library()

@@ -316,7 +316,9 @@ def thumbnail_plot(maneuver, tracks: list[tuple[str | None, object]], path: Path
     a2.tick_params(labelsize=7)
     handles, labels = a1.get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=len(handles), frameon=False)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    # fixed margins: a thumbnail's labels have a known size, and tight_layout would draw the
+    # figure once more to measure them (half of a campaign report's cost)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.24, top=0.91, wspace=0.3)
     return save_figure(fig, path, dpi=dpi)
 
 
