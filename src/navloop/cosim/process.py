@@ -6,7 +6,7 @@ fresh process forked from a clean, preloaded server (`isolated_context`).
 """
 from __future__ import annotations
 
-__all__ = ["exit_process", "hard_exit_at_shutdown", "isolated_context", "mark_fmu_binaries_loaded"]
+__all__ = ["exit_process", "hard_exit_at_shutdown", "isolated_context", "mark_fmu_binaries_loaded", "start_server"]
 
 
 #: set once a pythonfmu binary has been loaded into this process (see `exit_process`)
@@ -80,6 +80,21 @@ def isolated_context(preload: list[str] | tuple[str, ...] = ()):
             server._stop()  # started with fewer modules: restart on next use with the union
     ctx.set_forkserver_preload(list(_preloaded))
     return ctx
+
+
+def start_server(ctx) -> None:
+    """Start `ctx`'s forkserver now (if it is not running), so that its preloading (about 2 s of
+    imports, in its own process) overlaps the caller's own work before the first child.
+
+    Parameters
+    ----------
+    ctx : multiprocessing.context.ForkServerContext
+        What `isolated_context` returned.
+    """
+    from multiprocessing import forkserver
+
+    if ctx.get_start_method() == "forkserver":
+        forkserver.ensure_running()
 
 
 #: every module any `isolated_context` call asked the forkserver to preload, in order
