@@ -1,6 +1,7 @@
 """`navloop campaign`: maneuvers x modes (x noise seeds) in parallel -> the analogue of seed Table 4."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -111,7 +112,9 @@ def _run(args) -> int:
         files.insert(2, args.out / f"{stem}.png")
         report = write_campaign_report(args.out / "report.html", table, specs, outcomes,
                                        campaign_settings(specs, outcomes, args.ssp), args.out / f"{stem}.png", files,
-                                       progress=not args.json)
+                                       progress=not args.json,
+                                       workers=1 if args.executor == "dask" or args.scheduler else
+                                       max(1, args.workers or os.cpu_count() or 1))
     else:
         print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): "
               "no PNG and no report.html", file=sys.stderr)

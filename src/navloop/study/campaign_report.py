@@ -173,7 +173,8 @@ def table_caption(variant: str, seeds: int) -> str:
             f"mode, {what}; seed values in brackets; last column: uncompensated / both, ours (seed's).")
 
 
-def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool = False) -> list[tuple[int, Path]]:
+def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool = False,
+                     workers: int = 1) -> list[tuple[int, Path]]:
     """One PNG per maneuver from the runs' tracks (the first noise seed of each mode); maneuvers
     without any track (runs finished by an older NavLoop, or failed) are left out.  `keys`: the
     runs' identities (navloop.study.identity), parallel to `specs`.
@@ -190,6 +191,10 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
         Where the PNGs go (``m01.png``...).
     progress : bool
         A tqdm bar.
+    workers : int
+        Processes drawing at a time: above 1, each thumbnail is drawn in a process of the
+        runs' forkserver (`navloop.study.runs.isolated_context`, matplotlib preloaded).  A
+        thumbnail that fails (a bad track) is left out with a note on stderr.
 
     Returns
     -------
@@ -199,9 +204,6 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
     from tqdm import tqdm
 
     from navloop.study.campaign import track_path
-    from navloop.study.maneuvers import maneuver
-    from navloop.study.plots import thumbnail_plot
-    from navloop.study.tracks import read_track
 
     by_maneuver: dict[int, list] = {}
     seen = set()
@@ -212,16 +214,51 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
         if path.is_file():
             seen.add((spec.maneuver, spec.mode))
             by_maneuver.setdefault(spec.maneuver, []).append((spec.mode if spec.variant == "full" else None, path))
-    written = []
-    for number in tqdm(sorted(by_maneuver), desc="report thumbnails", unit="plot", disable=not progress,
-                       dynamic_ncols=True):
-        tracks = [(mode, read_track(p)) for mode, p in by_maneuver[number]]
-        written.append((number, thumbnail_plot(maneuver(number), tracks, out_dir / f"m{number:02d}.png")))
-    return written
+    import sys
+
+    todo = [(number, by_maneuver[number], out_dir / f"m{number:02d}.png") for number in sorted(by_maneuver)]
+    bar = tqdm(total=len(todo), desc="report thumbnails", unit="plot", disable=not progress, dynamic_ncols=True)
+    written = {}
+    try:
+        def skipped(number, why) -> None:
+            print(f"navloop: note: no thumbnail for maneuver {number}: {why}", file=sys.stderr)
+
+        if workers > 1 and len(todo) > 1:
+            from navloop.cosim.isolation import Job, run_jobs
+            from navloop.study.runs import isolated_context
+
+            def done(result) -> None:
+                bar.update(1)
+                if result.status == "ok":
+                    written[int(result.key)] = result.value
+                else:
+                    skipped(result.key, result.value if result.status == "raised" else result.message)
+
+            run_jobs([Job(str(n), _thumbnail_job, (n, paths, png), 300.0) for n, paths, png in todo], workers,
+                     isolated_context(), done)
+        else:
+            for number, paths, png in todo:
+                try:
+                    written[number] = _thumbnail_job(number, paths, png)
+                except Exception as exc:  # a bad track costs its thumbnail, not the report
+                    skipped(number, exc)
+                bar.update(1)
+    finally:
+        bar.close()
+    return [(n, written[n]) for n, _, _ in todo if n in written]
+
+
+def _thumbnail_job(number: int, paths, png: Path, beacon=None) -> Path:
+    """Draw maneuver `number`'s thumbnail from its tracks (`paths`: (mode, CSV) pairs)."""
+    from navloop.study.maneuvers import maneuver
+    from navloop.study.plots import thumbnail_plot
+    from navloop.study.tracks import read_track
+
+    return thumbnail_plot(maneuver(number), [(mode, read_track(p)) for mode, p in paths], png)
 
 
 def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settings: dict, plot_png: Path,
-                          files: list[Path], progress: bool = False) -> Path:
+                          files: list[Path], progress: bool = False, workers: int = 1) -> Path:
     """report.html in the campaign's folder (see the module docstring).
 
     Parameters
@@ -242,6 +279,8 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
         The other files written (listed on the page).
     progress : bool
         A progress bar for the thumbnails.
+    workers : int
+        Processes drawing the thumbnails at a time (`write_thumbnails`).
 
     Returns
     -------
@@ -276,7 +315,7 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
                                   "Axis linear when the values span less than 30x, else logarithmic."),
                   anchor="table"),
     ]
-    thumbs = write_thumbnails(specs, keys, run_dir, out_dir / "thumbnails", progress=progress)
+    thumbs = write_thumbnails(specs, keys, run_dir, out_dir / "thumbnails", progress=progress, workers=workers)
     if thumbs:
         from navloop.study.maneuvers import maneuver
 

@@ -59,3 +59,27 @@ def test_lab_csv_in_chunks_is_the_one_shot_csv(tmp_path, monkeypatch):
     lab._write_csv(f, str(tmp_path / "a.csv"), "%.10g", True)
     f.to_csv(tmp_path / "b.csv", index=False, float_format="%.10g")
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+def test_thumbnails_drawn_in_parallel_are_the_serial_ones_and_a_bad_track_costs_only_its_own(tmp_path, capsys):
+    from navloop.study.campaign import track_path
+    from navloop.study.campaign_report import write_thumbnails
+    from navloop.study.runs import RunSpec
+
+    pytest.importorskip("matplotlib")
+    specs, keys = [], []
+    for number in (1, 4, 7):
+        m = maneuver(number)
+        for mode in ("uncompensated", "both"):
+            key = f"k{number}{mode}"
+            write_track(track_frame(_frame(m, True), m), track_path(tmp_path, key))
+            specs.append(RunSpec(number, mode=mode))
+            keys.append(key)
+    track_path(tmp_path, "k7both").write_text("not,a\ntrack\n")
+    serial = write_thumbnails(specs, keys, tmp_path, tmp_path / "serial")
+    assert capsys.readouterr().err.count("no thumbnail for maneuver 7") == 1
+    parallel = write_thumbnails(specs, keys, tmp_path, tmp_path / "parallel", workers=2)
+    assert capsys.readouterr().err.count("no thumbnail for maneuver 7") == 1
+    assert [n for n, _ in serial] == [n for n, _ in parallel] == [1, 4]
+    for (_, a), (_, b) in zip(serial, parallel):
+        assert a.read_bytes() == b.read_bytes() and a.parent != b.parent
