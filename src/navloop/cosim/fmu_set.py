@@ -75,6 +75,7 @@ class UnpackedFmus:
         self._own = directory is None
         self.directory = Path(tempfile.mkdtemp(prefix="navloop_fmuset_") if directory is None else directory)
         self.entries: dict[str, tuple[Path, object]] = {}  # archive sha256 -> (unpacked folder, model description)
+        self.packages: dict[str, Path] = {}  # SSP archive sha256 -> unpacked folder (`add_archive`)
 
     def add(self, fmu_path: Path, where: str, budget: ResourceBudget | None = None) -> None:
         """Unpack one archive (once per content) through `unpack_fmu`.
@@ -115,6 +116,47 @@ class UnpackedFmus:
                 if path.is_file():
                     self.add(path, f"{package.path}: {comp.source}", package.budget)
 
+    def add_archive(self, package_path: Path, budget: ResourceBudget | None = None) -> None:
+        """Unpack an SSP archive once (through `navloop.cosim.ssp.safe_extract`) for
+        `navloop.cosim.ssp.SspPackage(..., unpacked=self)` to read.
+
+        Parameters
+        ----------
+        package_path : Path
+            The ``.ssp`` file.
+        budget : ResourceBudget, optional
+            Its unpacking limits.
+
+        Raises
+        ------
+        navloop.errors.InputError
+            What `safe_extract` refuses.
+        """
+        from navloop.cosim.ssp import safe_extract
+
+        sha = file_sha256(package_path)
+        if sha not in self.packages:
+            folder = self.directory / f"ssp-{sha[:16]}"
+            safe_extract(Path(package_path), folder, budget)
+            self.packages[sha] = folder
+
+    def package_root(self, package_path: Path) -> Path | None:
+        """The folder of a byte-identical SSP archive unpacked by `add_archive`, else None.
+
+        Parameters
+        ----------
+        package_path : Path
+            The ``.ssp`` file, matched by SHA-256 of its bytes.
+
+        Returns
+        -------
+        pathlib.Path or None
+        """
+        if not getattr(self, "packages", None):
+            return None
+        hit = self.packages.get(file_sha256(package_path))
+        return hit if hit is not None and hit.is_dir() else None
+
     def lookup(self, fmu_path: Path):
         """The unpacked folder and model description of a byte-identical archive, else None.
 
@@ -137,3 +179,4 @@ class UnpackedFmus:
         if self._own:
             shutil.rmtree(self.directory, ignore_errors=True)
         self.entries = {}
+        self.packages = {}

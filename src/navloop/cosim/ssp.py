@@ -151,6 +151,9 @@ class SspPackage:
         An ``.ssp`` archive (unpacked into a temporary folder) or a directory.
     budget : ResourceBudget, optional
         Limits for unpacking this package and its FMUs (default ``ResourceBudget()``).
+    unpacked : navloop.cosim.fmu_set.UnpackedFmus, optional
+        A shared unpacked set: an archive it holds unpacked (byte-identical, by SHA-256) is
+        read from there, read-only, instead of being unpacked again.
 
     Attributes
     ----------
@@ -167,14 +170,17 @@ class SspPackage:
         `path` does not exist, or the archive is refused by `safe_extract`.
     """
 
-    def __init__(self, path: Path | str, budget: ResourceBudget | None = None):
+    def __init__(self, path: Path | str, budget: ResourceBudget | None = None, unpacked=None):
         self.path = Path(path)
         self._tmp = None
         self.budget = budget if budget is not None else ResourceBudget()
         if not self.path.exists():
             raise InputError(str(self.path), "no such file or directory")
+        shared = unpacked.package_root(self.path) if unpacked is not None and self.path.is_file() else None
         if self.path.is_dir():
             self.root = self.path
+        elif shared is not None:
+            self.root = shared
         else:
             self._tmp = tempfile.TemporaryDirectory(prefix="navloop_ssp_")
             self.root = Path(self._tmp.name)

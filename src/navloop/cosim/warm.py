@@ -15,6 +15,7 @@ matplotlib imported on its Agg backend for the campaign report's thumbnails.
 import ambiance  # noqa: F401  (imports scipy.optimize)
 import ppigrf  # noqa: F401
 import pymap3d  # noqa: F401
+import pythonfmu  # noqa: F401  (every FMU's slave module imports it)
 import xmlschema  # noqa: F401
 from fmpy import read_model_description  # noqa: F401
 

@@ -220,9 +220,9 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
 
 
 def shared_fmus(specs: list[RunSpec], ssp: Path | str):
-    """The FMUs of every system variant `specs` use, unpacked once for all the campaign's runs
-    (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with `cleanup()`), or None
-    when the SSP cannot be read here (each run then reports its own problem).
+    """The SSP archive and the FMUs of every system variant `specs` use, unpacked once for all
+    the campaign's runs (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with
+    `cleanup()`), or None when the SSP cannot be read here (each run then reports its own problem).
 
     Parameters
     ----------
@@ -242,7 +242,9 @@ def shared_fmus(specs: list[RunSpec], ssp: Path | str):
 
     fmus = UnpackedFmus()
     try:
-        with SspPackage(Path(ssp), ResourceBudget()) as package:
+        if Path(ssp).is_file():
+            fmus.add_archive(Path(ssp), ResourceBudget())  # the runs read the SSP's own files from here too
+        with SspPackage(Path(ssp), ResourceBudget(), unpacked=fmus) as package:
             variants = sorted({s.variant for s in specs})
             fmus.add_package(package, [read_ssd(package, None if v == "full" else v) for v in variants])
     except (InputError, OSError):

@@ -607,7 +607,7 @@ def run_here(spec: RunSpec, ssp: Path | str = DEFAULT_SSP, record_interval_s: fl
     if not ssp.exists():
         raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    with SspPackage(ssp, ResourceBudget()) as package:  # one budget for every archive of the run
+    with SspPackage(ssp, ResourceBudget(), unpacked=unpacked) as package:  # one budget for every archive of the run
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
         check_override_components(package, spec)
         sets = parameter_sets(package, spec)
