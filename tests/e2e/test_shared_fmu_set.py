@@ -15,7 +15,8 @@ SHORT = (("PursuitGuidance.duration_s", 40.0),)
 
 def _run_counting_unpacks(spec, ssp, unpacked, beacon=None):
     """run_in_child, counting the FMUs and archives this process unpacked itself."""
-    from navloop.cosim import loading, ssp as ssp_module
+    from navloop.cosim import loading
+    from navloop.cosim import ssp as ssp_module
 
     calls = []
 
