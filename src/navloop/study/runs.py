@@ -370,7 +370,7 @@ def isolated_context():
     # DOM the FMUs' pythonfmu imports, pandas' pyarrow bridge (all side-effect free)
     return _forkserver_context(["navloop.study.runs", "navloop.cosim.warm", "navloop.study.maneuvers",
                                 "navloop_models", "fmpy", "pandas", "navloop.study.tracks", "xml.dom.minidom",
-                                "pyarrow.pandas_compat"])
+                                "pyarrow.pandas_compat", "navloop.study.warm"])
 
 
 #: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)
