@@ -37,6 +37,7 @@
 #include <float.h>
 #include <math.h>
 
+#include "navloop_atmosphere.h"
 #include "navloop_pyfloat.h"
 
 #define KERNEL_EXPORT __attribute__((visibility("default")))
@@ -59,24 +60,10 @@ enum { K_OK = 0, K_PYTHON = 1, K_OUTPUTS_DECLINED = 2 };
 
 /* -- what CPython does for a float operation or a math function: navloop_pyfloat.h -------- */
 
-/* atmosphere._interp: linear interpolation in the uniform ISA table (int() of the position
- * truncates; int() of a NaN or an infinity raises) */
+/* atmosphere._interp in the uniform ISA table of `params` (navloop_atmosphere.h) */
 static double isa_interp(const double *p, const double *column, int n, double height_m, int *err)
 {
-    double x = (height_m - p[P_ISA_H0]) / p[P_ISA_DH];
-    long i;
-    double w;
-    if (x <= 0.0)
-        return column[0];
-    if (!isfinite(x)) {
-        *err = 1;
-        return 0.0;
-    }
-    if (x >= (double)(n - 1))
-        return column[n - 1];
-    i = (long)x;
-    w = x - (double)i;
-    return column[i] + w * (column[i + 1] - column[i]);
+    return navloop_isa_interp(p[P_ISA_H0], p[P_ISA_DH], column, n, height_m, err);
 }
 
 /* Python's min(max(v, lo), hi): max keeps v unless lo > v, min keeps it unless hi < it */

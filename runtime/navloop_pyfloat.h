@@ -63,30 +63,24 @@ static inline double py_square_pow(double x, int *err)
     return r;
 }
 
-/* math.hypot(x, y) of CPython 3.11: not libm's hypot, but mathmodule.c's vector_norm for two
- * coordinates -- scaling by a power of two, each square split exactly into three parts
+/* vector_norm of CPython 3.11's Modules/mathmodule.c, behind math.hypot and math.dist: the
+ * norm of the n >= 2 non-negative finite-or-not coordinates `v` whose largest is `big` (a NaN
+ * among them: found_nan) -- scaling by a power of two, each square split exactly into three parts
  * (Veltkamp's split with 2**27 + 1), the parts summed with separate compensations (Neumaier),
  * then one differential correction of the square root.  The same operations in the same order.
  * A subnormal largest coordinate takes another path in CPython; it is sent back to Python. */
-static inline double py_hypot(double x, double y, int *err)
+static inline double py_vector_norm(const double *v, int n, double big, int found_nan, int *err)
 {
     const double t27 = 134217729.0; /* 2**27 + 1 */
-    double v[2], big = 0.0, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0;
+    double scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0, frac3 = 0.0;
     double s, t, hi, lo, old, h;
-    int found_nan = 0, e, i;
+    int e, i;
 
-    v[0] = fabs(x);
-    v[1] = fabs(y);
-    for (i = 0; i < 2; i++) {
-        found_nan |= isnan(v[i]);
-        if (v[i] > big)
-            big = v[i];
-    }
     if (isinf(big))
         return big;
     if (found_nan)
         return NAN;
-    if (big == 0.0)
+    if (big == 0.0 || n <= 1)
         return big;
     if (big < DBL_MIN) {
         *err = 1;
@@ -94,7 +88,7 @@ static inline double py_hypot(double x, double y, int *err)
     }
     frexp(big, &e);
     scale = ldexp(1.0, -e);
-    for (i = 0; i < 2; i++) {
+    for (i = 0; i < n; i++) {
         s = v[i] * scale;
         t = s * t27;
         hi = t - (t - s);
@@ -127,6 +121,35 @@ static inline double py_hypot(double x, double y, int *err)
     frac3 += (old - csum) + s;
     s = csum - 1.0 + (frac1 + frac2 + frac3);
     return (h + s / (2.0 * h)) / scale;
+}
+
+/* math.hypot(x, y) of CPython 3.11: not libm's hypot, but vector_norm of |x|, |y| */
+static inline double py_hypot(double x, double y, int *err)
+{
+    double v[2], big = 0.0;
+    int i, found_nan = 0;
+    v[0] = fabs(x);
+    v[1] = fabs(y);
+    for (i = 0; i < 2; i++) {
+        found_nan |= isnan(v[i]);
+        if (v[i] > big)
+            big = v[i];
+    }
+    return py_vector_norm(v, 2, big, found_nan, err);
+}
+
+/* math.dist(p, q) of CPython 3.11 for two points of 3 coordinates: vector_norm of |p_i - q_i| */
+static inline double py_dist3(const double p[3], const double q[3], int *err)
+{
+    double d[3], big = 0.0;
+    int i, found_nan = 0;
+    for (i = 0; i < 3; i++) {
+        d[i] = fabs(p[i] - q[i]);
+        found_nan |= isnan(d[i]);
+        if (d[i] > big)
+            big = d[i];
+    }
+    return py_vector_norm(d, 3, big, found_nan, err);
 }
 
 /* math.atan2 (m_atan2 of Modules/mathmodule.c) for finite arguments: a zero y gives a signed

@@ -5,6 +5,7 @@ import pythonfmu
 from pythonfmu import Fmi2Slave
 
 from navloop_models import guidance as core
+from navloop_models import guidance_kernel
 from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
 _BC_DOC = {
@@ -76,7 +77,10 @@ class PursuitGuidance(Fmi2Slave):
         self.law = None
 
     def exit_initialization_mode(self):
-        self.law = core.PursuitGuidance(core.parameters_from_flat(parameter_values(self, VARIABLES)))
+        # the compiled outputs of resources/ (bit-identical), or the Python physics; one log line says which
+        kernel, line = guidance_kernel.load(self.resources)
+        self.log(line)
+        self.law = core.PursuitGuidance(core.parameters_from_flat(parameter_values(self, VARIABLES)), kernel=kernel)
         # at t = 0 the estimate is the initial condition of the maneuver
         bc = self.law.p.bc
         self._command(0.0, bc.latitude0_rad, bc.longitude0_rad, bc.height0_m, bc.speed0_m_s,
@@ -92,7 +96,5 @@ class PursuitGuidance(Fmi2Slave):
         return True
 
     def _command(self, t, lat, lon, h, speed, fpa, heading):
-        law = self.law
-        self.thrust_cmd_N, self.alpha_cmd_rad, self.bank_cmd_rad = law.command(t, lat, lon, h, speed, fpa, heading)
-        self.program_north_m, self.program_east_m, self.program_down_m = law.program.position(t)
-        self.target_distance_m = law.target_error_m(lat, lon, h)
+        (self.thrust_cmd_N, self.alpha_cmd_rad, self.bank_cmd_rad, self.program_north_m, self.program_east_m,
+         self.program_down_m, self.target_distance_m) = self.law.outputs(t, lat, lon, h, speed, fpa, heading)

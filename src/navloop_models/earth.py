@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["A_M", "B_M", "dcm_ecef_to_ned", "distance_m", "E2", "earth_rate_ned", "ecef_to_geodetic", "F",
-           "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "geodetic_to_ecef_reference", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV", "navigation_terms",
+           "GAMMA_E_M_S2", "GAMMA_P_M_S2", "geodetic_to_ecef", "geodetic_to_ecef_constants", "geodetic_to_ecef_reference", "GM_M3_S2", "K_SOMIGLIANA", "M_GRAV", "navigation_terms",
            "navigation_terms_constants",
            "normal_gravity_m_s2", "OMEGA_IE_RAD_S", "position_rates", "radii_of_curvature", "speed_path_angle_heading",
            "transport_rate_ned"]
@@ -211,6 +211,31 @@ def navigation_terms(lat_rad: float, height_m: float, v_n: float, v_e: float, v_
             (v_n / rn_h, v_e / (re_h * c), -v_d))
 
 
+def _pymap3d_wgs84() -> tuple:
+    global _PYMAP3D_WGS84
+    import numpy
+    import pymap3d
+
+    ell = pymap3d.Ellipsoid.from_name("wgs84")
+    a, b = ell.semimajor_axis, ell.semiminor_axis
+    _PYMAP3D_WGS84 = (a, b, a ** 2, (b / a) ** 2, numpy.hypot)
+    return _PYMAP3D_WGS84
+
+
+def geodetic_to_ecef_constants() -> dict[str, float]:
+    """The floats `geodetic_to_ecef` computes with, by name (for the PursuitGuidance's compiled
+    kernel, navloop_models.guidance_kernel, which must use the very same values).
+
+    Returns
+    -------
+    dict of str to float
+        A (pymap3d's WGS-84 semi-major axis, m), B (semi-minor axis, m), A2 (A ** 2, m^2) and
+        BA2 ((B / A) ** 2).
+    """
+    a, b, a2, ba2, _ = _PYMAP3D_WGS84 or _pymap3d_wgs84()
+    return {"A": a, "B": b, "A2": a2, "BA2": ba2}
+
+
 def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[float, float, float]:
     """Geodetic coordinates to ECEF, m: pymap3d's `geodetic2ecef` (its WGS-84 ellipsoid, its
     operations in its order, numpy's hypot as pymap3d uses) on plain floats, bit-identical to
@@ -229,15 +254,7 @@ def geodetic_to_ecef(lat_rad: float, lon_rad: float, height_m: float) -> tuple[f
     tuple of float
         (x, y, z) ECEF, m.
     """
-    global _PYMAP3D_WGS84
-    if _PYMAP3D_WGS84 is None:
-        import numpy
-        import pymap3d
-
-        ell = pymap3d.Ellipsoid.from_name("wgs84")
-        a, b = ell.semimajor_axis, ell.semiminor_axis
-        _PYMAP3D_WGS84 = (a, b, a ** 2, (b / a) ** 2, numpy.hypot)
-    a, b, a2, ba2, hypot = _PYMAP3D_WGS84
+    a, b, a2, ba2, hypot = _PYMAP3D_WGS84 or _pymap3d_wgs84()
     cl, sl = math.cos(lat_rad), math.sin(lat_rad)
     n = float(a2 / hypot(a * cl, b * sl))  # radius of curvature of the prime vertical
     return (n + height_m) * cl * math.cos(lon_rad), (n + height_m) * cl * math.sin(lon_rad), (n * ba2 + height_m) * sl

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass, field
 
 from navloop_models import aero, atmosphere, earth
+from navloop_models.guidance_kernel import GuidanceKernel
 from navloop_models.rotations import mat_mul, mat_t_vec, mat_vec, transpose
 
 __all__ = ["BoundaryConditions", "default_boundary_conditions", "DRAG_NAMES", "flat_defaults", "GuidanceParameters",
@@ -350,11 +351,15 @@ class PursuitGuidance:
     ----------
     params : GuidanceParameters
         The maneuver and guidance parameters.
+    kernel : ctypes.CDLL, optional
+        The compiled kernel (`navloop_models.guidance_kernel.load`): `outputs` runs it, equal to
+        the Python bit for bit, and the Python where the kernel declines.  None (the default):
+        the Python alone.
 
     Attributes
     ----------
     p : GuidanceParameters
-        As given.
+        As given (replace it to retune; the kernel follows).
     program : ProgramTrajectory
         The program trajectory.
     alpha_rad : float
@@ -363,12 +368,27 @@ class PursuitGuidance:
         Last leading point in the program frame, m.
     """
 
-    def __init__(self, params: GuidanceParameters):
+    def __init__(self, params: GuidanceParameters, kernel=None):
         self.p = params
         self.program = ProgramTrajectory(params.bc, params.duration_s)
         self.alpha_rad = 0.0
         self.leading_point = self.program.r0
         self._target_ecef = None  # ((lat, lon, h) of the terminal point, its ECEF position)
+        self._library = kernel
+        self._kernel = self._bind(params)
+
+    def _bind(self, params: GuidanceParameters) -> GuidanceKernel | None:
+        if self._library is None:
+            return None
+        try:
+            return GuidanceKernel(self._library, params, self.program)
+        except (ArithmeticError, ValueError):  # e.g. a zero lift-slope denominator: Python raises it
+            return None
+
+    @property
+    def compiled(self) -> bool:
+        """Whether `outputs` runs the compiled kernel."""
+        return self._kernel is not None
 
     @property
     def duration_s(self) -> float:
@@ -440,6 +460,43 @@ class PursuitGuidance:
                                             (p.alpha_min_rad, p.alpha_max_rad))
         self.alpha_rad = alpha
         return thrust, alpha, bank
+
+    def outputs(self, t: float, lat: float, lon: float, h: float, speed: float, fpa: float,
+                heading: float) -> tuple[float, ...]:
+        """What the PursuitGuidance FMU publishes at time t: `command`, `program.position(t)` and
+        `target_error_m`, in one call (through the compiled kernel when there is one).
+
+        Parameters
+        ----------
+        t : float
+            Time since the start, s.
+        lat, lon : float
+            Estimated geodetic latitude and longitude, rad.
+        h : float
+            Estimated height, m.
+        speed : float
+            Estimated speed V, m/s.
+        fpa, heading : float
+            Estimated flight-path angle theta and heading psi, rad.
+
+        Returns
+        -------
+        tuple of float
+            (thrust P N, alpha rad, bank gamma rad) of the control law (16), the program position
+            r*(t) (3, m, program frame; seed eq. (14)-(15)) and the distance to the terminal
+            point, m.
+        """
+        kernel = self._kernel
+        if kernel is not None:
+            if kernel.params is not self.p:  # retuned (the adapter's tunable lead time)
+                kernel = self._kernel = self._bind(self.p)
+            values = kernel.outputs(t, lat, lon, h, speed, fpa, heading, self.alpha_rad) if kernel else None
+            if values is not None:
+                self.alpha_rad = values[1]
+                self.leading_point = tuple(values[7:10])
+                return tuple(values[:7])
+        thrust, alpha, bank = self.command(t, lat, lon, h, speed, fpa, heading)
+        return (thrust, alpha, bank, *self.program.position(t), self.target_error_m(lat, lon, h))
 
     def target_error_m(self, lat: float, lon: float, h: float) -> float:
         """Distance from a geodetic point to the terminal point of the maneuver, m: what

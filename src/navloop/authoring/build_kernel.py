@@ -26,7 +26,8 @@ KERNEL_SOURCE = source_root() / "runtime" / "navloop_aircraft_kernel.c"
 #: the FP rules of the C file's head (navloop.cosim.native.IEEE_CFLAGS)
 KERNEL_CFLAGS = IEEE_CFLAGS
 #: FMU name -> (C source, file under resources/)
-KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so")}
+KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so"),
+           "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so")}
 
 
 class KernelUnavailable(Exception):
