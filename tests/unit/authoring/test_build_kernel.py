@@ -39,3 +39,16 @@ def test_a_compile_error_is_one_line(tmp_path):
     with pytest.raises(build_kernel.KernelUnavailable, match=r"^broken\.c: .*error") as exc:
         build_kernel.compile_kernel(tmp_path / "x.so", bad)
     assert "\n" not in str(exc.value)
+
+
+def test_the_guidance_kernel_is_reproducible_and_goes_into_its_fmu(tmp_path):
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        pytest.skip("no C compiler (gcc or cc) on PATH")
+    source, file_name = build_kernel.KERNELS["PursuitGuidance"]
+    assert source.name == "navloop_guidance_kernel.c" and file_name == "libnavloop_guidance_kernel.so"
+    a = build_kernel.compile_kernel(tmp_path / "a.so", source).read_bytes()
+    assert a == build_kernel.compile_kernel(tmp_path / "b.so", source).read_bytes()
+    assert a != build_kernel.kernel_binary()  # not the Aircraft's
+    entries: dict[str, bytes] = {}
+    assert build_kernel.install_kernel("PursuitGuidance", entries) is None
+    assert entries == {"resources/libnavloop_guidance_kernel.so": a}
