@@ -23,7 +23,8 @@ import ctypes
 
 from navloop_models import atmosphere, compiled, earth
 
-__all__ = ["ENV_VAR", "GuidanceKernel", "KERNEL_FILE", "load", "N_OUTPUTS", "OUTPUT_NAMES", "PARAMETER_LAYOUT"]
+__all__ = ["ENV_VAR", "GuidanceKernel", "INPUT_NAMES", "KERNEL_FILE", "load", "N_OUTPUTS", "OUTPUT_NAMES",
+           "PARAMETER_LAYOUT"]
 
 #: the library's file name in the FMU's resources/ ("lib" prefix: never taken for a Python module)
 KERNEL_FILE = "libnavloop_guidance_kernel.so"
