@@ -5,9 +5,10 @@ coefficients to the date with pandas on every call.  The date of a flight is fix
 `field_ned_T` does that part once per (file, date) (`_coefficients_at`) and then runs, for
 each point, the very steps of `ppigrf.igrf` / `ppigrf.igrf_gc` (ppigrf 2.1: geodetic to
 geocentric, Schmidt-normalised Legendre functions, the spherical-harmonic sums, geocentric
-to geodetic) on ppigrf's own functions and arrays of the same shapes - so the result is
-bit-identical to `ppigrf.igrf` (tests/unit/navloop_models/test_geomagnetic_cache.py checks
-it on random points) at about a sixth of the cost.  Callers still evaluate it at coarse
+to geodetic) on ppigrf's own functions and arrays of the same shapes, except the Legendre
+recursion, run on Python floats (`_legendre`: the same operations, 18x faster) - so the
+result is bit-identical to `ppigrf.igrf` (tests/unit/navloop_models/test_fast_paths.py checks
+it on random points) at about a fiftieth of the cost (0.4 instead of 22 ms a point).  Callers still evaluate it at coarse
 intervals along the flight (the field changes by < 0.1 % over 10 km).
 """
 from __future__ import annotations
@@ -62,6 +63,67 @@ def _coefficients_at(coeff_fn: str, decimal_year: float):
     return keys, m, nn, mm, n_map, g.values, h.values
 
 
+@cache
+def _schmidt(nmax: int, mmax: int) -> dict:
+    """`ppigrf.get_legendre`'s Schmidt normalisation S[n, m] (it depends on nothing else)."""
+    S = {(0, 0): 1.}
+    for n in range(1, nmax + 1):
+        for m in range(0, min([n + 1, mmax + 1])):
+            if m == 0:
+                S[n, 0] = S[n - 1, 0] * (2. * n - 1) / n
+            else:
+                S[n, m] = S[n, m - 1] * math.sqrt((n - m + 1) * (int(m == 1) + 1.) / (n + m))
+    return S
+
+
+def _legendre(theta, keys):
+    """`ppigrf.get_legendre` (ppigrf 2.1) at one colatitude: the same recursion, operations and
+    order on Python floats instead of one-element arrays (both IEEE double; np.sqrt and
+    math.sqrt are both correctly rounded), the sine and cosine still numpy's; about 30x faster,
+    equal to the last bit (tests/unit/navloop_models/test_fast_paths.py)."""
+    import numpy as np
+
+    nmax, mmax, key_list = _key_layout(keys)
+    theta_rad = np.radians(theta.flatten()[:, np.newaxis])
+    sinth, costh = float(np.sin(theta_rad)[0, 0]), float(np.cos(theta_rad)[0, 0])
+    P, dP = {(0, 0): 1.0}, {(0, 0): 0.0}
+    zero = 0.0
+    for n in range(1, nmax + 1):
+        for m in range(0, min([n + 1, mmax + 1])):
+            if n == m:
+                P[n, n] = sinth * P.get((n - 1, m - 1), zero)
+                dP[n, n] = sinth * dP.get((n - 1, m - 1), zero) + costh * P[n - 1, n - 1]
+            elif n == 1:
+                P[n, m] = costh * P.get((n - 1, m), zero)
+                dP[n, m] = costh * dP.get((n - 1, m), zero) - sinth * P.get((n - 1, m), zero)
+            else:
+                Knm = ((n - 1) ** 2 - m ** 2) / ((2 * n - 1) * (2 * n - 3))
+                P[n, m] = costh * P.get((n - 1, m), zero) - Knm * P.get((n - 2, m), zero)
+                dP[n, m] = (costh * dP.get((n - 1, m), zero) - sinth * P.get((n - 1, m), zero)
+                            - Knm * dP.get((n - 2, m), zero))
+    S = _schmidt(nmax, mmax)
+    for key in list(P):
+        if key != (0, 0):
+            P[key] *= S[key]
+            dP[key] *= S[key]
+    return (np.array([[P.get(k, zero) for k in key_list]], dtype=np.float64),
+            np.array([[dP.get(k, zero) for k in key_list]], dtype=np.float64))
+
+
+_layouts: dict[int, tuple] = {}
+
+
+def _key_layout(keys) -> tuple[int, int, list]:
+    """(largest degree, largest order, the (n, m) keys as a list) of a coefficient table's
+    keys, kept per keys object (`_coefficients_at` returns the same one for a date)."""
+    hit = _layouts.get(id(keys))
+    if hit is None or hit[0] is not keys:
+        key_list = [tuple(int(x) for x in k) for k in keys]
+        hit = (keys, max(k[0] for k in key_list), max(k[1] for k in key_list), key_list)
+        _layouts[id(keys)] = hit
+    return hit[1:]
+
+
 def field_ned_T(lat_rad: float, lon_rad: float, height_m: float, decimal_year: float) -> tuple[float, float, float]:
     """IGRF main field (north, east, down) in tesla at a geodetic point and date (module docstring).
 
@@ -87,7 +149,7 @@ def field_ned_T(lat_rad: float, lon_rad: float, height_m: float, decimal_year: f
     lon, lat, hk = (x.flatten() for x in (lon, lat, hk))
     theta, r, _, __ = pp.geod2geoc(lat, hk, hk, hk)
     theta_c, r_c, phi = (x.flatten().reshape((-1, 1)) for x in np.broadcast_arrays(theta, r, lon))
-    P, dP = pp.get_legendre(theta_c, keys)
+    P, dP = _legendre(theta_c, keys)
     phi_rad = np.radians(phi)
     cosmphi = np.cos(phi_rad * m)
     sinmphi = np.sin(phi_rad * m)

@@ -156,3 +156,22 @@ def test_program_duration_with_the_nodes_computed_once_equals_recomputing_them(m
         assert fast.duration_s == reference.duration_s
         for T in (1.0, 37.3, fast.duration_s, 2.5 * fast.duration_s):
             assert fast._length(T) == length_recomputing(fast, T)
+
+
+def test_legendre_functions_equal_ppigrfs():
+    """geomagnetic._legendre is ppigrf.get_legendre at one colatitude, to the last bit (poles,
+    the equator, tiny and random colatitudes; every (n, m) of the IGRF table)."""
+    import numpy as np
+    from ppigrf import ppigrf as pp
+
+    from navloop_models.aircraft import AircraftParameters
+
+    keys = geomagnetic._coefficients_at(pp.shc_fn, AircraftParameters().magnetic_date_year)[0]
+    rng = random.Random(1914)
+    specials = [0.0, 180.0, 90.0, 5e-324, 1e-300, 179.99999999, 1e-8, 45.0, -0.0, -10.0, 200.0]
+    for theta_deg in specials + [rng.uniform(0.0, 180.0) for _ in range(3000)]:
+        theta = np.array([[theta_deg]])
+        ref_p, ref_dp = pp.get_legendre(theta, keys)
+        p, dp = geomagnetic._legendre(theta, keys)
+        assert p.shape == ref_p.shape and p.dtype == ref_p.dtype
+        assert p.tobytes() == ref_p.tobytes() and dp.tobytes() == ref_dp.tobytes(), theta_deg
