@@ -8,7 +8,7 @@ geocentric, Schmidt-normalised Legendre functions, the spherical-harmonic sums, 
 to geodetic) on ppigrf's own functions and arrays of the same shapes, except the Legendre
 recursion, run on Python floats (`_legendre`: the same operations, 18x faster) - so the
 result is bit-identical to `ppigrf.igrf` (tests/unit/navloop_models/test_fast_paths.py checks
-it on random points) at about a fiftieth of the cost (0.4-0.5 instead of 22 ms a point; with
+it on random points) at about a fiftieth of the cost (0.4-0.5 ms a point instead of ~14; with
 ppigrf's own recursion it was 3.4 ms).  Callers still evaluate it at coarse
 intervals along the flight (the field changes by < 0.1 % over 10 km).
 """
