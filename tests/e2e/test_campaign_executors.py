@@ -37,3 +37,22 @@ def test_a_scheduler_address_runs_on_that_cluster_with_the_ssp_shipped(built_ssp
                                   progress=False)
     assert [o["status"] for o in remote] == ["ok"]
     assert _strip(local) == _strip(remote)
+
+
+def test_a_dask_worker_unpacks_each_ssp_once_and_adds_variants(built_ssp):
+    """A worker process keeps one unpacked FMU set per SSP content for all its runs
+    (`campaign._worker_inputs`), growing it for another system variant."""
+    from navloop.study import campaign
+
+    campaign._WORKER_SETS.clear()
+    try:
+        first, record = campaign._worker_inputs(RunSpec(4, mode="both"), str(built_ssp))
+        again, _ = campaign._worker_inputs(RunSpec(1, mode="ideal"), str(built_ssp))
+        assert first is again and first.variants == {"full"} and len(first.entries) == 5 and record
+        truth, _ = campaign._worker_inputs(RunSpec(4, mode=None, variant="truth-navigation"), str(built_ssp))
+        assert truth is first and first.variants == {"full", "truth-navigation"}
+        assert len(campaign._WORKER_SETS) == 1
+    finally:
+        for fmus in campaign._WORKER_SETS.values():
+            fmus.cleanup()
+        campaign._WORKER_SETS.clear()

@@ -76,6 +76,7 @@ class UnpackedFmus:
         self.directory = Path(tempfile.mkdtemp(prefix="navloop_fmuset_") if directory is None else directory)
         self.entries: dict[str, tuple[Path, object]] = {}  # archive sha256 -> (unpacked folder, model description)
         self.packages: dict[str, Path] = {}  # SSP archive sha256 -> unpacked folder (`add_archive`)
+        self.variants: set[str] = set()  # system variants whose FMUs were added (the caller's record)
 
     def add(self, fmu_path: Path, where: str, budget: ResourceBudget | None = None) -> None:
         """Unpack one archive (once per content) through `unpack_fmu`.

@@ -76,10 +76,59 @@ def worker_ssp(ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None 
 
 
 def _run_one_isolated(spec: RunSpec, ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None):
-    """One run on a Dask worker: in a fresh child where the worker may fork, else in place;
-    the SSP shipped with the task where the worker does not have the campaign's (`worker_ssp`)."""
-    outcome, frame = run(spec, worker_ssp(ssp, ssp_sha256, ssp_bytes), keep_frame=True, isolate=True)
-    return outcome.as_json(), _track(spec, outcome, frame)
+    """One run on a Dask worker: in a fresh child where the worker may fork (from this worker's
+    own unpacked FMU set and validation record, `_worker_inputs`, as a local campaign's runs),
+    else in place; the SSP shipped with the task where the worker does not have the
+    campaign's (`worker_ssp`)."""
+    import multiprocessing
+
+    local = worker_ssp(ssp, ssp_sha256, ssp_bytes)
+    if multiprocessing.current_process().daemon:  # a daemonic worker cannot fork: in place
+        outcome, frame = run(spec, local, keep_frame=True, isolate=True)
+        return outcome.as_json(), _track(spec, outcome, frame)
+    from navloop.cosim.isolation import Job, run_jobs
+    from navloop.study.runs import isolated_context, outcome_of_job, validate_spec
+
+    validate_spec(spec)
+    unpacked, validated = _worker_inputs(spec, local)
+    results = []
+    run_jobs([Job("run", _run_job, (spec, local, unpacked, validated), default_timeout_s(spec))], 1,
+             isolated_context(), results.append)
+    result = results[0]
+    if result.status == "raised":
+        raise result.value
+    if result.status == "ok":
+        return result.value
+    return outcome_of_job(spec, result).as_json(), None
+
+
+#: per Dask worker process: SSP SHA-256 -> the UnpackedFmus of its FMUs (removed at exit)
+_WORKER_SETS: dict = {}
+
+
+def _worker_inputs(spec: RunSpec, ssp: str):
+    """The unpacked FMU set (one per SSP content, kept for the worker's life) and the
+    validation record for `spec` in this worker process: after the first runs, a run forks
+    with nothing left to unpack or validate, as in a local campaign.  (None, record) when the
+    SSP cannot be read here (the run reports why)."""
+    from navloop.cosim.fmu_set import file_sha256
+
+    try:
+        sha = file_sha256(Path(ssp))
+    except OSError:
+        return None, validated_inputs([spec], ssp)
+    fmus = _WORKER_SETS.get(sha)
+    if fmus is None:
+        fmus = shared_fmus([spec], ssp)
+        if fmus is not None:
+            import atexit
+
+            _WORKER_SETS[sha] = fmus
+            atexit.register(fmus.cleanup)
+    elif spec.variant not in fmus.variants:
+        grown = shared_fmus([spec], ssp, into=fmus)  # another system variant: its FMUs too
+        fmus = grown if grown is not None else fmus
+    return fmus, validated_inputs([spec], ssp)
 
 
 def track_path(run_dir: Path, key: str) -> Path:
@@ -219,7 +268,7 @@ def load_finished(run_dir: Path, keys: dict[str, RunSpec]) -> dict[str, dict]:
     return done
 
 
-def shared_fmus(specs: list[RunSpec], ssp: Path | str):
+def shared_fmus(specs: list[RunSpec], ssp: Path | str, into=None):
     """The SSP archive and the FMUs of every system variant `specs` use, unpacked once for all
     the campaign's runs (`navloop.cosim.fmu_set.UnpackedFmus`; the caller removes it with
     `cleanup()`), or None when the SSP cannot be read here (each run then reports its own problem).
@@ -230,6 +279,8 @@ def shared_fmus(specs: list[RunSpec], ssp: Path | str):
         The runs (their variants decide which FMUs).
     ssp : path-like
         The SSP.
+    into : navloop.cosim.fmu_set.UnpackedFmus, optional
+        A set to add to (its archives are not unpacked again), else a new one.
 
     Returns
     -------
@@ -240,18 +291,21 @@ def shared_fmus(specs: list[RunSpec], ssp: Path | str):
     from navloop.cosim.fmu_set import UnpackedFmus
     from navloop.cosim.ssp import SspPackage, read_ssd
 
-    fmus = UnpackedFmus()
+    fmus = UnpackedFmus() if into is None else into
     try:
         if Path(ssp).is_file():
             fmus.add_archive(Path(ssp), ResourceBudget())  # the runs read the SSP's own files from here too
         with SspPackage(Path(ssp), ResourceBudget(), unpacked=fmus) as package:
             variants = sorted({s.variant for s in specs})
             fmus.add_package(package, [read_ssd(package, None if v == "full" else v) for v in variants])
+            fmus.variants.update(variants)
     except (InputError, OSError):
-        fmus.cleanup()
+        if into is None:
+            fmus.cleanup()
         return None
     except BaseException:
-        fmus.cleanup()
+        if into is None:
+            fmus.cleanup()
         raise
     return fmus
 
