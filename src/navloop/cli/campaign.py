@@ -86,9 +86,10 @@ def _run(args) -> int:
     check_output_dir(args.out)
     if args.executor == "processes" and not args.scheduler:
         from navloop.cosim.process import start_server
-        from navloop.study.runs import isolated_context
+        from navloop.study.runs import CAMPAIGN_PRELOAD, isolated_context
 
-        start_server(isolated_context())  # the runs' server preloads while this process checks the inputs
+        # the runs' server preloads while this process checks the inputs
+        start_server(isolated_context(CAMPAIGN_PRELOAD))
     preflight(specs[0], args.ssp)  # names, types and ranges of every binding, before any run
     outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
                             scheduler=args.scheduler, progress=not args.json,

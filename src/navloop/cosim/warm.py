@@ -9,8 +9,7 @@ The IGRF coefficients interpolated to the Aircraft's default date
 (`navloop_models.geomagnetic`, cached per coefficient file and date: 30 ms of pandas a run)
 are computed here too, once: the same function on the same inputs, so a child that flies on
 that date gets the very arrays it would have computed; another date is computed in the child.
-So is the master's compiled time loop loaded (compiled into the cache first if need be), and
-matplotlib imported on its Agg backend for the campaign report's thumbnails.
+So is the master's compiled time loop loaded (compiled into the cache first if need be).
 """
 import ambiance  # noqa: F401  (imports scipy.optimize)
 import ppigrf  # noqa: F401
@@ -41,11 +40,3 @@ _warm_igrf()
 
 # the master's compiled time loop (navloop.cosim.native_loop), loaded once here for every child
 library()
-
-try:  # a campaign report's thumbnails are drawn in children of this server too
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot  # noqa: F401
-except ImportError:  # matplotlib is optional (navloop[plots])
-    pass

@@ -492,7 +492,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                     cluster.close()
         else:
             from navloop.cosim.isolation import Job, run_jobs
-            from navloop.study.runs import isolated_context, outcome_of_job
+            from navloop.study.runs import CAMPAIGN_PRELOAD, isolated_context, outcome_of_job
 
             # a process per run, forked from a clean preloaded server: FMU binaries are never
             # loaded twice in one process (navloop.study.runs.run), and a crash or a hang of
@@ -513,7 +513,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                 validated = validated_inputs([by_key[k] for k in todo], ssp)
                 jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked, validated),
                             run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
-                run_jobs(jobs, workers, isolated_context(), done)
+                run_jobs(jobs, workers, isolated_context(CAMPAIGN_PRELOAD), done)
             finally:
                 if unpacked is not None:
                     unpacked.cleanup()

@@ -193,7 +193,8 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
         A tqdm bar.
     workers : int
         Processes drawing at a time: above 1, each thumbnail is drawn in a process of the
-        runs' forkserver (`navloop.study.runs.isolated_context`, matplotlib preloaded).  A
+        runs' forkserver (`navloop.study.runs.isolated_context` with `CAMPAIGN_PRELOAD`: matplotlib
+        preloaded).  A
         thumbnail that fails (a bad track) is left out with a note on stderr.
 
     Returns
@@ -225,7 +226,7 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
 
         if workers > 1 and len(todo) > 1:
             from navloop.cosim.isolation import Job, run_jobs
-            from navloop.study.runs import isolated_context
+            from navloop.study.runs import CAMPAIGN_PRELOAD, isolated_context
 
             def done(result) -> None:
                 bar.update(1)
@@ -235,7 +236,7 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
                     skipped(result.key, result.value if result.status == "raised" else result.message)
 
             run_jobs([Job(str(n), _thumbnail_job, (n, paths, png), 300.0) for n, paths, png in todo], workers,
-                     isolated_context(), done)
+                     isolated_context(CAMPAIGN_PRELOAD), done)
         else:
             for number, paths, png in todo:
                 try:

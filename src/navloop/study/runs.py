@@ -20,7 +20,7 @@ from navloop.cosim.process import isolated_context as _forkserver_context
 from navloop.cosim.ssp import Parameter, SspPackage, read_ssd, read_ssv
 from navloop.errors import InputError
 
-__all__ = ["DEFAULT_CALIBRATION", "DEFAULT_SSP", "DEFAULT_STEP_S", "MODES", "RECORD_AIRCRAFT", "RECORD_GUIDANCE",
+__all__ = ["CAMPAIGN_PRELOAD", "DEFAULT_CALIBRATION", "DEFAULT_SSP", "DEFAULT_STEP_S", "MODES", "RECORD_AIRCRAFT", "RECORD_GUIDANCE",
            "RunOutcome", "RunSpec", "TRUE_STATE", "VARIANTS", "isolated_context", "parameter_sets",
            "parameter_value", "preflight", "run", "run_here", "validate_spec", "check_override_components",
            "default_timeout_s", "expected_steps", "outcome_of_job", "program_duration_s", "TIMEOUT_BASE_S", "TIMEOUT_PER_STEP_S"]
@@ -357,9 +357,19 @@ def parameter_value(sets: list[tuple[str, Parameter]], name: str, default=None):
     return value
 
 
-def isolated_context():
+#: what a campaign's forkserver preloads besides the runs' modules (`navloop.study.warm`)
+CAMPAIGN_PRELOAD = ("navloop.study.warm",)
+
+
+def isolated_context(extra: tuple[str, ...] = ()):
     """A multiprocessing context whose children start from a clean, single-threaded server
     process with NavLoop's modules preloaded ("forkserver"): fast to start, safe to fork.
+
+    Parameters
+    ----------
+    extra : tuple of str
+        More modules to preload (a campaign's: `CAMPAIGN_PRELOAD`).  The server is one per
+        process and preloads the union of what every call asked for.
 
     Returns
     -------
@@ -370,7 +380,7 @@ def isolated_context():
     # DOM the FMUs' pythonfmu imports, pandas' pyarrow bridge (all side-effect free)
     return _forkserver_context(["navloop.study.runs", "navloop.cosim.warm", "navloop.study.maneuvers",
                                 "navloop_models", "fmpy", "pandas", "navloop.study.tracks", "xml.dom.minidom",
-                                "pyarrow.pandas_compat", "navloop.study.warm"])
+                                "pyarrow.pandas_compat", *extra])
 
 
 #: wall-clock limit of a run: a fixed allowance (process start, unpacking, a loaded machine)

@@ -1,11 +1,13 @@
-"""Imported once by the runs' forkserver (`navloop.study.runs.isolated_context`), after
-`navloop.cosim.warm`: what every run of a campaign would otherwise compute itself and that is
-the same for all of them.
+"""Imported once by a campaign's forkserver (`navloop.study.runs.isolated_context` with
+`CAMPAIGN_PRELOAD`), after `navloop.cosim.warm`: what every run of a campaign would otherwise
+compute or import itself, the same for all of them, and not worth its start-up time (about
+0.7 s) to a single run.
 
 The program duration of every maneuver of seed Table 3 (`navloop.study.runs.program_duration_s`
 checks it before a run; the guidance program's curve length by Gauss-Legendre quadrature,
 about 20 ms a maneuver) is computed here, through the same cached function, so that a child
-finds the very value it would compute.  Nothing here loads an FMU.
+finds the very value it would compute; and matplotlib is imported on its Agg backend for the
+report's thumbnails, which are drawn in children of this server.  Nothing here loads an FMU.
 """
 from navloop.study.maneuvers import all_maneuvers
 from navloop.study.runs import _maneuver_duration_s
@@ -14,3 +16,11 @@ __all__: list[str] = []  # imported for its effect: nothing to use
 
 for _maneuver in all_maneuvers():
     _maneuver_duration_s(_maneuver.number)
+
+try:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+except ImportError:  # matplotlib is optional (navloop[plots])
+    pass

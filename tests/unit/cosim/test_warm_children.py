@@ -77,14 +77,14 @@ def _run_state():
             "pyplot": "matplotlib.pyplot" in sys.modules}
 
 
-def test_run_children_start_with_every_program_duration_the_loop_and_pythonfmu():
-    """The maneuvers' program durations (a quadrature each), the compiled master loop, pythonfmu
-    and pyplot (the report's thumbnails) come from the server; the durations are those this
-    process computes."""
+def test_campaign_children_start_with_every_program_duration_the_loop_and_pythonfmu():
+    """In a campaign's server: the maneuvers' program durations (a quadrature each), the
+    compiled master loop, pythonfmu and pyplot (the report's thumbnails) come from the server;
+    the durations are those this process computes."""
     from navloop.study.maneuvers import all_maneuvers
-    from navloop.study.runs import _maneuver_duration_s, isolated_context
+    from navloop.study.runs import CAMPAIGN_PRELOAD, _maneuver_duration_s, isolated_context
 
-    with ProcessPoolExecutor(1, mp_context=isolated_context(), max_tasks_per_child=1) as pool:
+    with ProcessPoolExecutor(1, mp_context=isolated_context(CAMPAIGN_PRELOAD), max_tasks_per_child=1) as pool:
         state = pool.submit(_run_state).result()
     assert state["durations_cached"] == len(all_maneuvers()) == 12
     assert state["durations"] == [_maneuver_duration_s(m.number) for m in all_maneuvers()]

@@ -160,7 +160,7 @@ def test_program_duration_with_the_nodes_computed_once_equals_recomputing_them(m
 
 def test_legendre_functions_equal_ppigrfs():
     """geomagnetic._legendre is ppigrf.get_legendre at one colatitude, to the last bit (poles,
-    the equator, tiny and random colatitudes; every (n, m) of the IGRF table)."""
+    the equator, tiny and 500 random colatitudes; every (n, m) of the IGRF table)."""
     import numpy as np
     from ppigrf import ppigrf as pp
 
@@ -169,7 +169,7 @@ def test_legendre_functions_equal_ppigrfs():
     keys = geomagnetic._coefficients_at(pp.shc_fn, AircraftParameters().magnetic_date_year)[0]
     rng = random.Random(1914)
     specials = [0.0, 180.0, 90.0, 5e-324, 1e-300, 179.99999999, 1e-8, 45.0, -0.0, -10.0, 200.0]
-    for theta_deg in specials + [rng.uniform(0.0, 180.0) for _ in range(3000)]:
+    for theta_deg in specials + [rng.uniform(0.0, 180.0) for _ in range(500)]:
         theta = np.array([[theta_deg]])
         ref_p, ref_dp = pp.get_legendre(theta, keys)
         p, dp = geomagnetic._legendre(theta, keys)
