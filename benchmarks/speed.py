@@ -113,8 +113,17 @@ def fmi_overhead(name: str, steps: int = 1500, h: float = 0.1) -> dict:
             "inputs": len(ins), "outputs": len(outs)}
 
 
-def macro_step(maneuver: int = 10, mode: str = "both") -> dict:
-    """Wall and CPU per communication step of the full loop's time loop (this process)."""
+def macro_step(maneuver: int = 10, mode: str = "both", env: dict | None = None) -> dict:
+    """Wall and CPU per communication step of the full loop's time loop, in a fresh process of
+    the runs' forkserver with `env` set there (e.g. ``{"NAVLOOP_KERNELS": "python"}``)."""
+    from navloop.cosim.isolation import run_one
+    from navloop.study.runs import isolated_context
+
+    return run_one(_macro_step_here, (maneuver, mode, dict(env or {})), 600.0, isolated_context())
+
+
+def _macro_step_here(maneuver: int, mode: str, env: dict, beacon=None) -> dict:
+    os.environ.update(env)
     from navloop.cosim.master import CoSimulation
     from navloop.cosim.ssp import SspPackage, read_ssd
     from navloop.study.runs import RECORD_AIRCRAFT, RunSpec, parameter_sets, parameter_value
@@ -129,7 +138,9 @@ def macro_step(maneuver: int = 10, mode: str = "both") -> dict:
             result = sim.run(duration_s, spec.step_s, [f"Aircraft.{v}" for v in RECORD_AIRCRAFT],
                              record_interval_s=1.0)
             cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    return {"maneuver": maneuver, "mode": mode, "steps": result.steps,
+    from navloop.cosim.native_loop import describe
+
+    return {"maneuver": maneuver, "mode": mode, "steps": result.steps, "env": env, "master_loop": describe(),
             "cpu_us_per_step": round(cpu / result.steps * 1e6, 1),
             "wall_us_per_step": round(wall / result.steps * 1e6, 1), "load": _load()}
 
@@ -200,19 +211,26 @@ def main(argv=None) -> dict:
         r = res["fmi_overhead"][name] = fmi_overhead(name)
         print(f"  {name:16s} through fmpy {r['through_fmpy_us']:7.1f}  direct {r['direct_us']:7.1f}  "
               f"ratio {r['ratio']:.2f}")
-    # the Aircraft with its compiled kernel switched off: the pure-Python physics it falls back to
-    from navloop_models.aircraft_kernel import ENV_VAR
+    # each FMU with a compiled kernel, switched off: the pure-Python physics it falls back to
+    from navloop.authoring.build_kernel import KERNELS
+    from navloop_models.compiled import ALL_KERNELS_ENV_VAR
 
-    os.environ[ENV_VAR] = "python"
+    os.environ[ALL_KERNELS_ENV_VAR] = "python"
     try:
-        r = res["fmi_overhead"]["Aircraft (pure Python)"] = fmi_overhead("Aircraft")
+        for name in (n for n in FMU_NAMES if n in KERNELS):
+            r = res["fmi_overhead"][f"{name} (pure Python)"] = fmi_overhead(name)
+            print(f"  {name + ', Python':16s} through fmpy {r['through_fmpy_us']:7.1f}  "
+                  f"direct {r['direct_us']:7.1f}  ratio {r['ratio']:.2f}")
     finally:
-        del os.environ[ENV_VAR]
-    print(f"  {'Aircraft, ' + ENV_VAR + '=python':16s} through fmpy {r['through_fmpy_us']:7.1f}  "
-          f"direct {r['direct_us']:7.1f}  ratio {r['ratio']:.2f}")
-    r = res["macro_step"] = macro_step()
-    print(f"macro step of the full loop (m{r['maneuver']} {r['mode']}): {r['cpu_us_per_step']:.0f} µs CPU, "
-          f"{r['wall_us_per_step']:.0f} µs wall ({r['load']})")
+        del os.environ[ALL_KERNELS_ENV_VAR]
+    res["macro_step"] = macro_step()
+    res["macro_step_python_loop"] = macro_step(env={"NAVLOOP_MASTER_KERNEL": "python"})
+    res["macro_step_all_python"] = macro_step(env={ALL_KERNELS_ENV_VAR: "python"})
+    for key, what in (("macro_step", "compiled kernels and loop"), ("macro_step_python_loop", "the Python loop"),
+                      ("macro_step_all_python", "everything in Python")):
+        r = res[key]
+        print(f"macro step of the full loop (m{r['maneuver']} {r['mode']}, {what}): {r['cpu_us_per_step']:.0f} µs "
+              f"CPU, {r['wall_us_per_step']:.0f} µs wall ({r['load']})")
     if not args.quick:
         specs = [RunSpec(n, mode=m) for n in range(1, 13) for m in MODES]
         with tempfile.TemporaryDirectory() as tmp:

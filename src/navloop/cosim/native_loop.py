@@ -21,7 +21,7 @@ from pathlib import Path
 
 from navloop.cosim.unit import ComponentError
 
-__all__ = ["ENV_VAR", "NativeLoop", "SOURCE", "library", "native_loop"]
+__all__ = ["ENV_VAR", "NativeLoop", "SOURCE", "describe", "library", "native_loop"]
 
 #: ``NAVLOOP_MASTER_KERNEL=python`` runs the Python loop (so does ``NAVLOOP_KERNELS=python``)
 ENV_VAR = "NAVLOOP_MASTER_KERNEL"
@@ -168,6 +168,19 @@ class NativeLoop:
         what = {_FAIL_SET: "fmi2SetReal", _FAIL_EXT: "fmi2SetReal", _FAIL_STEP: "fmi2DoStep",
                 _FAIL_GET: "fmi2GetReal"}[code]
         return ComponentError(u.name, what, t, u.message(f"{what} failed"))
+
+
+def describe() -> str:
+    """One line: which time loop a run in this process gets, and why.
+
+    Returns
+    -------
+    str
+        E.g. "master loop: compiled (...)" or "master loop: Python (NAVLOOP_MASTER_KERNEL=python)".
+    """
+    if _forced_python():
+        return f"master loop: Python ({ENV_VAR}=python or NAVLOOP_KERNELS=python)"
+    return library()[1]
 
 
 def native_loop(units: list) -> NativeLoop | None:
