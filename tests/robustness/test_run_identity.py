@@ -89,3 +89,32 @@ def test_campaign_reruns_after_the_calibration_file_changes(built_ssp, tmp_path)
     assert edited.reused == 0
     assert edited[0]["terminal_error_m"] != first[0]["terminal_error_m"]
     assert edited[0]["spec"]["calibration"] == str(cal) and edited[0]["identity"]["calibration_sha256"]
+
+
+def test_the_code_version_covers_what_a_run_executes_and_only_that(tmp_path):
+    """Edits of the layers a run cannot import (calibration, analysis, flight, cli, authoring)
+    keep the cache; edits of the study or cosim code (Python, the master's C loop, data), of
+    navloop's own modules or of navloop_models change the code version."""
+    from navloop.study.identity import source_digest
+
+    files = {"navloop/__init__.py": "", "navloop/errors.py": "e", "navloop/cosim/loop.py": "l",
+             "navloop/cosim/navloop_master_kernel.c": "c", "navloop/study/runs.py": "r",
+             "navloop/study/data/seed_tables.json": "{}", "navloop/calibration/discover.py": "d",
+             "navloop/analysis/a.py": "a", "navloop/flight/f.py": "f", "navloop/cli/main.py": "m",
+             "navloop/authoring/sources/runtime/x.c": "x", "navloop_models/__init__.py": "",
+             "navloop_models/guidance.py": "g"}
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    roots = {"navloop": tmp_path / "navloop", "navloop_models": tmp_path / "navloop_models"}
+    base = source_digest(roots)
+    for rel in files:
+        (tmp_path / rel).write_text(files[rel] + "# edited")
+        changed = source_digest(roots) != base
+        (tmp_path / rel).write_text(files[rel])
+        runs_it = not rel.startswith(("navloop/calibration/", "navloop/analysis/", "navloop/flight/",
+                                      "navloop/cli/", "navloop/authoring/"))
+        assert changed == runs_it, rel
+    (tmp_path / "navloop/cosim/__pycache__").mkdir()
+    (tmp_path / "navloop/cosim/__pycache__/loop.cpython-311.pyc").write_bytes(b"\0")
+    assert source_digest(roots) == base  # bytecode is not source

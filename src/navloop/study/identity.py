@@ -11,12 +11,17 @@ What goes in (`identity_fields`):
 * the calibration file's bytes (its content, not its name or folder);
 * maneuver, mode, variant, algorithm, seed, and step, tau and every `--set` value as the
   `repr` of the float (the shortest text that round-trips: full precision);
-* the code version: NavLoop's version and a SHA-256 over the package's own Python sources
-  (`navloop`, `navloop_models`: relative path and bytes of every ``*.py``).
+* the code version: NavLoop's version and a SHA-256 over the sources a run can execute
+  (relative path and bytes of every file of `CODE_PARTS`: `navloop_models`, the `navloop`
+  package's own modules, and its `navloop.study` and `navloop.cosim` layers - Python, the
+  master's C loop, the seed tables).  A run is `navloop.study.runs` over `navloop.cosim`, and
+  the import contracts (pyproject.toml, `make lint`) keep those layers from importing the
+  ones above them (`navloop.calibration`, `analysis`, `flight`, `cli`) or `navloop.authoring`:
+  an edit there cannot change a run's result, so it keeps the cache (a discovery analysis
+  can be changed and rerun without rerunning its simulations).  Any edit of the master or
+  the study code invalidates it: stale results after a code change cost more than a rerun.
   Hashing the sources, rather than the installed distribution's RECORD, also works for the
-  editable install this repository uses (whose RECORD does not list the sources), and any
-  edit of the master, the study or the analysis code invalidates the cache: stale results
-  after a code change cost more than a rerun.
+  editable install this repository uses (whose RECORD does not list the sources).
 
 The FMU physics cores are inside the SSP's FMUs, so they are covered by the SSP's hash too;
 `navloop_models` is also used by the host (the terminal error, the maneuvers).
@@ -30,10 +35,12 @@ from pathlib import Path
 
 from navloop.errors import InputError
 
-__all__ = ["file_digest", "code_version", "identity_fields", "identity_key", "run_identity"]
+__all__ = ["CODE_PARTS", "file_digest", "code_version", "identity_fields", "identity_key", "run_identity",
+           "source_digest"]
 
-#: packages whose sources make up the code version
-CODE_PACKAGES = ("navloop", "navloop_models")
+#: what makes up the code version: (package, subfolder or "" for its own modules only, or
+#: "**" for all of it); every file but bytecode, in sorted order
+CODE_PARTS = (("navloop_models", "**"), ("navloop", ""), ("navloop", "study"), ("navloop", "cosim"))
 
 
 def _hash_path(path: Path) -> str:
@@ -98,14 +105,36 @@ def code_version() -> str:
 
     import navloop
 
+    roots = {name: Path(importlib.import_module(name).__file__).parent for name, _ in CODE_PARTS}
+    return f"{navloop.__version__}+{source_digest(roots)[:16]}"
+
+
+def source_digest(roots: dict[str, Path]) -> str:
+    """SHA-256 (hex) over the files of `CODE_PARTS` under each package's folder in `roots`.
+
+    Parameters
+    ----------
+    roots : dict of str to pathlib.Path
+        Package name -> its folder.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     h = hashlib.sha256()
-    for name in CODE_PACKAGES:
-        module = importlib.import_module(name)
-        root = Path(module.__file__).parent
-        for p in sorted(root.rglob("*.py")):
+    for name, part in CODE_PARTS:
+        root = roots[name]
+        if part == "**":
+            files = root.rglob("*")
+        elif part:
+            files = (root / part).rglob("*")
+        else:
+            files = root.glob("*")
+        for p in sorted(f for f in files if f.is_file() and "__pycache__" not in f.parts and f.suffix != ".pyc"):
             h.update(f"{name}/{p.relative_to(root).as_posix()}".encode() + b"\0")
             h.update(hashlib.sha256(p.read_bytes()).digest())
-    return f"{navloop.__version__}+{h.hexdigest()[:16]}"
+    return h.hexdigest()
 
 
 def _number(value) -> str | None:
