@@ -21,7 +21,8 @@ wheel="$(ls "$work"/dist/navloop-*.whl)"
 for member in navloop/authoring/sources/fmus/Aircraft/navloop_aircraft_fmu.py \
               navloop/authoring/sources/ssp/SystemStructure.ssd \
               navloop/authoring/sources/vendor/CCompensator/compensator.c navloop/authoring/sources/runtime/navloop_fmi_runtime.c \
-              navloop/authoring/sources/runtime/navloop_aircraft_kernel.c \
+              navloop/authoring/sources/runtime/navloop_aircraft_kernel.c navloop/authoring/sources/runtime/navloop_pyfloat.h \
+              navloop/cosim/navloop_master_kernel.c \
               navloop_models/aircraft.py navloop/study/data/seed_tables.json; do
     "$builder" -c "import sys, zipfile; sys.exit(0 if sys.argv[2] in zipfile.ZipFile(sys.argv[1]).namelist() else 1)" \
         "$wheel" "$member" || { echo "check_wheel: $member missing from $(basename "$wheel")" >&2; exit 1; }
@@ -54,6 +55,9 @@ assert len(runs) == 2 and all(r["status"] == "ok" and math.isfinite(r["terminal_
 print("check_wheel: campaign 1-2 both:", ", ".join(f"m{r['maneuver']} {r['terminal_error_m']:.1f} m" for r in runs))
 PY
 test -f results/campaign/table4.md
+# the master's time loop compiled from the installed package's C source (gcc is on this machine)
+"$work/venv/bin/python" -c "from navloop.cosim.native_loop import describe; d = describe(); print('check_wheel:', d); \
+assert d.startswith('master loop: compiled'), d"
 # nothing was written into the installed package
 if find "$work/venv/lib" -newer "$work/run/run.json" -path "*navloop*" -name "*.fmu" | grep -q .; then
     echo "check_wheel: FMUs were written into the installed package" >&2; exit 1
