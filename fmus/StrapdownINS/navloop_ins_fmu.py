@@ -2,6 +2,7 @@
 import pythonfmu
 from pythonfmu import Fmi2Slave
 
+from navloop_models import ins_kernel
 from navloop_models import strapdown_ins as core
 from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 
@@ -54,7 +55,10 @@ class StrapdownINS(Fmi2Slave):
         self.ins = None
 
     def exit_initialization_mode(self):
-        self.ins = core.StrapdownINS(core.parameters_from_flat(parameter_values(self, VARIABLES)))
+        # the compiled update of resources/ (bit-identical), or the Python physics; one log line says which
+        kernel, line = ins_kernel.load(self.resources)
+        self.log(line)
+        self.ins = core.StrapdownINS(core.parameters_from_flat(parameter_values(self, VARIABLES)), kernel=kernel)
         self._publish()
 
     def do_step(self, current_time, step_size):
@@ -66,6 +70,6 @@ class StrapdownINS(Fmi2Slave):
     def _publish(self):
         s = self.ins
         self.latitude_rad, self.longitude_rad, self.height_m = s.latitude_rad, s.longitude_rad, s.height_m
-        self.speed_m_s, self.flight_path_angle_rad, self.heading_rad = s.speed_m_s, s.flight_path_angle_rad, s.heading_rad
         self.velocity_north_m_s, self.velocity_east_m_s, self.velocity_down_m_s = s.velocity_ned_m_s
-        self.yaw_rad, self.pitch_rad, self.roll_rad = s.attitude_euler_rad()
+        (self.speed_m_s, self.flight_path_angle_rad, self.heading_rad,
+         self.yaw_rad, self.pitch_rad, self.roll_rad) = s.outputs()

@@ -67,6 +67,7 @@ import math
 from dataclasses import dataclass
 
 from navloop_models import earth
+from navloop_models.ins_kernel import INSKernel
 from navloop_models.rotations import (
     dcm_from_euler_zyx,
     dcm_from_quat,
@@ -154,6 +155,10 @@ class StrapdownINS:
     ----------
     params : INSParameters
         Initial state and vertical-loop gains.
+    kernel : ctypes.CDLL, optional
+        The compiled kernel (`navloop_models.ins_kernel.load`): `step` and `outputs` run it,
+        equal to the Python bit for bit, and the Python where it declines.  None (the default):
+        the Python physics only.  Either way the attributes below are the state.
 
     Attributes
     ----------
@@ -173,7 +178,7 @@ class StrapdownINS:
         Acceleration correction b of the baro loop, m/s^2.
     """
 
-    def __init__(self, params: INSParameters):
+    def __init__(self, params: INSParameters, kernel=None):
         self.p = params
         self.time_s = 0.0
         c_t, s_t = math.cos(params.flight_path_angle0_rad), math.sin(params.flight_path_angle0_rad)
@@ -188,6 +193,21 @@ class StrapdownINS:
         self._prev_increments = None  # (dtheta, dv) of the previous interval
         self._prev_state = None  # (lat, h, vn, ve, vd) at t_{m-2}
         self._prev_dt = 0.0
+        self._kernel = INSKernel(kernel, params) if kernel is not None else None
+        self._outputs_cache = None  # (velocity, q_nb, outputs) of the kernel's last step
+
+    @property
+    def compiled(self) -> bool:
+        """Whether `step` runs the compiled kernel."""
+        return self._kernel is not None
+
+    def _kernel_state(self) -> tuple:
+        # the attributes as navloop_models.ins_kernel.STATE_LAYOUT lays them out
+        pinc, prev = self._prev_increments, self._prev_state
+        return (self.latitude_rad, self.longitude_rad, self.height_m, *self.velocity_ned_m_s, *self.q_nb,
+                self.vertical_accel_correction_m_s2, self.time_s,
+                *((1.0, *pinc[0], *pinc[1]) if pinc is not None else _NO_PREVIOUS_INCREMENTS),
+                *((1.0, *prev) if prev is not None else _NO_PREVIOUS_STATE), self._prev_dt)
 
     # -- the update -----------------------------------------------------------------
     def step(self, dt: float, dtheta_b, dv_b, barometric_height_m: float) -> None:
@@ -204,6 +224,19 @@ class StrapdownINS:
         barometric_height_m : float
             Barometric height at the end of the interval, m.
         """
+        kernel = self._kernel
+        if kernel is not None and kernel.params is self.p:
+            x, with_outputs = kernel.step(self._kernel_state(), dt, dtheta_b, dv_b, barometric_height_m)
+            if x is not None:  # else Python would raise here: it does, below
+                (self.latitude_rad, self.longitude_rad, self.height_m, vn, ve, vd, qw, qx, qy, qz,
+                 self.vertical_accel_correction_m_s2, self.time_s, _, px, py, pz, wx, wy, wz,
+                 _, lat_p, h_p, vn_p, ve_p, vd_p, self._prev_dt, *outputs) = x
+                self.velocity_ned_m_s = v = (vn, ve, vd)
+                self.q_nb = q = (qw, qx, qy, qz)
+                self._prev_increments = ((px, py, pz), (wx, wy, wz))
+                self._prev_state = (lat_p, h_p, vn_p, ve_p, vd_p)
+                self._outputs_cache = (v, q, outputs if with_outputs else None)
+                return
         lat0, h0 = self.latitude_rad, self.height_m
         vn0, ve0, vd0 = self.velocity_ned_m_s
         tx, ty, tz = dtheta_b
@@ -320,6 +353,28 @@ class StrapdownINS:
         """Estimated heading psi of the velocity, rad."""
         return earth.speed_path_angle_heading(*self.velocity_ned_m_s)[2]
 
+    def outputs(self) -> tuple:
+        """Every value the FMU publishes besides the state itself, in one call: speed (m/s),
+        flight-path angle, heading, yaw, pitch, roll (rad)
+        (`navloop_models.ins_kernel.OUTPUT_NAMES`), the values of `speed_m_s`,
+        `flight_path_angle_rad`, `heading_rad` and `attitude_euler_rad`.  The compiled kernel
+        computes them where it runs, bit for bit as the Python, which computes them otherwise.
+
+        Returns
+        -------
+        tuple or list of float
+            The 6 values, in that order.
+        """
+        v, q = self.velocity_ned_m_s, self.q_nb
+        if self._kernel is not None:
+            cached = self._outputs_cache
+            if cached is not None and cached[0] is v and cached[1] is q and cached[2] is not None:
+                return cached[2]  # computed by the kernel's step from this very state
+            values = self._kernel.outputs(v, q)
+            if values is not None:
+                return values
+        return (*earth.speed_path_angle_heading(*v), *euler_zyx_from_dcm(dcm_from_quat(q)))
+
     def body_dcm(self) -> tuple:
         """C_nb, body to NED.
 
@@ -339,6 +394,10 @@ class StrapdownINS:
             (yaw, pitch, roll) of the estimated attitude, rad.
         """
         return euler_zyx_from_dcm(dcm_from_quat(self.q_nb))
+
+
+_NO_PREVIOUS_INCREMENTS = (0.0,) * 7  # has_previous_increments = 0 and six unused slots
+_NO_PREVIOUS_STATE = (0.0,) * 6  # has_previous_state = 0 and five unused slots
 
 
 # -- flat parameter view (the FMU interface) ---------------------------------------

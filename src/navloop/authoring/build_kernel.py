@@ -27,7 +27,8 @@ KERNEL_SOURCE = source_root() / "runtime" / "navloop_aircraft_kernel.c"
 KERNEL_CFLAGS = IEEE_CFLAGS
 #: FMU name -> (C source, file under resources/)
 KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so"),
-           "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so")}
+           "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so"),
+           "StrapdownINS": (source_root() / "runtime" / "navloop_ins_kernel.c", "libnavloop_ins_kernel.so")}
 
 
 class KernelUnavailable(Exception):
