@@ -48,6 +48,8 @@ _N_INPUTS = 8  # dt, dtheta (3), dv (3), barometric height
 # (a third of the cost of ctypes' slice assignment and read)
 _IO = struct.Struct(f"{N_STATE + N_OUTPUTS + _N_INPUTS}d")
 _STATE_AND_OUTPUTS = struct.Struct(f"{N_STATE + N_OUTPUTS}d")
+_INPUTS = struct.Struct(f"{_N_INPUTS}d")
+_INPUTS_OFFSET = (N_STATE + N_OUTPUTS) * struct.calcsize("d")  # bytes before the inputs in the array
 _NO_OUTPUTS = (0.0,) * N_OUTPUTS
 
 
@@ -77,6 +79,7 @@ class INSKernel:
         self._params = (ctypes.c_double * len(PARAMETER_LAYOUT))(*[float(values[n]) for n in PARAMETER_LAYOUT])
         self._io = (ctypes.c_double * (N_STATE + N_OUTPUTS + _N_INPUTS))()
         self._pack = _IO.pack_into
+        self._pack_inputs = _INPUTS.pack_into
         self._unpack = _STATE_AND_OUTPUTS.unpack_from
         self._state = (ctypes.c_double * N_STATE)()  # for `outputs` alone
         self._out = (ctypes.c_double * N_OUTPUTS)()
@@ -88,8 +91,9 @@ class INSKernel:
 
         Parameters
         ----------
-        state : sequence of float
-            The state, laid out as `STATE_LAYOUT`; not changed.
+        state : sequence of float or None
+            The state, laid out as `STATE_LAYOUT`; not changed.  None: the state the last call
+            returned (the kernel's array still holds it), which the caller must know unchanged.
         dt : float
             Interval length, s.
         dtheta_b : sequence of 3 float
@@ -107,7 +111,10 @@ class INSKernel:
             outputs, False) where only the outputs were declined (their slots hold nothing).
         """
         io = self._io
-        self._pack(io, 0, *state, *_NO_OUTPUTS, dt, *dtheta_b, *dv_b, barometric_height_m)
+        if state is None:
+            self._pack_inputs(io, _INPUTS_OFFSET, dt, *dtheta_b, *dv_b, barometric_height_m)
+        else:
+            self._pack(io, 0, *state, *_NO_OUTPUTS, dt, *dtheta_b, *dv_b, barometric_height_m)
         code = self._step(self._params, io)
         if code == 1:
             return None, False

@@ -195,6 +195,7 @@ class StrapdownINS:
         self._prev_dt = 0.0
         self._kernel = INSKernel(kernel, params) if kernel is not None else None
         self._outputs_cache = None  # (velocity, q_nb, outputs) of the kernel's last step
+        self._kernel_holds = None  # the state objects the kernel's last step gave (its array holds them)
 
     @property
     def compiled(self) -> bool:
@@ -226,17 +227,28 @@ class StrapdownINS:
         """
         kernel = self._kernel
         if kernel is not None and kernel.params is self.p:
-            x, with_outputs = kernel.step(self._kernel_state(), dt, dtheta_b, dv_b, barometric_height_m)
+            s = self._kernel_holds
+            if not (s is not None and s[0] is self.latitude_rad and s[1] is self.longitude_rad
+                    and s[2] is self.height_m and s[3] is self.velocity_ned_m_s and s[4] is self.q_nb
+                    and s[5] is self.vertical_accel_correction_m_s2 and s[6] is self.time_s
+                    and s[7] is self._prev_increments and s[8] is self._prev_state and s[9] is self._prev_dt):
+                s = self._kernel_state()  # the attributes changed since the kernel's last step
+            else:
+                s = None  # every attribute is the very object the kernel's last step gave: its array holds them
+            x, with_outputs = kernel.step(s, dt, dtheta_b, dv_b, barometric_height_m)
             if x is not None:  # else Python would raise here: it does, below
-                (self.latitude_rad, self.longitude_rad, self.height_m, vn, ve, vd, qw, qx, qy, qz,
-                 self.vertical_accel_correction_m_s2, self.time_s, _, px, py, pz, wx, wy, wz,
-                 _, lat_p, h_p, vn_p, ve_p, vd_p, self._prev_dt, *outputs) = x
+                (lat, lon, h, vn, ve, vd, qw, qx, qy, qz, b, t, _, px, py, pz, wx, wy, wz,
+                 _, lat_p, h_p, vn_p, ve_p, vd_p, dt_p, *outputs) = x
+                self.latitude_rad, self.longitude_rad, self.height_m = lat, lon, h
+                self.vertical_accel_correction_m_s2, self.time_s, self._prev_dt = b, t, dt_p
                 self.velocity_ned_m_s = v = (vn, ve, vd)
                 self.q_nb = q = (qw, qx, qy, qz)
-                self._prev_increments = ((px, py, pz), (wx, wy, wz))
-                self._prev_state = (lat_p, h_p, vn_p, ve_p, vd_p)
+                self._prev_increments = pinc = ((px, py, pz), (wx, wy, wz))
+                self._prev_state = prev = (lat_p, h_p, vn_p, ve_p, vd_p)
+                self._kernel_holds = (lat, lon, h, v, q, b, t, pinc, prev, dt_p)
                 self._outputs_cache = (v, q, outputs if with_outputs else None)
                 return
+            self._kernel_holds = None
         lat0, h0 = self.latitude_rad, self.height_m
         vn0, ve0, vd0 = self.velocity_ned_m_s
         tx, ty, tz = dtheta_b
