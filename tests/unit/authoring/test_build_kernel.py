@@ -52,3 +52,16 @@ def test_the_guidance_kernel_is_reproducible_and_goes_into_its_fmu(tmp_path):
     entries: dict[str, bytes] = {}
     assert build_kernel.install_kernel("PursuitGuidance", entries) is None
     assert entries == {"resources/libnavloop_guidance_kernel.so": a}
+
+
+def test_the_strapdown_ins_has_its_own_kernel_reproducibly(tmp_path):
+    if shutil.which("gcc") is None and shutil.which("cc") is None:
+        pytest.skip("no C compiler (gcc or cc) on PATH")
+    source, file_name = build_kernel.KERNELS["StrapdownINS"]
+    assert source.name == "navloop_ins_kernel.c" and file_name == "libnavloop_ins_kernel.so"
+    a = build_kernel.compile_kernel(tmp_path / "a.so", source).read_bytes()
+    assert a == build_kernel.compile_kernel(tmp_path / "b.so", source).read_bytes()
+    assert a != build_kernel.kernel_binary(build_kernel.KERNEL_SOURCE)  # not the Aircraft's
+    entries: dict[str, bytes] = {}
+    assert build_kernel.install_kernel("StrapdownINS", entries) is None
+    assert entries == {f"resources/{file_name}": a}
