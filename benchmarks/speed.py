@@ -4,7 +4,8 @@
 - FMI overhead per FMU: the same adapter and physics stepped through fmpy and NavLoop's FMI
   runtime (set inputs, fmi2DoStep, get outputs: one value-reference array each) against the
   adapter class called directly in Python (attributes set, `do_step`, attributes read); the
-  Aircraft also with its compiled kernel switched off (NAVLOOP_AIRCRAFT_KERNEL=python).
+  Aircraft also with its compiled kernel switched off (NAVLOOP_AIRCRAFT_KERNEL=python), and the
+  StrapdownINS with its own switched off (NAVLOOP_INS_KERNEL=python).
 - One macro step of the full loop (maneuver 10, mode both), in this process: wall and CPU per
   communication step of the master's time loop.
 - The 60-run campaign from an empty output folder: wall and CPU (the runs' own processes,
@@ -209,6 +210,16 @@ def main(argv=None) -> dict:
     finally:
         del os.environ[ENV_VAR]
     print(f"  {'Aircraft, ' + ENV_VAR + '=python':16s} through fmpy {r['through_fmpy_us']:7.1f}  "
+          f"direct {r['direct_us']:7.1f}  ratio {r['ratio']:.2f}")
+    # the StrapdownINS with its compiled kernel switched off
+    from navloop_models.ins_kernel import ENV_VAR as INS_ENV_VAR
+
+    os.environ[INS_ENV_VAR] = "python"
+    try:
+        r = res["fmi_overhead"]["StrapdownINS (pure Python)"] = fmi_overhead("StrapdownINS")
+    finally:
+        del os.environ[INS_ENV_VAR]
+    print(f"  {'StrapdownINS, ' + INS_ENV_VAR + '=python':16s} through fmpy {r['through_fmpy_us']:7.1f}  "
           f"direct {r['direct_us']:7.1f}  ratio {r['ratio']:.2f}")
     r = res["macro_step"] = macro_step()
     print(f"macro step of the full loop (m{r['maneuver']} {r['mode']}): {r['cpu_us_per_step']:.0f} µs CPU, "
