@@ -227,15 +227,16 @@ class StrapdownINS:
         """
         kernel = self._kernel
         if kernel is not None and kernel.params is self.p:
-            s = self._kernel_holds
-            if not (s is not None and s[0] is self.latitude_rad and s[1] is self.longitude_rad
-                    and s[2] is self.height_m and s[3] is self.velocity_ned_m_s and s[4] is self.q_nb
-                    and s[5] is self.vertical_accel_correction_m_s2 and s[6] is self.time_s
-                    and s[7] is self._prev_increments and s[8] is self._prev_state and s[9] is self._prev_dt):
-                s = self._kernel_state()  # the attributes changed since the kernel's last step
-            else:
-                s = None  # every attribute is the very object the kernel's last step gave: its array holds them
-            x, with_outputs = kernel.step(s, dt, dtheta_b, dv_b, barometric_height_m)
+            # the kernel's array still holds the state if every attribute is the very object its
+            # last step gave (floats and tuples are immutable); else the state is handed in
+            held = self._kernel_holds
+            unchanged = (held is not None and held[0] is self.latitude_rad and held[1] is self.longitude_rad
+                         and held[2] is self.height_m and held[3] is self.velocity_ned_m_s and held[4] is self.q_nb
+                         and held[5] is self.vertical_accel_correction_m_s2 and held[6] is self.time_s
+                         and held[7] is self._prev_increments and held[8] is self._prev_state
+                         and held[9] is self._prev_dt)
+            x, with_outputs = kernel.step(None if unchanged else self._kernel_state(), dt, dtheta_b, dv_b,
+                                          barometric_height_m)
             if x is not None:  # else Python would raise here: it does, below
                 (lat, lon, h, vn, ve, vd, qw, qx, qy, qz, b, t, _, px, py, pz, wx, wy, wz,
                  _, lat_p, h_p, vn_p, ve_p, vd_p, dt_p, *outputs) = x

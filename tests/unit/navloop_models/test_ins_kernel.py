@@ -202,6 +202,14 @@ def test_the_python_object_stays_the_truth_when_changed_between_steps(library):
                lambda n: setattr(n, "_prev_state", None),
                lambda n: setattr(n, "_prev_dt", 0.2),
                lambda n: setattr(n, "latitude_rad", float(repr(n.latitude_rad)))]  # an equal float, not the same
+    handed_in = []  # per kernel step: whether the state was handed in (else the kernel's array was reused)
+    kernel_step = compiled_ins._kernel.step
+
+    def recording_step(state, *args):
+        handed_in.append(state is not None)
+        return kernel_step(state, *args)
+
+    compiled_ins._kernel.step = recording_step
     tracks = []
     for nav in (python, compiled_ins):
         rng.seed(5)
@@ -213,6 +221,8 @@ def test_the_python_object_stays_the_truth_when_changed_between_steps(library):
             track.append(_everything(nav))
         tracks.append(track)
     assert tracks[1] == tracks[0]
+    assert len(handed_in) == 1500 and handed_in[0]
+    assert [k for k, h in enumerate(handed_in) if h] == [0] + [k for k in range(1500) if k % 37 == 5]
 
 
 def test_other_gains_and_a_parameter_object_swapped_mid_run(library):
