@@ -4,7 +4,8 @@
 - FMI overhead per FMU: the same adapter and physics stepped through fmpy and NavLoop's FMI
   runtime (set inputs, fmi2DoStep, get outputs: one value-reference array each) against the
   adapter class called directly in Python (attributes set, `do_step`, attributes read); the
-  Aircraft also with its compiled kernel switched off (NAVLOOP_AIRCRAFT_KERNEL=python).
+  Aircraft also with its compiled kernel switched off (NAVLOOP_AIRCRAFT_KERNEL=python), and the
+  StrapdownINS with its own switched off (NAVLOOP_INS_KERNEL=python).
 - One macro step of the full loop (maneuver 10, mode both), in this process: wall and CPU per
   communication step of the master's time loop.
 - The 60-run campaign from an empty output folder: wall and CPU (the runs' own processes,
