@@ -173,4 +173,32 @@ static inline double py_max(double a, double b)
     return b > a ? b : a;
 }
 
+/* math.floor(x) of a float as a double: CPython 3.11's math_floor returns
+ * PyLong_FromDouble(floor(x)), which raises for an infinity (OverflowError) or a NaN
+ * (ValueError); the int it makes converts back to the same double when multiplied by a float */
+static inline double py_floor(double x, int *err)
+{
+    if (!isfinite(x)) {
+        *err = 1;
+        return 0.0;
+    }
+    return floor(x);
+}
+
+/* round(x) of a float (no ndigits) as a double: float___round___impl of CPython 3.11 -- libm's
+ * round, a halfway case rounded to even by 2.0 * round(x / 2.0) -- then PyLong_FromDouble,
+ * which raises for an infinity or a NaN */
+static inline double py_round(double x, int *err)
+{
+    double rounded;
+    if (!isfinite(x)) {
+        *err = 1;
+        return 0.0;
+    }
+    rounded = round(x);
+    if (fabs(x - rounded) == 0.5)
+        rounded = 2.0 * round(x / 2.0);
+    return rounded;
+}
+
 #endif /* NAVLOOP_PYFLOAT_H */

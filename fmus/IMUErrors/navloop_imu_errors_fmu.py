@@ -3,6 +3,7 @@ import pythonfmu
 from pythonfmu import Fmi2Slave
 
 from navloop_models import imu_errors as core
+from navloop_models import imu_errors_kernel
 from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 from navloop_models.sensor_parameters import error_model_doc
 
@@ -80,20 +81,22 @@ class IMUErrors(Fmi2Slave):
         self.model = None
 
     def exit_initialization_mode(self):
+        # the compiled step of resources/ (bit-identical), or the Python physics; one log line says which
+        kernel, line = imu_errors_kernel.load(self.resources)
+        self.log(line)
         self.model = core.ImuErrorModel(core.parameters_from_flat(parameter_values(self, VARIABLES)),
                                         initial_ambient_temperature_degC=self.ambient_temperature_degC,
-                                        initial_field_body_T=(self.mag_x_T, self.mag_y_T, self.mag_z_T))
+                                        initial_field_body_T=(self.mag_x_T, self.mag_y_T, self.mag_z_T), kernel=kernel)
         self.dtheta_x_meas_rad = self.dtheta_y_meas_rad = self.dtheta_z_meas_rad = 0.0
         self.dv_x_meas_m_s = self.dv_y_meas_m_s = self.dv_z_meas_m_s = 0.0
         self._publish_readings()
 
     def do_step(self, current_time, step_size):
-        (self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad), \
-            (self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s) = self.model.step(
-                (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad),
-                (self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s),
-                self.ambient_temperature_degC, (self.mag_x_T, self.mag_y_T, self.mag_z_T), step_size)
-        self._publish_readings()
+        (self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad,
+         self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s, self.sensor_temperature_meas_degC,
+         self.mag_x_meas_T, self.mag_y_meas_T, self.mag_z_meas_T) = self.model.step_outputs(
+            (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad), (self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s),
+            self.ambient_temperature_degC, (self.mag_x_T, self.mag_y_T, self.mag_z_T), step_size)
         return True
 
     def _publish_readings(self):

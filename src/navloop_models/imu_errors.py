@@ -247,6 +247,36 @@ class SensorThermalModel:
         return (self._equilibrium_degC - self.temperature_degC) / self.time_constant_s
 
 
+class _StateThermalModel(SensorThermalModel):
+    """A SensorThermalModel whose temperature and equilibrium are the first two elements of the
+    compiled kernel's state buffer (`imu_errors_kernel.STATE_LAYOUT`): the kernel's steps and the
+    Python methods read and write the same two numbers."""
+
+    def __init__(self, state, thermal: SensorThermalModel):
+        self._state = state
+        self.self_heating_K = thermal.self_heating_K
+        self.time_constant_s = thermal.time_constant_s
+        self.temperature_degC = thermal.temperature_degC
+        self._equilibrium_degC = thermal._equilibrium_degC
+
+    @property
+    def temperature_degC(self) -> float:
+        """Current temperature, degC."""
+        return self._state[0]
+
+    @temperature_degC.setter
+    def temperature_degC(self, value: float) -> None:
+        self._state[0] = value
+
+    @property
+    def _equilibrium_degC(self) -> float:
+        return self._state[1]
+
+    @_equilibrium_degC.setter
+    def _equilibrium_degC(self, value: float) -> None:
+        self._state[1] = value
+
+
 # -- parameters ---------------------------------------------------------------------------
 
 def _scaled_pattern(pattern: Sequence[float], rms_target: float) -> tuple[float, ...]:
@@ -476,6 +506,12 @@ NOISE_ORDER = ("gyro_white_x", "gyro_white_y", "gyro_white_z", "accel_white_x", 
 
 
 
+def _kernel_shapes(p: ImuErrorParameters) -> bool:
+    """Whether the compiled kernel's fixed shapes hold (3 x 10 eq. (4) coefficients, 3 x 3 mu)."""
+    k, mu = p.gyro_thermal_coefficients_rad_s, p.gyro_magnetic_sensitivity_rad_s_per_T
+    return len(k) == 3 and len(mu) == 3 and all(len(r) == 10 for r in k) and all(len(r) == 3 for r in mu)
+
+
 class ImuErrorModel:
     """Measured increments from ideal ones, seed eq. (1), (2), (4) and section 4.
 
@@ -492,6 +528,12 @@ class ImuErrorModel:
         Ambient temperature at the start, degC (otherwise taken from the first step).
     initial_field_body_T : sequence of 3 float, optional
         Magnetic field along the sensor axes at the start, T.
+    kernel : ctypes.CDLL, optional
+        The compiled kernel (`navloop_models.imu_errors_kernel.load`): `step` and `step_outputs`
+        run it, equal to the Python step bit for bit, with the same draws of the same generator;
+        the Python step where the kernel declines (where Python raises), when the model is
+        disabled, and with additive effects.  The state then lives in the kernel's buffer, which
+        the model's attributes are views of.  None (the default): the Python physics only.
 
     Attributes
     ----------
@@ -504,7 +546,7 @@ class ImuErrorModel:
     """
 
     def __init__(self, params: ImuErrorParameters, initial_ambient_temperature_degC: float | None = None,
-                 initial_field_body_T: Sequence[float] = (0.0, 0.0, 0.0)):
+                 initial_field_body_T: Sequence[float] = (0.0, 0.0, 0.0), kernel=None):
         self.params = p = params
         self.enabled = bool(p.enabled)
         self._rng = np.random.Generator(np.random.PCG64(int(p.seed)))
@@ -528,6 +570,29 @@ class ImuErrorModel:
         self._field_T = tuple(float(b) for b in initial_field_body_T)
         self._mag_reading_T = self._field_T
         self._additive = additive_terms(p.additive_coefficients)
+        self._kernel = None
+        if kernel is not None and self.enabled and not self._additive and _kernel_shapes(p):
+            self._bind_kernel(kernel)
+
+    def _bind_kernel(self, library) -> None:
+        # the state moves into the kernel's buffer; the attributes become views of it
+        from navloop_models.imu_errors_kernel import ImuErrorsKernel
+
+        k = ImuErrorsKernel(library, self.params, dict(
+            gyro_misalignment_matrix=self._gyro_misalignment, accel_misalignment_matrix=self._accel_misalignment,
+            gyro_scale=self._gyro_scale, accel_scale=self._accel_scale))
+        self.thermal = _StateThermalModel(k.state, self.thermal)
+        for first, name in ((2, "_gyro_gm"), (5, "_accel_gm"), (8, "_gyro_residual"), (11, "_accel_residual")):
+            view = k.view(first, 3)
+            view[:] = getattr(self, name)
+            setattr(self, name, view)
+        self._normal = self._rng.standard_normal
+        self._kernel = k
+
+    @property
+    def compiled(self) -> bool:
+        """Whether `step` runs the compiled kernel (while `enabled`)."""
+        return self._kernel is not None
 
     def _set_ambient(self, ambient_temperature_degC: float) -> None:
         if self._await_equilibrium:
@@ -632,6 +697,65 @@ class ImuErrorModel:
         (tuple of float, tuple of float)
             Measured angle increments (rad) and velocity increments (m/s).
         """
+        if self._kernel is not None and self.enabled:
+            out, noise = self._compiled_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
+            if out is not None:
+                return (out[0], out[1], out[2]), (out[3], out[4], out[5])
+            return self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s, noise)
+        return self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
+
+    def step_outputs(self, dtheta_b: Sequence[float], dv_b: Sequence[float], ambient_temperature_degC: float,
+                     field_body_T: Sequence[float], dt_s: float) -> Sequence[float]:
+        """`step`, then the readings: what the FMU publishes after a step, in one flat sequence.
+
+        Parameters
+        ----------
+        dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s
+            As `step`.
+
+        Returns
+        -------
+        sequence of 10 float
+            Measured dtheta (rad) and dv (m/s), `temperature_reading_degC`, `magnetometer_reading_T`.
+        """
+        if self._kernel is not None and self.enabled:
+            out, noise = self._compiled_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
+            if out is not None:
+                if out[6] is None:  # round() of the reading raises: in Python, as it always did
+                    out[6] = self.temperature_reading_degC
+                return out[:10]
+            dtheta, dv = self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s, noise)
+        else:
+            dtheta, dv = self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
+        return (*dtheta, *dv, self.temperature_reading_degC, *self._mag_reading_T)
+
+    def _compiled_step(self, dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s):
+        """(the kernel's 13 outputs, None), or (None, the step's draws or None): run the Python
+        step on them.  The draws are made where the Python step makes them: after the inputs are
+        read and, for dt_s >= 0 (else the Python step runs whole), where nothing before them can
+        raise; a declined step is then run in Python with those very draws."""
+        k = self._kernel
+        if self._await_equilibrium:
+            self._set_ambient(ambient_temperature_degC)
+            self._await_equilibrium = False
+        try:
+            k.set_inputs(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
+        except (TypeError, ValueError, OverflowError, IndexError):
+            return None, None
+        if not dt_s >= 0.0:
+            return None, None
+        self._normal(out=k.noise)
+        code, out = k.step()
+        if code == 1:
+            return None, k.noise_list()
+        if code == 2:
+            out[6] = None
+        self._field_T = (out[10], out[11], out[12])
+        self._mag_reading_T = (out[7], out[8], out[9])
+        return out, None
+
+    def _python_step(self, dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s, noise=None):
+        # the reference step; `noise`: the step's 15 draws if already made (a step the kernel declined)
         p = self.params
         if self._await_equilibrium:
             self._set_ambient(ambient_temperature_degC)
@@ -642,7 +766,7 @@ class ImuErrorModel:
             self._mag_reading_T = self._field_T
             return ((float(dtheta_b[0]), float(dtheta_b[1]), float(dtheta_b[2])),
                     (float(dv_b[0]), float(dv_b[1]), float(dv_b[2])))
-        z = self._rng.standard_normal(15).tolist()  # fixed order: NOISE_ORDER
+        z = self._rng.standard_normal(15).tolist() if noise is None else noise  # fixed order: NOISE_ORDER
         sqrt_dt = math.sqrt(dt_s)
         drift = self.gyro_deterministic_drift_rad_s(self.thermal.temperature_degC,
                                                     self.thermal.temperature_rate_degC_s, self._field_T)

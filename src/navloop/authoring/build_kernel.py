@@ -28,6 +28,7 @@ KERNEL_CFLAGS = IEEE_CFLAGS
 #: FMU name -> (C source, file under resources/)
 KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so"),
            "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so")}
+KERNELS["IMUErrors"] = (source_root() / "runtime" / "navloop_imu_errors_kernel.c", "libnavloop_imu_errors_kernel.so")
 
 
 class KernelUnavailable(Exception):
