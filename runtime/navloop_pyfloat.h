@@ -173,21 +173,25 @@ static inline double py_max(double a, double b)
     return b > a ? b : a;
 }
 
-/* math.floor(x) of a float as a double: CPython 3.11's math_floor returns
- * PyLong_FromDouble(floor(x)), which raises for an infinity (OverflowError) or a NaN
- * (ValueError); the int it makes converts back to the same double when multiplied by a float */
+/* math.floor(x) of a float, as the double its int converts back to: CPython 3.11's math_floor
+ * returns PyLong_FromDouble(floor(x)), which raises for an infinity (OverflowError) or a NaN
+ * (ValueError); the int converts back exactly (it came from a double), except that an int has no
+ * negative zero: floor(-0.0) is the int 0, +0.0 again */
 static inline double py_floor(double x, int *err)
 {
+    double r;
     if (!isfinite(x)) {
         *err = 1;
         return 0.0;
     }
-    return floor(x);
+    r = floor(x);
+    return r == 0.0 ? 0.0 : r;
 }
 
-/* round(x) of a float (no ndigits) as a double: float___round___impl of CPython 3.11 -- libm's
- * round, a halfway case rounded to even by 2.0 * round(x / 2.0) -- then PyLong_FromDouble,
- * which raises for an infinity or a NaN */
+/* round(x) of a float (no ndigits), as the double its int converts back to:
+ * float___round___impl of CPython 3.11 -- libm's round, a halfway case rounded to even by
+ * 2.0 * round(x / 2.0) -- then PyLong_FromDouble, which raises for an infinity or a NaN; a zero
+ * result is the int 0, +0.0 (round(-0.4) is 0, not -0.0) */
 static inline double py_round(double x, int *err)
 {
     double rounded;
@@ -198,7 +202,7 @@ static inline double py_round(double x, int *err)
     rounded = round(x);
     if (fabs(x - rounded) == 0.5)
         rounded = 2.0 * round(x / 2.0);
-    return rounded;
+    return rounded == 0.0 ? 0.0 : rounded;
 }
 
 #endif /* NAVLOOP_PYFLOAT_H */

@@ -705,7 +705,7 @@ class ImuErrorModel:
         return self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
 
     def step_outputs(self, dtheta_b: Sequence[float], dv_b: Sequence[float], ambient_temperature_degC: float,
-                     field_body_T: Sequence[float], dt_s: float) -> Sequence[float]:
+                     field_body_T: Sequence[float], dt_s: float) -> tuple[float, ...]:
         """`step`, then the readings: what the FMU publishes after a step, in one flat sequence.
 
         Parameters
@@ -715,7 +715,7 @@ class ImuErrorModel:
 
         Returns
         -------
-        sequence of 10 float
+        tuple of 10 float
             Measured dtheta (rad) and dv (m/s), `temperature_reading_degC`, `magnetometer_reading_T`.
         """
         if self._kernel is not None and self.enabled:
@@ -723,7 +723,7 @@ class ImuErrorModel:
             if out is not None:
                 if out[6] is None:  # round() of the reading raises: in Python, as it always did
                     out[6] = self.temperature_reading_degC
-                return out[:10]
+                return tuple(out[:10])
             dtheta, dv = self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s, noise)
         else:
             dtheta, dv = self._python_step(dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s)
