@@ -76,6 +76,13 @@ class ImuErrorsKernel:
         The library's file.
     state : ctypes array of float
         The model's evolving state (`STATE_LAYOUT`).
+    noise : numpy.ndarray
+        The step buffer's 15 noise slots (a view: draw into it with ``standard_normal(out=...)``).
+
+    Raises
+    ------
+    ValueError
+        `params` and `derived` do not give one value per `PARAMETER_LAYOUT` name.
     """
 
     def __init__(self, library: ctypes.CDLL, params, derived: dict):
