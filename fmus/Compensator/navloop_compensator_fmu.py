@@ -6,6 +6,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from navloop_models import compensator as core
+from navloop_models import compensator_kernel
 from navloop_models.interface import Var, parameter_values, register, set_defaults, start_values
 from navloop_models.sensor_parameters import error_model_doc
 
@@ -81,23 +82,25 @@ class Compensator(Fmi2Slave):
         self._restarts_logged = 0
 
     def exit_initialization_mode(self):
-        self.model = core.CompensatorModel(core.parameters_from_flat(parameter_values(self, VARIABLES)))
+        # the compiled step of resources/ (bit-identical), or the Python physics; one log line says which
+        kernel, line = compensator_kernel.load(self.resources)
+        self.log(line)
+        self.model = core.CompensatorModel(core.parameters_from_flat(parameter_values(self, VARIABLES)), kernel=kernel)
         # the rate filter starts from the first reading of do_step (inputs may be set only after init)
         self.dtheta_x_rad = self.dtheta_y_rad = self.dtheta_z_rad = 0.0
         self.dv_x_m_s = self.dv_y_m_s = self.dv_z_m_s = 0.0
         self.temperature_rate_estimate_degC_s = 0.0
 
     def do_step(self, current_time, step_size):
-        switches = {name: bool(getattr(self, name)) for name in TUNABLE}
-        if any(getattr(self.model.params, name) != value for name, value in switches.items()):
-            self.model.params = replace(self.model.params, **switches)  # tunable: set between steps
-        (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad), (self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s) = \
-            self.model.step((self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad),
-                            (self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s),
-                            self.sensor_temperature_meas_degC, (self.mag_x_meas_T, self.mag_y_meas_T, self.mag_z_meas_T),
-                            step_size)
+        params, gyro, accel = self.model.params, bool(self.gyro_compensation), bool(self.accel_compensation)
+        if params.gyro_compensation != gyro or params.accel_compensation != accel:  # TUNABLE: set between steps
+            self.model.params = replace(params, gyro_compensation=gyro, accel_compensation=accel)
+        (self.dtheta_x_rad, self.dtheta_y_rad, self.dtheta_z_rad, self.dv_x_m_s, self.dv_y_m_s, self.dv_z_m_s,
+         self.temperature_rate_estimate_degC_s) = self.model.step_outputs(
+            (self.dtheta_x_meas_rad, self.dtheta_y_meas_rad, self.dtheta_z_meas_rad),
+            (self.dv_x_meas_m_s, self.dv_y_meas_m_s, self.dv_z_meas_m_s),
+            self.sensor_temperature_meas_degC, (self.mag_x_meas_T, self.mag_y_meas_T, self.mag_z_meas_T), step_size)
         est = self.model.rate_estimator
-        self.temperature_rate_estimate_degC_s = est.rate_degC_s
         if est.restarts != self._restarts_logged:
             self._restarts_logged = est.restarts
             self.log(f"t = {current_time:g} s: temperature reading jumped to {self.sensor_temperature_meas_degC:g} degC "

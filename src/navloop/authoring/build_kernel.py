@@ -29,6 +29,8 @@ KERNEL_CFLAGS = IEEE_CFLAGS
 KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so"),
            "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so")}
 KERNELS["IMUErrors"] = (source_root() / "runtime" / "navloop_imu_errors_kernel.c", "libnavloop_imu_errors_kernel.so")
+KERNELS["Compensator"] = (source_root() / "runtime" / "navloop_compensator_kernel.c",
+                          "libnavloop_compensator_kernel.so")
 
 
 class KernelUnavailable(Exception):
