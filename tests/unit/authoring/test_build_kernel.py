@@ -1,4 +1,4 @@
-"""navloop build compiles each FMU's kernel (Aircraft, IMUErrors) reproducibly into the FMU's resources, and
+"""navloop build compiles each FMU's kernel (Aircraft, IMUErrors, Compensator) reproducibly into the FMU's resources, and
 without a C compiler leaves it out in one line (the FMU then runs its Python physics)."""
 import shutil
 
@@ -20,15 +20,17 @@ def test_kernel_is_reproducible_and_only_the_aircraft_has_one(tmp_path):
     assert build_kernel.install_kernel("NoKernel", other) is None and other == {}
 
 
-def test_the_imu_errors_kernel_is_reproducible_and_installed(tmp_path):
+@pytest.mark.parametrize("name, file_name", [("IMUErrors", "libnavloop_imu_errors_kernel.so"),
+                                             ("Compensator", "libnavloop_compensator_kernel.so")])
+def test_the_sensor_kernels_are_reproducible_and_installed(tmp_path, name, file_name):
     if shutil.which("gcc") is None and shutil.which("cc") is None:
         pytest.skip("no C compiler (gcc or cc) on PATH")
-    source, file_name = build_kernel.KERNELS["IMUErrors"]
+    source, installed_as = build_kernel.KERNELS[name]
     a = build_kernel.compile_kernel(tmp_path / "a.so", source).read_bytes()
     assert a == build_kernel.compile_kernel(tmp_path / "b.so", source).read_bytes()
     entries: dict[str, bytes] = {}
-    assert build_kernel.install_kernel("IMUErrors", entries) is None
-    assert entries == {f"resources/{file_name}": a} and file_name == "libnavloop_imu_errors_kernel.so"
+    assert build_kernel.install_kernel(name, entries) is None
+    assert entries == {f"resources/{file_name}": a} and installed_as == file_name
 
 
 def test_no_compiler_means_no_kernel_in_one_line(monkeypatch):
