@@ -53,10 +53,12 @@ from navloop_models import (  # noqa: E402,F401  # noqa: E402,F401
                             aircraft_kernel,
                             atmosphere,
                             compensator,
+                            compensator_kernel,
                             earth,
                             geomagnetic,
                             guidance,
                             imu_errors,
+                            imu_errors_kernel,
                             interface,
                             rotations,
                             sensor_parameters,
@@ -65,4 +67,4 @@ from navloop_models import (  # noqa: E402,F401  # noqa: E402,F401
 )
 
 __all__ = ["aero", "aircraft", "aircraft_kernel", "atmosphere", "compensator", "earth", "geomagnetic", "guidance", "imu_errors",
-           "interface", "rotations", "sensor_parameters", "strapdown_ins", "units"]
+           "interface", "compensator_kernel", "imu_errors_kernel", "rotations", "sensor_parameters", "strapdown_ins", "units"]
