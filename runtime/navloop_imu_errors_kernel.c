@@ -13,7 +13,8 @@
  * same operations in the same order, no contraction, CPython's own float semantics
  * (navloop_pyfloat.h: math.floor and round, whose int results raise for an infinity or a NaN;
  * libm's exp and sqrt through math_1).  The random numbers are not drawn here: the caller draws
- * the step's 15 standard normals with numpy's Generator, in NOISE_ORDER, and passes them in.
+ * the standard normals with numpy's Generator, 15 a step in NOISE_ORDER, and passes the step's
+ * 15 in `noise`.
  *
  * The model's evolving state -- sensor temperature and its equilibrium, the six Gauss-Markov
  * biases, the six quantizer residuals -- lives in `state` (layout S_*), a buffer the Python
@@ -47,10 +48,11 @@ enum {
 enum { S_T, S_T_EQ, S_GYRO_GM, S_ACCEL_GM = S_GYRO_GM + 3, S_GYRO_RES = S_ACCEL_GM + 3,
        S_ACCEL_RES = S_GYRO_RES + 3, N_STATE = S_ACCEL_RES + 3 };
 
-/* layout of `io`: the step's inputs, its 15 standard normals (NOISE_ORDER), its outputs */
-enum { I_DTHETA, I_DV = 3, I_AMBIENT = 6, I_FIELD = 7, I_DT = 10, I_NOISE = 11,
-       O_DTHETA = I_NOISE + 15, O_DV = O_DTHETA + 3, O_TEMPERATURE = O_DV + 3, O_MAG = O_TEMPERATURE + 1,
+/* layout of `io`: the step's inputs, then its outputs */
+enum { I_DTHETA, I_DV = 3, I_AMBIENT = 6, I_FIELD = 7, I_DT = 10,
+       O_DTHETA = 11, O_DV = O_DTHETA + 3, O_TEMPERATURE = O_DV + 3, O_MAG = O_TEMPERATURE + 1,
        O_FIELD = O_MAG + 3, N_IO = O_FIELD + 3 };
+enum { N_NOISE = 15 };
 
 /* return codes: 0 done; K_PYTHON nothing done (Python would raise, run the Python step);
  * K_READING_DECLINED the step is done but round() of the temperature reading would raise */
@@ -79,7 +81,7 @@ static double temperature_reading(const double *p, double t, int *err)
 
 KERNEL_EXPORT int navloop_imu_errors_kernel_layout(void)
 {
-    return (P_COUNT * 100 + N_STATE) * 100 + N_IO;
+    return ((P_COUNT * 100 + N_STATE) * 100 + N_IO) * 100 + N_NOISE;
 }
 
 /* quantize_with_residual(value, residual, quantum) into out[0], out[1] (for the tests): 0, or
@@ -100,12 +102,12 @@ KERNEL_EXPORT int navloop_imu_errors_kernel_round(double x, double *out)
 }
 
 /* ImuErrorModel.step for an enabled model without additive effects (the caller has already
- * set the start temperature of start_in_thermal_equilibrium): the state advanced in place, the
- * measured increments, the temperature reading, the magnetometer reading and the field into
- * `io` (layout I_*, O_*). */
-KERNEL_EXPORT int navloop_imu_errors_step(const double *p, double *state, double *io)
+ * set the start temperature of start_in_thermal_equilibrium), with the step's 15 standard
+ * normals `z` (NOISE_ORDER): the state advanced in place, the measured increments, the
+ * temperature reading, the magnetometer reading and the field into `io` (layout I_*, O_*). */
+KERNEL_EXPORT int navloop_imu_errors_step(const double *p, double *state, double *io, const double *z)
 {
-    const double dt = io[I_DT], *z = io + I_NOISE;
+    const double dt = io[I_DT];
     double t, t_eq, decay, rate, tau, dtau, t2, t3, r[10], drift[3], f[3], gyro_axes[3], accel_axes[3];
     double sqrt_dt, arw, vrw, raw, dtheta[3], dv[3], gyro_res[3], accel_res[3], phi_g, phi_a, q_g, q_a;
     const double *k, *mu, *m;

@@ -530,7 +530,8 @@ class ImuErrorModel:
         Magnetic field along the sensor axes at the start, T.
     kernel : ctypes.CDLL, optional
         The compiled kernel (`navloop_models.imu_errors_kernel.load`): `step` and `step_outputs`
-        run it, equal to the Python step bit for bit, with the same draws of the same generator;
+        run it, equal to the Python step bit for bit, with the same draws of the same generator
+        (drawn `imu_errors_kernel.NOISE_BLOCK_STEPS` steps at a time: the same sequence);
         the Python step where the kernel declines (where Python raises), when the model is
         disabled, and with additive effects.  The state then lives in the kernel's buffer, which
         the model's attributes are views of.  None (the default): the Python physics only.
@@ -586,7 +587,8 @@ class ImuErrorModel:
             view = k.view(first, 3)
             view[:] = getattr(self, name)
             setattr(self, name, view)
-        self._normal = self._rng.standard_normal
+        self._fill_noise = self._rng.standard_normal
+        self._noise_row = len(k.noise_block)  # the block is drawn when the first step needs it
         self._kernel = k
 
     @property
@@ -731,9 +733,9 @@ class ImuErrorModel:
 
     def _compiled_step(self, dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s):
         """(the kernel's 13 outputs, None), or (None, the step's draws or None): run the Python
-        step on them.  The draws are made where the Python step makes them: after the inputs are
-        read and, for dt_s >= 0 (else the Python step runs whole), where nothing before them can
-        raise; a declined step is then run in Python with those very draws."""
+        step on them.  The draws are taken where the Python step takes them: after the inputs
+        are read and, for dt_s >= 0 (else the Python step runs whole), where nothing before them
+        can raise; a declined step is then run in Python with those very draws."""
         k = self._kernel
         if self._await_equilibrium:
             self._set_ambient(ambient_temperature_degC)
@@ -744,15 +746,25 @@ class ImuErrorModel:
             return None, None
         if not dt_s >= 0.0:
             return None, None
-        self._normal(out=k.noise)
-        code, out = k.step()
+        row = self._next_noise_row()
+        code, out = k.step(row)
         if code == 1:
-            return None, k.noise_list()
+            return None, k.noise_block[row].tolist()
         if code == 2:
             out[6] = None
         self._field_T = (out[10], out[11], out[12])
         self._mag_reading_T = (out[7], out[8], out[9])
         return out, None
+
+    def _next_noise_row(self) -> int:
+        # the kernel's next row of standard normals, the block redrawn when used up
+        row = self._noise_row
+        block = self._kernel.noise_block
+        if row == len(block):
+            self._fill_noise(out=block)
+            row = 0
+        self._noise_row = row + 1
+        return row
 
     def _python_step(self, dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s, noise=None):
         # the reference step; `noise`: the step's 15 draws if already made (a step the kernel declined)
@@ -766,7 +778,10 @@ class ImuErrorModel:
             self._mag_reading_T = self._field_T
             return ((float(dtheta_b[0]), float(dtheta_b[1]), float(dtheta_b[2])),
                     (float(dv_b[0]), float(dv_b[1]), float(dv_b[2])))
-        z = self._rng.standard_normal(15).tolist() if noise is None else noise  # fixed order: NOISE_ORDER
+        if noise is None:  # fixed order: NOISE_ORDER; with a kernel, from its block of draws
+            noise = (self._rng.standard_normal(15).tolist() if self._kernel is None
+                     else self._kernel.noise_block[self._next_noise_row()].tolist())
+        z = noise
         sqrt_dt = math.sqrt(dt_s)
         drift = self.gyro_deterministic_drift_rad_s(self.thermal.temperature_degC,
                                                     self.thermal.temperature_rate_degC_s, self._field_T)

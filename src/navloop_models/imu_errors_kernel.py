@@ -8,9 +8,13 @@ its results equal the Python ones to the last bit (tests/unit/navloop_models/tes
 and the 60-run campaign against the baseline).  `navloop build` compiles it with the system gcc
 into `resources/libnavloop_imu_errors_kernel.so` of the IMUErrors FMU; the adapter loads it.
 
-The random numbers stay numpy's: the model draws the step's standard normals (NOISE_ORDER) with
-its Generator, straight into the kernel's input buffer, and the kernel uses them.  The model's
-evolving state lives in `ImuErrorsKernel.state`, which the model's attributes are views of.
+The random numbers stay numpy's: the model draws the standard normals with its Generator,
+`NOISE_BLOCK_STEPS` steps of 15 (NOISE_ORDER) at a time into `ImuErrorsKernel.noise_block`, and
+each step takes the next row.  numpy fills an array one `random_standard_normal` after the other
+from the bit generator (`random_standard_normal_fill`), so a block of n steps holds exactly the
+draws of n calls of ``standard_normal(15)``: the same draws in the same order
+(tests/unit/navloop_models/test_imu_errors_kernel.py shows it).  The model's evolving state lives
+in `ImuErrorsKernel.state`, which the model's attributes are views of.
 
 The Python physics stays the reference and the fallback: without the library, with
 ``NAVLOOP_IMU_ERRORS_KERNEL=python`` (or ``NAVLOOP_KERNELS=python``), or when the library's layout
@@ -25,7 +29,8 @@ import numpy as np
 
 from navloop_models import compiled
 
-__all__ = ["ENV_VAR", "ImuErrorsKernel", "IO_LAYOUT", "KERNEL_FILE", "load", "PARAMETER_LAYOUT", "STATE_LAYOUT"]
+__all__ = ["ENV_VAR", "ImuErrorsKernel", "IO_LAYOUT", "KERNEL_FILE", "load", "NOISE_BLOCK_STEPS", "PARAMETER_LAYOUT",
+           "STATE_LAYOUT"]
 
 #: the library's file name in the FMU's resources/ ("lib" prefix: never taken for a Python module)
 KERNEL_FILE = "libnavloop_imu_errors_kernel.so"
@@ -49,12 +54,14 @@ STATE_LAYOUT = ("temperature_degC", "equilibrium_degC", "gyro_gm_x", "gyro_gm_y"
                 "accel_residual_x", "accel_residual_y", "accel_residual_z")
 #: the step's input/output buffer (the C file's enum I_*, O_*)
 IO_LAYOUT = (("dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z", "ambient_degC", "field_x", "field_y",
-              "field_z", "dt_s") + tuple(f"noise[{i}]" for i in range(15))
+              "field_z", "dt_s")
              + ("dtheta_x_meas", "dtheta_y_meas", "dtheta_z_meas", "dv_x_meas", "dv_y_meas", "dv_z_meas",
                 "temperature_reading_degC", "mag_x_meas", "mag_y_meas", "mag_z_meas", "field_x", "field_y", "field_z"))
+#: steps of standard normals drawn at a time
+NOISE_BLOCK_STEPS = 64
 _N_INPUTS = 11
 _N_NOISE = 15
-_OUTPUTS = slice(_N_INPUTS + _N_NOISE, len(IO_LAYOUT))
+_OUTPUTS = slice(_N_INPUTS, len(IO_LAYOUT))
 
 
 class ImuErrorsKernel:
@@ -76,8 +83,9 @@ class ImuErrorsKernel:
         The library's file.
     state : ctypes array of float
         The model's evolving state (`STATE_LAYOUT`).
-    noise : numpy.ndarray
-        The step buffer's 15 noise slots (a view: draw into it with ``standard_normal(out=...)``).
+    noise_block : numpy.ndarray
+        `NOISE_BLOCK_STEPS` rows of 15 standard normals, one row a step (fill it with
+        ``standard_normal(out=...)``).
 
     Raises
     ------
@@ -100,8 +108,9 @@ class ImuErrorsKernel:
         self._params = (ctypes.c_double * len(PARAMETER_LAYOUT))(*[float(v) for v in values])
         self.state = (ctypes.c_double * len(STATE_LAYOUT))()
         self._io = (ctypes.c_double * len(IO_LAYOUT))()
-        #: the noise slots of the step buffer as a numpy array: Generator.standard_normal(out=...)
-        self.noise = np.ctypeslib.as_array(self._io)[_N_INPUTS:_N_INPUTS + _N_NOISE]
+        self.noise_block = np.empty((NOISE_BLOCK_STEPS, _N_NOISE))
+        base, row_bytes = self.noise_block.ctypes.data, self.noise_block.strides[0]
+        self._rows = [ctypes.c_void_p(base + i * row_bytes) for i in range(NOISE_BLOCK_STEPS)]
         self._step = library.navloop_imu_errors_step
 
     def view(self, first: int, n: int):
@@ -122,7 +131,7 @@ class ImuErrorsKernel:
         return (ctypes.c_double * n).from_buffer(self.state, first * ctypes.sizeof(ctypes.c_double))
 
     def set_inputs(self, dtheta_b, dv_b, ambient_temperature_degC, field_body_T, dt_s) -> None:
-        """Put one step's inputs into the step buffer (before drawing its noise into `noise`).
+        """Put one step's inputs into the step buffer.
 
         Parameters
         ----------
@@ -138,8 +147,14 @@ class ImuErrorsKernel:
         self._io[0:_N_INPUTS] = (dtheta_b[0], dtheta_b[1], dtheta_b[2], dv_b[0], dv_b[1], dv_b[2],
                                  ambient_temperature_degC, field_body_T[0], field_body_T[1], field_body_T[2], dt_s)
 
-    def step(self) -> tuple[int, list[float]]:
-        """Run the step on the buffer's inputs and noise; the state advances in place.
+    def step(self, row: int) -> tuple[int, list[float]]:
+        """Run the step on the buffer's inputs with the standard normals of `noise_block` row
+        `row`; the state advances in place.
+
+        Parameters
+        ----------
+        row : int
+            The step's row of `noise_block`.
 
         Returns
         -------
@@ -148,18 +163,8 @@ class ImuErrorsKernel:
             field); 2 and the outputs with the temperature reading invalid (round() would raise);
             1 and [] where Python would raise (state untouched: run the Python step).
         """
-        code = self._step(self._params, self.state, self._io)
+        code = self._step(self._params, self.state, self._io, self._rows[row])
         return code, (self._io[_OUTPUTS] if code != 1 else [])
-
-    def noise_list(self) -> list[float]:
-        """The step's standard normals as Python floats (for the Python step on a declined step).
-
-        Returns
-        -------
-        list of float
-            The 15 draws, NOISE_ORDER.
-        """
-        return self.noise.tolist()
 
 
 def _declare(library: ctypes.CDLL) -> None:
@@ -189,6 +194,6 @@ def load(folder) -> tuple[ctypes.CDLL | None, str]:
     (ctypes.CDLL or None, str)
         The library (bind it with `ImuErrorsKernel`), or None for the Python physics; the line.
     """
-    expected = (len(PARAMETER_LAYOUT) * 100 + len(STATE_LAYOUT)) * 100 + len(IO_LAYOUT)
+    expected = ((len(PARAMETER_LAYOUT) * 100 + len(STATE_LAYOUT)) * 100 + len(IO_LAYOUT)) * 100 + _N_NOISE
     return compiled.load_library(folder, KERNEL_FILE, "IMUErrors physics", ENV_VAR, "navloop_imu_errors_kernel_layout",
                                  expected, _declare)

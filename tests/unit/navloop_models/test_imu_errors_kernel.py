@@ -9,11 +9,13 @@ a C compiler these tests are skipped, saying so.
 """
 from __future__ import annotations
 
+import copy
 import ctypes
 import math
 import random
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -87,10 +89,38 @@ def test_round_of_halves_goes_to_even(library):
         assert _same(out.value, even) and _same(out.value, float(round(x)))  # an int: no -0.0
 
 
+def _upcoming_draws(m, steps=3 * imu_errors_kernel.NOISE_BLOCK_STEPS):
+    """The standard normals the model's next `steps` steps will take, without disturbing it: the
+    rest of the compiled model's block, then its generator's next draws (on a copy)."""
+    rng = copy.deepcopy(m._rng)
+    rows = []
+    if m.compiled:
+        rows = m._kernel.noise_block[m._noise_row:].tolist()
+    while len(rows) < steps:
+        rows.append(rng.standard_normal(15).tolist())
+    return rows[:steps]
+
+
 def _state(m):
     return (m.thermal.temperature_degC, m.thermal._equilibrium_degC, list(m._gyro_gm), list(m._accel_gm),
             list(m._gyro_residual), list(m._accel_residual), m._field_T, m._mag_reading_T, m._await_equilibrium,
-            m._rng.bit_generator.state)
+            _upcoming_draws(m))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 12345, 2 ** 63 + 7])
+def test_a_block_of_draws_is_the_per_step_draws_in_order(seed):
+    # numpy fills an array one normal after the other from the bit generator: a block of n steps
+    # is n calls of standard_normal(15), and the generator ends in the same state
+    per_step = np.random.Generator(np.random.PCG64(seed))
+    expected = np.array([per_step.standard_normal(15) for _ in range(5 * imu_errors_kernel.NOISE_BLOCK_STEPS)])
+    blocks = np.random.Generator(np.random.PCG64(seed))
+    block = np.empty((imu_errors_kernel.NOISE_BLOCK_STEPS, 15))
+    got = []
+    for _ in range(5):
+        blocks.standard_normal(out=block)
+        got.append(block.copy())
+    assert np.array_equal(np.concatenate(got), expected)
+    assert blocks.bit_generator.state == per_step.bit_generator.state
 
 
 def _pair(library, params=None, ambient=15.0, field=(2e-5, 1e-6, 4e-5)):
@@ -209,7 +239,8 @@ def test_a_step_python_raises_on_is_declined_and_raises_in_python(library):
     inputs = ((math.inf, 0.0, 0.0), (0.0, 0.0, -1.0), 15.0, (0.0, 0.0, 0.0), 0.1)
     k = compiled._kernel
     k.set_inputs(*inputs)
-    assert k.step() == (1, [])  # math.floor(inf): Python raises OverflowError
+    k.noise_block[:] = 0.0
+    assert k.step(0) == (1, [])  # math.floor(inf): Python raises OverflowError
     with pytest.raises(OverflowError):
         python.step(*inputs)
     with pytest.raises(OverflowError):
