@@ -28,7 +28,7 @@ FMU's resources/ on one sys.path, so same-named modules would collide otherwise)
 * `documentation/index.html` from the README;
 * NavLoop's FMI runtime (navloop.authoring.build_runtime) as the Linux binary, in place of
   pythonfmu's, which crashes C hosts at exit;
-* the Aircraft's compiled kernel (navloop.authoring.build_kernel) under resources/, when gcc is
+* the FMU's compiled kernel, if it has one (navloop.authoring.build_kernel) under resources/, when gcc is
   there (else the FMU runs its Python physics).
 """
 from __future__ import annotations
@@ -387,7 +387,7 @@ def build_fmu(src: FmuSource, out_dir: Path) -> Path:
                                    needsExecutionTool=False)
         with zipfile.ZipFile(raw) as zin:
             entries = {i.filename: zin.read(i.filename) for i in zin.infolist() if not i.is_dir()}
-        # the compiled kernel (the Aircraft's), before the probe so that the probe runs it
+        # the FMU's compiled kernel, if any, before the probe so that the probe runs it
         install_kernel(src.name, entries)
         starts = start_values(adapter.core.flat_defaults(), str(bundled), getattr(adapter, "INPUT_STARTS", None))
         probe_dir = tmp / "probe"

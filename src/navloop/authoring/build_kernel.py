@@ -1,12 +1,15 @@
-"""The Aircraft FMU's compiled kernel: `runtime/navloop_aircraft_kernel.c` built with the system gcc.
+"""The FMUs' compiled kernels: `runtime/navloop_<name>_kernel.c` built with the system gcc.
 
-The kernel is the Aircraft's RK4 step (`navloop_models.aircraft`, seed eq. (17)) in C99, equal to
-the Python physics bit for bit (its head says how; navloop_models.aircraft_kernel loads it).
-`navloop build` compiles it once per process, with flags that keep IEEE double arithmetic as
+Each kernel is the per-step physics of one FMU in C99 (`KERNELS`: the Aircraft's RK4 step of
+seed eq. (17), the guidance's control law (16) and program, the INS mechanisation, the IMU
+error model of seed eq. (4), the compensation), equal to the Python physics in
+`navloop_models` bit for bit (each C file's head, and navloop_aircraft_kernel.c's for the
+rules they share through runtime/navloop_pyfloat.h; `navloop_models.<name>_kernel` loads it).
+`navloop build` compiles each once per process, with flags that keep IEEE double arithmetic as
 Python does it: no fused multiply-adds (-ffp-contract=off), no value-changing optimisations
 (-fno-fast-math), libm calls kept as calls (-fno-builtin); and stores it as
-`resources/libnavloop_aircraft_kernel.so` in the Aircraft FMU.  Without a compiler the FMU has
-no kernel and runs the Python physics (the build says so in one line).  Nothing is downloaded.
+`resources/libnavloop_<name>_kernel.so` in its FMU.  Without a compiler an FMU has no kernel
+and runs the Python physics (the build says so in one line).  Nothing is downloaded.
 """
 from __future__ import annotations
 
@@ -28,7 +31,10 @@ KERNEL_CFLAGS = IEEE_CFLAGS
 #: FMU name -> (C source, file under resources/)
 KERNELS = {"Aircraft": (KERNEL_SOURCE, "libnavloop_aircraft_kernel.so"),
            "PursuitGuidance": (source_root() / "runtime" / "navloop_guidance_kernel.c", "libnavloop_guidance_kernel.so"),
-           "StrapdownINS": (source_root() / "runtime" / "navloop_ins_kernel.c", "libnavloop_ins_kernel.so")}
+           "StrapdownINS": (source_root() / "runtime" / "navloop_ins_kernel.c", "libnavloop_ins_kernel.so"),
+           "IMUErrors": (source_root() / "runtime" / "navloop_imu_errors_kernel.c", "libnavloop_imu_errors_kernel.so"),
+           "Compensator": (source_root() / "runtime" / "navloop_compensator_kernel.c",
+                           "libnavloop_compensator_kernel.so")}
 
 
 class KernelUnavailable(Exception):
