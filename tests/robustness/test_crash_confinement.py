@@ -68,6 +68,8 @@ def test_hung_fmu_times_out_and_the_campaign_finishes(faulty_ssps, tmp_path):
     assert by["both"]["status"] == "ok"
     assert by["gyro"]["status"] == "timeout"
     assert by["gyro"]["error"]["component"] == "Compensator" and by["gyro"]["error"]["time_s"] == pytest.approx(2.0)
+    runs = tmp_path / "runs"  # the finished run's track is in place, the killed one left no part
+    assert len(list(runs.glob("*.track.csv"))) == 1 and not list(runs.glob("*.part"))
 
 
 def test_ctrl_c_stops_everything_and_keeps_finished_runs(faulty_ssps, tmp_path):

@@ -53,7 +53,7 @@ def _run(args) -> int:
         write_campaign_report,
     )
     from navloop.study.maneuvers import parse_selection
-    from navloop.study.plots import campaign_plot, plots_available
+    from navloop.study.plots import plots_available
     from navloop.study.report import table4, to_markdown
     from navloop.study.runs import MODES, RunSpec, preflight, validate_spec
 
@@ -109,13 +109,14 @@ def _run(args) -> int:
     files = [args.out / f"{stem}.{ext}" for ext in ("md", "csv")] + [args.out / "runs.json"]
     report = None
     if plots_available():
-        campaign_plot(table, args.out / f"{stem}.png", plot_title(args.variant), caption=settings_caption(settings))
         files.insert(2, args.out / f"{stem}.png")
+        # the bar chart is drawn with the report's thumbnails, in the runs' processes
         report = write_campaign_report(args.out / "report.html", table, specs, outcomes,
                                        campaign_settings(specs, outcomes, args.ssp), args.out / f"{stem}.png", files,
                                        progress=not args.json,
                                        workers=1 if args.executor == "dask" or args.scheduler else
-                                       max(1, args.workers or os.cpu_count() or 1))
+                                       max(1, args.workers or os.cpu_count() or 1),
+                                       bar_chart=(plot_title(args.variant), settings_caption(settings)))
     else:
         print("navloop: note: matplotlib is not installed (pip install 'navloop[plots]'): "
               "no PNG and no report.html", file=sys.stderr)

@@ -17,6 +17,7 @@ independent, so both give bit-identical results.
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -41,17 +42,25 @@ def _track(spec: RunSpec, outcome: RunOutcome, frame):
     return track_frame(frame, maneuver(spec.maneuver))
 
 
-def _run_job(spec: RunSpec, ssp: str, unpacked=None, validated=(), beacon=None):
+def _run_job(spec: RunSpec, ssp: str, unpacked=None, validated=(), beacon=None, track_file: str | None = None):
     """One run in its own process (navloop.cosim.isolation): (JSON record, track frame or None).
     `unpacked`: the campaign's shared unpacked FMU set (`shared_fmus`); `validated`: the SSP
-    documents the campaign's parent validated (`validated_inputs`), not validated again here."""
+    documents the campaign's parent validated (`validated_inputs`), not validated again here;
+    `track_file`: write the track there (CSV, `navloop.study.tracks.write_track`) and return
+    its path instead of the frame (the parent moves it into place)."""
     from navloop.cosim.ssp import trust_validated
     from navloop.study.runs import run_in_child
 
     trust_validated(validated)
     outcome, frame = run_in_child(spec, ssp, 1.0, False, True, beacon=beacon, unpacked=unpacked)
     outcome.isolated = True
-    return outcome.as_json(), _track(spec, outcome, frame)
+    track = _track(spec, outcome, frame)
+    if track is not None and track_file is not None:
+        from navloop.study.tracks import write_track
+
+        write_track(track, track_file)
+        track = Path(track_file)
+    return outcome.as_json(), track
 
 
 def worker_ssp(ssp: str, ssp_sha256: str | None = None, ssp_bytes: bytes | None = None) -> str:
@@ -148,6 +157,11 @@ def track_path(run_dir: Path, key: str) -> Path:
         ``<run_dir>/<key>.track.csv``.
     """
     return Path(run_dir) / f"{key}.track.csv"
+
+
+def _partial_track(run_dir: Path, key: str) -> Path:
+    # where a run's process writes its track before the parent moves it to `track_path`
+    return Path(run_dir) / f"{key}.track.csv.part"
 
 
 def record_path(run_dir: Path, key: str) -> Path:
@@ -437,13 +451,16 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
         payload = dict(payload, key=key, spec=spec.as_json(), identity=fields_of[key])
         results[key] = payload
         if payload.get("status") == "ok":
-            if track is not None:
+            if isinstance(track, Path):  # written by the run's process (`_run_job`)
+                os.replace(track, track_path(run_dir, key))
+            elif track is not None:
                 from navloop.study.tracks import write_track
 
                 write_track(track, track_path(run_dir, key))
             _write_atomic(run_dir / f"{key}.json", payload)
             (run_dir / f"{key}.failed.json").unlink(missing_ok=True)
         else:
+            _partial_track(run_dir, key).unlink(missing_ok=True)
             _write_atomic(run_dir / f"{key}.failed.json", payload)
         bar.update(1)
 
@@ -511,7 +528,9 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
             try:
                 # and the SSD and parameter sets validated once, here, for all of them
                 validated = validated_inputs([by_key[k] for k in todo], ssp)
-                jobs = [Job(k, _run_job, (by_key[k], str(ssp), unpacked, validated),
+                # each run writes its track itself, beside its final name (`keep` moves it)
+                jobs = [Job(k, functools.partial(_run_job, track_file=str(_partial_track(run_dir, k))),
+                            (by_key[k], str(ssp), unpacked, validated),
                             run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
                 run_jobs(jobs, workers, isolated_context(CAMPAIGN_PRELOAD), done)
             finally:

@@ -174,7 +174,7 @@ def table_caption(variant: str, seeds: int) -> str:
 
 
 def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool = False,
-                     workers: int = 1) -> list[tuple[int, Path]]:
+                     workers: int = 1, chart: tuple | None = None) -> list[tuple[int, Path]]:
     """One PNG per maneuver from the runs' tracks (the first noise seed of each mode); maneuvers
     without any track (runs finished by an older NavLoop, or failed) are left out.  `keys`: the
     runs' identities (navloop.study.identity), parallel to `specs`.
@@ -194,8 +194,10 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
     workers : int
         Processes drawing at a time: above 1, each thumbnail is drawn in a process of the
         runs' forkserver (`navloop.study.runs.isolated_context` with `CAMPAIGN_PRELOAD`: matplotlib
-        preloaded).  A
-        thumbnail that fails (a bad track) is left out with a note on stderr.
+        preloaded).  A thumbnail that fails (a bad track) is left out with a note on stderr.
+    chart : (callable, tuple), optional
+        Another figure to draw first, in the same processes (the campaign's bar chart):
+        ``target(*args)``; its failure is raised here.
 
     Returns
     -------
@@ -220,24 +222,32 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
     todo = [(number, by_maneuver[number], out_dir / f"m{number:02d}.png") for number in sorted(by_maneuver)]
     bar = tqdm(total=len(todo), desc="report thumbnails", unit="plot", disable=not progress, dynamic_ncols=True)
     written = {}
+    chart_failed = []
     try:
         def skipped(number, why) -> None:
             print(f"navloop: note: no thumbnail for maneuver {number}: {why}", file=sys.stderr)
 
-        if workers > 1 and len(todo) > 1:
-            from navloop.cosim.isolation import Job, run_jobs
+        if workers > 1 and len(todo) + (chart is not None) > 1:
+            from navloop.cosim.isolation import ChildFailed, Job, run_jobs
             from navloop.study.runs import CAMPAIGN_PRELOAD, isolated_context
 
             def done(result) -> None:
+                if result.key == "chart":
+                    if result.status != "ok":
+                        chart_failed.append(result.value if result.status == "raised" else ChildFailed(result))
+                    return
                 bar.update(1)
                 if result.status == "ok":
                     written[int(result.key)] = result.value
                 else:
                     skipped(result.key, result.value if result.status == "raised" else result.message)
 
-            run_jobs([Job(str(n), _thumbnail_job, (n, paths, png), 300.0) for n, paths, png in todo], workers,
-                     isolated_context(CAMPAIGN_PRELOAD), done)
+            jobs = [Job("chart", _chart_job, chart, 300.0)] if chart is not None else []
+            jobs += [Job(str(n), _thumbnail_job, (n, paths, png), 300.0) for n, paths, png in todo]
+            run_jobs(jobs, workers, isolated_context(CAMPAIGN_PRELOAD), done)
         else:
+            if chart is not None:
+                _chart_job(*chart)
             for number, paths, png in todo:
                 try:
                     written[number] = _thumbnail_job(number, paths, png)
@@ -246,7 +256,14 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
                 bar.update(1)
     finally:
         bar.close()
+    if chart_failed:
+        raise chart_failed[0]
     return [(n, written[n]) for n, _, _ in todo if n in written]
+
+
+def _chart_job(target, args, beacon=None):
+    """``target(*args)`` in a drawing process (`write_thumbnails`' `chart`)."""
+    return target(*args)
 
 
 def _thumbnail_job(number: int, paths, png: Path, beacon=None) -> Path:
@@ -259,7 +276,8 @@ def _thumbnail_job(number: int, paths, png: Path, beacon=None) -> Path:
 
 
 def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settings: dict, plot_png: Path,
-                          files: list[Path], progress: bool = False, workers: int = 1) -> Path:
+                          files: list[Path], progress: bool = False, workers: int = 1,
+                          bar_chart: tuple[str, str | None] | None = None) -> Path:
     """report.html in the campaign's folder (see the module docstring).
 
     Parameters
@@ -282,6 +300,9 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
         A progress bar for the thumbnails.
     workers : int
         Processes drawing the thumbnails at a time (`write_thumbnails`).
+    bar_chart : (str, str or None), optional
+        (title, caption): draw `plot_png` here, with the thumbnails
+        (`navloop.study.plots.campaign_plot` of `table`); None: it is drawn already.
 
     Returns
     -------
@@ -308,6 +329,13 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
             mode = spec.mode if spec.variant == "full" else "truth"
             if spec.maneuver in row_of and mode in col_of and key:
                 links[(row_of[spec.maneuver], col_of[mode])] = f"runs/{record_path(run_dir, key).name}"
+    chart = None
+    if bar_chart is not None:
+        from navloop.study.plots import campaign_plot
+
+        chart = (campaign_plot, (table, plot_png, bar_chart[0], bar_chart[1]))
+    thumbs = write_thumbnails(specs, keys, run_dir, out_dir / "thumbnails", progress=progress, workers=workers,
+                              chart=chart)
     sections = [
         h.section("Settings", h.settings_list(settings), anchor="settings"),
         h.section("Terminal error", h.table(header, rows, caption=table_caption(variant, n_seeds), links=links),
@@ -316,7 +344,6 @@ def write_campaign_report(path: Path, table, specs, outcomes: list[dict], settin
                                   "Axis linear when the values span less than 30x, else logarithmic."),
                   anchor="table"),
     ]
-    thumbs = write_thumbnails(specs, keys, run_dir, out_dir / "thumbnails", progress=progress, workers=workers)
     if thumbs:
         from navloop.study.maneuvers import maneuver
 

@@ -83,3 +83,22 @@ def test_thumbnails_drawn_in_parallel_are_the_serial_ones_and_a_bad_track_costs_
     assert [n for n, _ in serial] == [n for n, _ in parallel] == [1, 4]
     for (_, a), (_, b) in zip(serial, parallel):
         assert a.read_bytes() == b.read_bytes() and a.parent != b.parent
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_chart_drawn_with_the_thumbnails_is_drawn_or_its_failure_raised(tmp_path, workers):
+    """With workers, the chart is one more job beside the thumbnails' (here one maneuver's)."""
+    from navloop.study.campaign import track_path
+    from navloop.study.campaign_report import write_thumbnails
+    from navloop.study.runs import RunSpec
+
+    pytest.importorskip("matplotlib")
+    m = maneuver(4)
+    write_track(track_frame(_frame(m, True), m), track_path(tmp_path, "k4"))
+    specs, keys = [RunSpec(4, mode="both")], ["k4"]
+    made = tmp_path / "chart.txt"
+    thumbs = write_thumbnails(specs, keys, tmp_path, tmp_path / "th", workers=workers,
+                              chart=(made.write_text, ("drawn",)))
+    assert made.read_text() == "drawn" and [n for n, _ in thumbs] == [4]
+    with pytest.raises(ValueError, match="invalid literal"):
+        write_thumbnails(specs, keys, tmp_path, tmp_path / "th", workers=workers, chart=(int, ("not a number",)))
