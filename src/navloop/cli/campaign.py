@@ -44,7 +44,7 @@ def register(sub) -> None:
 
 def _run(args) -> int:
     from navloop.cli.run import check_run_timeout, failure_line, parse_overrides
-    from navloop.study.campaign import run_campaign
+    from navloop.study.campaign import run_campaign, shared_fmus
     from navloop.study.campaign_report import (
         campaign_settings,
         plot_title,
@@ -84,16 +84,24 @@ def _run(args) -> int:
     for spec in specs:
         validate_spec(spec)
     check_output_dir(args.out)
-    if args.executor == "processes" and not args.scheduler:
+    local = args.executor == "processes" and not args.scheduler
+    if local:
         from navloop.cosim.process import start_server
         from navloop.study.runs import CAMPAIGN_PRELOAD, isolated_context
 
         # the runs' server preloads while this process checks the inputs
         start_server(isolated_context(CAMPAIGN_PRELOAD))
-    preflight(specs[0], args.ssp)  # names, types and ranges of every binding, before any run
-    outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
-                            scheduler=args.scheduler, progress=not args.json,
-                            run_timeout_s=check_run_timeout(args.run_timeout), wait_for_lock=args.wait_for_lock)
+    # the FMUs and the SSP unpacked once, for the check and for every run of this machine
+    unpacked = shared_fmus(specs, args.ssp) if local else None
+    try:
+        preflight(specs[0], args.ssp, unpacked)  # names, types and ranges of every binding, before any run
+        outcomes = run_campaign(specs, args.ssp, args.out, workers=args.workers, executor=args.executor,
+                                scheduler=args.scheduler, progress=not args.json,
+                                run_timeout_s=check_run_timeout(args.run_timeout), wait_for_lock=args.wait_for_lock,
+                                unpacked=unpacked)
+    finally:
+        if unpacked is not None:
+            unpacked.cleanup()
     print(f"reused {outcomes.reused} of {len(outcomes)} finished runs" if outcomes.reused else
           f"reused 0 of {len(specs)} runs (none finished before)", file=sys.stderr)
     table = table4(outcomes)

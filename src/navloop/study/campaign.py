@@ -379,7 +379,7 @@ class CampaignOutcomes(list):
 
 def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: int | None = None,
                  executor: str = "processes", scheduler: str | None = None, progress: bool = True,
-                 run_timeout_s: float | None = None, wait_for_lock: bool = False) -> list[dict]:
+                 run_timeout_s: float | None = None, wait_for_lock: bool = False, unpacked=None) -> list[dict]:
     """Run every spec not already finished in `out_dir`; return all outcomes in spec order
     (a `CampaignOutcomes` list: `.reused` counts the runs found finished).  A `scheduler`
     address selects the Dask executor whatever `executor` says.  Each run has a
@@ -408,6 +408,9 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
         Wall-clock limit of each run, s.
     wait_for_lock : bool
         Wait for another campaign writing into `out_dir` instead of refusing.
+    unpacked : navloop.cosim.fmu_set.UnpackedFmus, optional
+        The caller's `shared_fmus` of these specs (the caller removes it); default: one made
+        and removed here.
 
     Returns
     -------
@@ -426,10 +429,10 @@ def run_campaign(specs: list[RunSpec], ssp: Path | str, out_dir: Path, workers: 
     run_dir = Path(out_dir) / "runs"
     run_dir.mkdir(parents=True, exist_ok=True)
     with CampaignLock(run_dir, wait=wait_for_lock):
-        return _run_locked(specs, ssp, run_dir, workers, executor, scheduler, progress, run_timeout_s)
+        return _run_locked(specs, ssp, run_dir, workers, executor, scheduler, progress, run_timeout_s, unpacked)
 
 
-def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progress, run_timeout_s):
+def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progress, run_timeout_s, given=None):
     from tqdm import tqdm
 
     from navloop.study.identity import identity_fields, identity_key
@@ -524,7 +527,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                     keep(result.key, outcome_of_job(spec, result).as_json())
 
             # one unpacked FMU set for every run of this campaign (navloop.cosim.fmu_set)
-            unpacked = shared_fmus([by_key[k] for k in todo], ssp)
+            unpacked = given if given is not None else shared_fmus([by_key[k] for k in todo], ssp)
             try:
                 # and the SSD and parameter sets validated once, here, for all of them
                 validated = validated_inputs([by_key[k] for k in todo], ssp)
@@ -534,7 +537,7 @@ def _run_locked(specs, ssp, run_dir: Path, workers, executor, scheduler, progres
                             run_timeout_s or default_timeout_s(by_key[k])) for k in todo]
                 run_jobs(jobs, workers, isolated_context(CAMPAIGN_PRELOAD), done)
             finally:
-                if unpacked is not None:
+                if unpacked is not None and unpacked is not given:
                     unpacked.cleanup()
     finally:
         bar.close()

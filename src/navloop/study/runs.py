@@ -287,7 +287,7 @@ def check_override_components(package: SspPackage, spec: RunSpec) -> None:
                                               f"(components: {', '.join(sorted(known))})")
 
 
-def preflight(spec: RunSpec, ssp: Path | str) -> None:
+def preflight(spec: RunSpec, ssp: Path | str, unpacked=None) -> None:
     """Check a run's inputs without running it: the spec, the SSP, every parameter set and
     every binding (names, types, ranges) against the FMUs' model descriptions - what `run`
     would refuse, refused before any simulation (campaign, export).
@@ -298,6 +298,9 @@ def preflight(spec: RunSpec, ssp: Path | str) -> None:
         The run.
     ssp : path-like
         The SSP.
+    unpacked : navloop.cosim.fmu_set.UnpackedFmus, optional
+        A shared unpacked set (`navloop.study.campaign.shared_fmus`): the archives it holds are
+        read from there, not unpacked again.
 
     Raises
     ------
@@ -310,7 +313,7 @@ def preflight(spec: RunSpec, ssp: Path | str) -> None:
     ssp = Path(ssp)
     if not ssp.exists():
         raise InputError(str(ssp), "no such SSP; build it with `navloop build`")
-    with SspPackage(ssp, ResourceBudget()) as package:
+    with SspPackage(ssp, ResourceBudget(), unpacked=unpacked) as package:
         structure = read_ssd(package, None if spec.variant == "full" else spec.variant)
         check_override_components(package, spec)
         sets = parameter_sets(package, spec)
@@ -322,7 +325,8 @@ def preflight(spec: RunSpec, ssp: Path | str) -> None:
                 fmu_path = package.resource(comp.source)
                 if not fmu_path.is_file():
                     raise InputError(where, f"FMU of component {comp.name!r} is missing")
-                md = unpack_fmu(fmu_path, Path(tmp) / comp.name, where, package.budget)
+                hit = unpacked.lookup(fmu_path) if unpacked is not None else None
+                md = hit[1] if hit is not None else unpack_fmu(fmu_path, Path(tmp) / comp.name, where, package.budget)
                 variables = {v.name: v for v in md.modelVariables}
                 for origin, p in comp.parameters:
                     checked_binding(variables, comp.name, p, f"{structure.file.name}: Component {comp.name!r} "
