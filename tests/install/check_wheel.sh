@@ -39,6 +39,16 @@ cd "$work/run"
 navloop="$work/venv/bin/navloop"
 "$navloop" build
 test -f build/NavLoop.ssp && test -f build/fmus/Aircraft.fmu
+# every FMU carries its compiled kernel, built from the installed package's C sources
+"$work/venv/bin/python" - <<'PY'
+import zipfile
+kernels = {"Aircraft": "aircraft", "PursuitGuidance": "guidance", "StrapdownINS": "ins", "IMUErrors": "imu_errors",
+           "Compensator": "compensator"}
+for fmu, stem in kernels.items():
+    names = zipfile.ZipFile(f"build/fmus/{fmu}.fmu").namelist()
+    assert f"resources/libnavloop_{stem}_kernel.so" in names, (fmu, "has no compiled kernel")
+print("check_wheel: the five FMUs carry their compiled kernels")
+PY
 "$navloop" run --maneuver 4 --mode both --json > run.json
 "$work/venv/bin/python" - <<'PY'
 import json, math
