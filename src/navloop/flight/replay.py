@@ -323,6 +323,9 @@ def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progr
         from tqdm import tqdm
 
         bar = tqdm(total=len(variants), desc="replay", unit="run", dynamic_ncols=True, disable=len(variants) < 2)
+    from navloop.cosim.fmu_set import UnpackedFmus
+
+    unpacked = UnpackedFmus()  # the FMUs unpacked once for every variant (navloop.cosim.fmu_set)
     with SspPackage(ssp) as package:
         full = read_ssd(package)
         structure, cut = full.subsystem((("IMUErrors",) if imu_noise else ()) + REPLAYED)
@@ -333,12 +336,13 @@ def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progr
         inputs = _inputs(record, cut)
         record_names = [f"StrapdownINS.{v}" for v in _INS_OUTPUTS]
         try:
+            unpacked.add_package(package, [structure])
             for variant in variants:
                 wall0 = time.perf_counter()
                 sets = base + [("variant", Parameter(name, "Boolean" if isinstance(value, bool) else
                                                      "Integer" if isinstance(value, int) else "Real", value))
                                for name, value in variant]
-                with CoSimulation(package, structure, sets, beacon=beacon) as sim:
+                with CoSimulation(package, structure, sets, beacon=beacon, unpacked=unpacked) as sim:
                     used = {f"{c}.{n}": sim.parameter_value(c, n) for c, n in
                             (("Compensator", "gyro_compensation"), ("Compensator", "accel_compensation"))}
                     result = sim.run(record.stop_time_s, record.step_s, record_names,
@@ -354,6 +358,7 @@ def _replay_here(record, variants, calibration, overrides, ssp, imu_noise, progr
                 if bar is not None:
                     bar.update(1)
         finally:
+            unpacked.cleanup()
             if bar is not None:
                 bar.close()
     return results
