@@ -163,3 +163,29 @@ def test_a_changed_source_is_compiled_again(tmp_path, monkeypatch):
     second = cached_library(src, flags=("-shared", "-fPIC"), libraries=())
     assert second != first and ctypes.CDLL(str(second)).navloop_test_k() == 2
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".so") == sorted([first.name, second.name])
+
+
+def test_without_a_compiler_the_python_loop_runs_and_says_why(tmp_path, monkeypatch):
+    import shutil
+
+    monkeypatch.setenv("NAVLOOP_CACHE_DIR", str(tmp_path / "empty"))
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    native_loop.library.cache_clear()
+    lib, line = native_loop.library()
+    assert lib is None and line == "master loop: Python (no C compiler (gcc or cc) on PATH)"
+    rng = random.Random(5)
+    units = _system(rng)
+    for i, u in enumerate(units):
+        _Fake(u, i, [], rng)
+    assert native_loop.native_loop(units) is None
+    assert native_loop.describe() == line
+
+
+def test_an_unwritable_cache_is_one_line(tmp_path, monkeypatch):
+    from navloop.cosim.native import NativeUnavailable, cached_library
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")  # a cache folder that cannot be made, whoever runs the test
+    monkeypatch.setenv("NAVLOOP_CACHE_DIR", str(blocker / "cache"))
+    with pytest.raises(NativeUnavailable, match="cannot write the compiled library into"):
+        cached_library(native_loop.SOURCE)
