@@ -279,7 +279,7 @@ def _joint_arma(fits: dict) -> None:
     and underestimates the long-run variance that sets the offsets' (mu_XZ, mu_YZ, dOmega)
     uncertainty -- the virtual lab's z-scores had SD 1.4-1.6 and coverage ~83 %.  The restricted
     likelihood is that of the residual contrasts, free of the regression coefficients."""
-    from scipy.linalg import cho_factor, cho_solve, toeplitz
+    from scipy.linalg import get_lapack_funcs, toeplitz
     from scipy.optimize import minimize
 
     keys = list(fits)
@@ -287,16 +287,42 @@ def _joint_arma(fits: dict) -> None:
     xs = [design(fits[k].axis, fits[k].points["heading_deg"].to_numpy()) for k in keys]
     n_tot = sum(len(y) for y in ys)
     p_tot = 3 * len(keys)
+    # runs of one length share the correlation matrix, runs of one heading sequence the design:
+    # each is factored / solved once per likelihood evaluation (the runs of a schedule are alike)
+    same_x = [next(j for j in range(i + 1) if xs[j].shape == xs[i].shape and np.array_equal(xs[j], xs[i]))
+              for i in range(len(xs))]
+    potrf, potrs = get_lapack_funcs(("potrf", "potrs"), (np.zeros((1, 1)),))
+
+    def factor(n, phi, theta):
+        # scipy.linalg.cho_factor(..., lower=True) / cho_solve without their per-call input
+        # checks and batching wrappers: the same LAPACK potrf / potrs calls, the same bits
+        g = _arma11_acov(phi, theta, 1.0, n)
+        if not np.isfinite(g).all():
+            raise ValueError("array must not contain infs or NaNs")
+        c, info = potrf(toeplitz(g), lower=True, overwrite_a=False, clean=False)
+        if info > 0:
+            raise np.linalg.LinAlgError(f"{info}-th leading minor of the array is not positive definite")
+        return c
+
+    def solve(c, b):
+        return potrs(c, b, lower=True, overwrite_b=False)[0]
+
     # profile sigma2 out of the restricted likelihood
     def parts(phi, theta):
-        out = []
-        for y, x in zip(ys, xs):
-            c = cho_factor(toeplitz(_arma11_acov(phi, theta, 1.0, len(y))), lower=True)
-            vix = cho_solve(c, x)
-            a = x.T @ vix
+        out, factors, solved = [], {}, {}
+        for i, (y, x) in enumerate(zip(ys, xs)):
+            n = len(y)
+            if n not in factors:
+                c = factor(n, phi, theta)
+                factors[n] = (c, 2.0 * np.sum(np.log(np.diag(c))))
+            c, logdet = factors[n]
+            if same_x[i] not in solved:
+                vix = solve(c, x)
+                solved[same_x[i]] = (vix, x.T @ vix)
+            vix, a = solved[same_x[i]]
             beta = np.linalg.solve(a, vix.T @ y)
             r = y - x @ beta
-            out.append((beta, a, float(r @ cho_solve(c, r)), 2.0 * np.sum(np.log(np.diag(c[0])))))
+            out.append((beta, a, float(r @ solve(c, r)), logdet))
         return out
 
     def objective(z):

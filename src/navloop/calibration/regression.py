@@ -9,6 +9,67 @@ import numpy as np
 
 __all__ = ["arma_regression", "ols"]
 
+_SARIMAX = None
+
+
+def _sarimax_class():
+    """statsmodels' SARIMAX with the observed information matrix of one observed series (the
+    Harvey (1989) formula of ``MLEModel.observed_information_matrix``) summed with one n x n
+    outer product per time step instead of n^2 scalar ``np.dot``/``np.trace`` calls: the same
+    products added to the same running sum in the same order, so the same bits (the Python loop
+    was half of a thermal fit's CPU).  Written here because statsmodels has no vectorised form;
+    several observed series fall back to statsmodels' own loop.
+
+    Returns
+    -------
+    type
+        The subclass (built once, statsmodels imported lazily).
+    """
+    global _SARIMAX
+    if _SARIMAX is not None:
+        return _SARIMAX
+    from statsmodels.tsa.statespace.kalman_filter import INVERT_UNIVARIATE, SOLVE_LU
+    from statsmodels.tsa.statespace.sarimax import SARIMAX
+
+    class OneSeriesSARIMAX(SARIMAX):
+        def observed_information_matrix(self, params, transformed=True, includes_fixed=False,
+                                        approx_complex_step=None, approx_centered=False, **kwargs):
+            if self.k_endog != 1:
+                return super().observed_information_matrix(
+                    params, transformed=transformed, includes_fixed=includes_fixed,
+                    approx_complex_step=approx_complex_step, approx_centered=approx_centered, **kwargs)
+            # the set-up of statsmodels 0.15 MLEModel.observed_information_matrix, unchanged
+            params = np.array(params, ndmin=1)
+            n = len(params)
+            if approx_complex_step is None:
+                approx_complex_step = transformed
+            if not transformed and approx_complex_step:
+                raise ValueError("Cannot use complex-step approximations to calculate the "
+                                 "observed_information_matrix with untransformed parameters.")
+            params = self.handle_params(params, transformed=transformed, includes_fixed=includes_fixed)
+            self.update(params, transformed=True, includes_fixed=True, complex_step=approx_complex_step)
+            if approx_complex_step:
+                kwargs["inversion_method"] = INVERT_UNIVARIATE | SOLVE_LU
+            res = self.ssm.filter(complex_step=approx_complex_step, **kwargs)
+            dtype = self.ssm.dtype
+            d_error, d_cov = self._forecasts_error_partial_derivatives(
+                params, transformed=transformed, includes_fixed=includes_fixed,
+                approx_complex_step=approx_complex_step, approx_centered=approx_centered, res=res, **kwargs)
+            d = int(np.maximum(self.ssm.loglikelihood_burn, res.nobs_diffuse))
+            # per t: 0.5 tr(F^-1 dF_i F^-1 dF_j) + dv_i F^-1 dv_j, each a product of scalars here
+            inv = np.linalg.inv(np.moveaxis(res.forecasts_error_cov[:, :, d:], 2, 0))[:, 0, 0]
+            tmp = np.zeros((self.nobs - d, n), dtype=dtype)
+            tmp[:] = inv[:, None] * d_cov[0, 0, d:, :]
+            dv = d_error[0, d:, :]
+            info = np.zeros((n, n), dtype=dtype)
+            for t in range(self.nobs - d):
+                info += 0.5 * np.multiply.outer(tmp[t], tmp[t])
+                info += np.multiply.outer(dv[t], inv[t] * dv[t])
+            return info / (self.nobs - self.ssm.loglikelihood_burn)
+
+    _SARIMAX = OneSeriesSARIMAX
+    return _SARIMAX
+
 
 def ols(x, y) -> np.ndarray:
     """Least-squares coefficients beta of y = x beta (numpy lstsq).
@@ -50,7 +111,7 @@ def arma_regression(y, x, order=(1, 0, 1)):
     tuple
         (beta (k,), covariance of beta (k, k), log-likelihood, {ar..., ma..., sigma2}).
     """
-    from statsmodels.tsa.statespace.sarimax import SARIMAX
+    SARIMAX = _sarimax_class()
 
     # scale columns so the optimiser sees comparable magnitudes; undo afterwards
     scale = np.maximum(np.abs(x).max(axis=0), 1e-12)
