@@ -15,18 +15,17 @@ from __future__ import annotations
 
 from navloop.calibration import compensator_set, formats, lab
 
-__all__ = ["LAB_SEED", "true_value_estimates", "virtual_lab_estimates"]
+__all__ = ["LAB_SEED", "true_value_estimates", "virtual_lab_estimates", "virtual_lab_measurements"]
 
 #: seed of the virtual laboratory's noise (fixed and documented; not tuned)
 LAB_SEED = 2014
 
 
-def virtual_lab_estimates(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, latitude_deg: float = 50.0,
-                          factory_uncertainty: bool = True, progress=None) -> dict[str, float]:
-    """Qualified Compensator estimates ("Compensator.<name>": SI value) from the virtual lab.
-
-    `factory_uncertainty=False` gives the parameters the lab does not estimate their true
-    values, which isolates what the lab itself achieves (the issue-5 acceptance check).
+def virtual_lab_measurements(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, latitude_deg: float = 50.0,
+                             progress=None) -> dict[str, float]:
+    """The estimates the virtual lab's experiments give ("Compensator.<name>": SI value): the
+    tilt table (seed eq. (2)-(3)), thermal chamber (model (8), seed eq. (4)-(10)) and magnetic
+    turntable (seed eq. (11)-(13)) of `virtual_lab_estimates`, without the factory part.
 
     Parameters
     ----------
@@ -36,54 +35,83 @@ def virtual_lab_estimates(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, 
         Sample rate of the thermal-chamber record, Hz.
     latitude_deg : float
         Latitude of the virtual lab, deg.
-    factory_uncertainty : bool
-        Give the parameters the lab does not estimate a factory value with its uncertainty
-        (False: their true values).
     progress : callable, optional
         Called with the name of each experiment as it starts.
 
     Returns
     -------
     dict of str to float
-        "Compensator.<name>" -> estimate, SI.
+        "Compensator.<name>" -> estimate, SI, for the parameters the lab estimates.
     """
     from navloop.calibration.magnetic import calibrate_turntable
     from navloop.calibration.thermal import calibrate_thermal
     from navloop.calibration.tilt_table import calibrate_tilt_table
-    from navloop_models import compensator, imu_errors
 
     def note(what: str) -> None:
         if progress:
             progress(what)
 
-    factory = compensator.estimates_from_truth(
-        imu_errors.flat_defaults(),
-        compensator.DEFAULT_CALIBRATION_UNCERTAINTY if factory_uncertainty else {}, seed)
-    estimates = {f"Compensator.{k}": v for k, v in factory.items()}
-    lab_names: set[str] = set()
+    estimates: dict[str, float] = {}
     for i, axis in enumerate("xyz"):
         p = lab.default_accel(axis)
         result = calibrate_tilt_table(formats.validate_tilt_table(lab.run_accel(p, seed=seed + i)), p["g_m_s2"], p["nominal_scale_m_s2_per_count"],
                                       name=f"virtual tilt table, {axis} axis")
-        values = compensator_set.from_accel(result, axis)
-        estimates.update(values)
-        lab_names |= set(values)
+        estimates.update(compensator_set.from_accel(result, axis))
         note(f"tilt table {axis}")
         p = lab.default_thermal(axis, latitude_deg)
         p["rate_hz"] = thermal_rate_hz
         result = calibrate_thermal(formats.validate_thermal(lab.run_thermal(p, seed=seed + 10 + i)), "8", select=False,
                                    name=f"virtual thermal chamber, {axis} axis")
-        values = compensator_set.from_thermal(result, axis, latitude_deg)
-        estimates.update(values)
-        lab_names |= set(values)
+        estimates.update(compensator_set.from_thermal(result, axis, latitude_deg))
         note(f"thermal chamber {axis}")
     p = lab.default_magnetic(latitude_deg)
     result = calibrate_turntable(formats.validate_turntable(lab.run_magnetic(p, seed=seed + 20)), p["bn_uT"], p["be_uT"], -p["bd_uT"],
                                  latitude_deg=latitude_deg, name="virtual turntable")
-    values = compensator_set.from_magnetic(result)
-    estimates.update(values)
-    lab_names |= set(values)
+    estimates.update(compensator_set.from_magnetic(result))
     note("magnetic turntable")
+    return estimates
+
+
+def virtual_lab_estimates(seed: int = LAB_SEED, thermal_rate_hz: float = 200.0, latitude_deg: float = 50.0,
+                          factory_uncertainty: bool = True, progress=None,
+                          measurements: dict[str, float] | None = None) -> dict[str, float]:
+    """Qualified Compensator estimates ("Compensator.<name>": SI value) from the virtual lab.
+
+    `factory_uncertainty=False` gives the parameters the lab does not estimate their true
+    values, which isolates what the lab itself achieves (the issue-5 acceptance check).
+
+    Parameters
+    ----------
+    seed : int
+        Noise seed of the virtual experiments (and of the factory draw).
+    thermal_rate_hz : float
+        Sample rate of the thermal-chamber record, Hz.
+    latitude_deg : float
+        Latitude of the virtual lab, deg.
+    factory_uncertainty : bool
+        Give the parameters the lab does not estimate a factory value with its uncertainty
+        (False: their true values).
+    progress : callable, optional
+        Called with the name of each experiment as it starts.
+    measurements : dict of str to float, optional
+        `virtual_lab_measurements` already made with this `seed`, `thermal_rate_hz` and
+        `latitude_deg` (the experiments do not depend on `factory_uncertainty`): used instead
+        of running them again.
+
+    Returns
+    -------
+    dict of str to float
+        "Compensator.<name>" -> estimate, SI.
+    """
+    from navloop_models import compensator, imu_errors
+
+    factory = compensator.estimates_from_truth(
+        imu_errors.flat_defaults(),
+        compensator.DEFAULT_CALIBRATION_UNCERTAINTY if factory_uncertainty else {}, seed)
+    estimates = {f"Compensator.{k}": v for k, v in factory.items()}
+    if measurements is None:
+        measurements = virtual_lab_measurements(seed, thermal_rate_hz, latitude_deg, progress)
+    estimates.update(measurements)
     return estimates
 
 
