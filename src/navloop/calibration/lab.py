@@ -213,6 +213,13 @@ def default_accel(axis: str = "x") -> dict:
     }
 
 
+def _accelerometer_counts(f, zero_offset_m_s2, k_h, d_k, xi) -> np.ndarray:
+    """`navloop_models.imu_errors.accelerometer_counts` (seed eq. (2)) on arrays: the same
+    float operations in the same order, floored, so the same counts (a per-sample Python call
+    was a third of a 5-Hz tilt-table run)."""
+    return np.floor((f + zero_offset_m_s2 + xi) / (k_h + d_k)).astype(np.int64)
+
+
 def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
     """Tilt-table experiment of DIGEST §2; one row per raw sample.
 
@@ -230,7 +237,6 @@ def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
     pandas.DataFrame
         series, position, angle_deg, counts (the accelerometer's pulse count per sample).
     """
-    imu = _imu()
     p = params
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     n_per = max(1, int(round(p["dwell_s"] * p["rate_hz"])))
@@ -238,7 +244,6 @@ def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
     angles = p["first_angle_deg"] + p["angle_step_deg"] * np.arange(int(p["angles"]))
     k_h = p["nominal_scale_m_s2_per_count"]
     d_k = p["scale_factor_error_rel"] * k_h
-    counts_of = np.vectorize(imu.accelerometer_counts, otypes=[np.int64])
     frames = []
     for s in range(1, int(p["series"]) + 1):
         level = p["level_error_sd_deg"] * rng.standard_normal()
@@ -253,7 +258,7 @@ def run_accel(params: dict, seed: int = 0, progress=None) -> pd.DataFrame:
         f = p["g_m_s2"] * np.sin(alpha_star + d_alpha)
         xi = p["noise_m_s2"] * rng.standard_normal(len(f)) + _gauss_markov(
             rng, len(f), 1.0 / p["rate_hz"], p["bias_instability_m_s2"], p["bias_correlation_time_s"])
-        counts = counts_of(f, p["zero_offset_m_s2"], k_h, d_k, xi)
+        counts = _accelerometer_counts(f, p["zero_offset_m_s2"], k_h, d_k, xi)
         frames.append(pd.DataFrame({"series": s, "position": pos, "angle_deg": ang, "counts": counts}))
         if progress:
             progress(1)

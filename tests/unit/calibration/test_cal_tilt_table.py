@@ -21,6 +21,22 @@ def _coverage(params, seeds):
     return np.mean(hits, axis=0)
 
 
+def test_lab_counts_are_the_imu_model():
+    """The vectorised lab evaluates imu_errors.accelerometer_counts (seed eq. (2)) on arrays:
+    the same counts, also on samples that land exactly on a count boundary."""
+    from navloop_models import imu_errors as imu
+
+    p = lab.default_accel()
+    k_h, d_k, d_a = p["nominal_scale_m_s2_per_count"], 0.119 * p["nominal_scale_m_s2_per_count"], 0.1
+    rng = np.random.default_rng(0)
+    f = np.concatenate([9.81 * np.sin(rng.uniform(-np.pi, np.pi, 5000)),
+                        np.arange(-50, 50) * (k_h + d_k) - d_a, [0.0, -0.0]])
+    xi = np.concatenate([0.003 * rng.standard_normal(5000), np.zeros(102)])
+    vec = lab._accelerometer_counts(f, d_a, k_h, d_k, xi)
+    assert vec.dtype == np.int64
+    assert vec.tolist() == [imu.accelerometer_counts(a, d_a, k_h, d_k, b) for a, b in zip(f, xi)]
+
+
 def test_noise_free_round_trip_is_exact():
     params = lab.default_accel()
     params.update(TABLE1_UNIT1, noise_m_s2=0.0, bias_instability_m_s2=0.0, rate_hz=1.0)
