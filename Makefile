@@ -7,12 +7,14 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PIP_VERSION := 26.3.1
-# two workers, one test file each at a time (files keep their module-level caches)
+# two workers, one test file each at a time (files keep their module-level caches; tests/conftest.py
+# groups each file's tests), except files marked `spread`, dealt out test by test to even the
+# workers' loads (the 15 detection-rate tests of test_discover_rates.py fill in at the end)
 # one BLAS thread per process: two pytest workers on two cores, and OpenBLAS's spinning worker
 # threads cost 6.7x the CPU of one thread on the statistics tests (src/navloop/cli/__init__.py)
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
-PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
+PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadgroup --durations=10
 
 .PHONY: setup build campaign lint test test-fast test-unit test-fmu test-e2e test-interop test-robustness test-slow check-wheel bench lock clean
 

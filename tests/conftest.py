@@ -13,6 +13,21 @@ import pytest
 from repo_paths import BUILD
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "spread: the file's tests share no module state; pytest-xdist may run "
+                                       "them on different workers (pytest_collection_modifyitems)")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Group each test file's tests for `pytest -n 2 --dist loadgroup` (Makefile): a file runs
+    on one worker, in order, so its module-scoped fixtures and caches are computed once (as
+    with `--dist loadfile`); a file marked ``spread`` (its tests share no module state) is
+    dealt out test by test, so that the two workers can finish together."""
+    for item in items:
+        if item.get_closest_marker("spread") is None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+
+
 @pytest.fixture(scope="session")
 def built_ssp() -> Path:
     """Path of build/NavLoop.ssp, built from the current sources if it is missing."""

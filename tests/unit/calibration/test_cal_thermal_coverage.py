@@ -1,6 +1,6 @@
 """Coverage of model (8)'s ARMA intervals over 100 seeds (slow tier).
 
-A file of its own so that `--dist loadfile` can run it on one pytest worker while the rest of
+A file of its own so that pytest-xdist (one worker per file, Makefile) can run it on one worker while the rest of
 test_cal_thermal.py (which shares its fits within the file) runs on the other."""
 import pytest
 from test_cal_thermal import SEED_MODELS, _coverage  # tests/unit/calibration is on sys.path

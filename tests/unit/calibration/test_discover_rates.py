@@ -24,6 +24,9 @@ from navloop.calibration.discover_data import (
     thermal_dataset,
 )
 
+#: the tests share nothing (each makes its own records): xdist may deal them out one by one
+pytestmark = pytest.mark.spread
+
 SEEDS = range(20)
 FIELD_UT = (19.5, 1.5, -45.5)       # the generator's site field, B_H positive up
 
