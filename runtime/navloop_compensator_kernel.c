@@ -21,6 +21,7 @@
 #include <math.h>
 
 #include "navloop_pyfloat.h"
+#include "navloop_thermal.h"
 
 #define KERNEL_EXPORT __attribute__((visibility("default")))
 
@@ -57,7 +58,7 @@ KERNEL_EXPORT int navloop_compensator_kernel_layout(void)
 KERNEL_EXPORT int navloop_compensator_step(const double *p, double *state, double *io)
 {
     const double t = io[I_TEMPERATURE], dt = io[I_DT];
-    double filtered = state[S_FILTERED], rate = state[S_RATE], x, tau, dtau, t2, t3, r[10], d[3], v[3];
+    double filtered = state[S_FILTERED], rate = state[S_RATE], x, tau, dtau, r[10], d[3], v[3];
     const double *k, *mu, *m;
     int i, restart, err = 0;
 
@@ -79,18 +80,7 @@ KERNEL_EXPORT int navloop_compensator_step(const double *p, double *state, doubl
         /* gyro_drift_rad_s: thermal_terms, then one sum left to right */
         tau = 0.1 * (t - p[P_T0]);
         dtau = 100.0 * rate;
-        t2 = tau * tau;
-        t3 = t2 * tau;
-        r[0] = 1.0;
-        r[1] = tau;
-        r[2] = t2;
-        r[3] = t3;
-        r[4] = dtau;
-        r[5] = dtau * dtau;
-        r[6] = dtau * dtau * dtau;
-        r[7] = tau * dtau;
-        r[8] = t2 * dtau;
-        r[9] = t3 * dtau;
+        thermal_terms(tau, dtau, r);
         for (i = 0; i < 3; i++) {
             k = p + P_K + 10 * i;
             mu = p + P_MU + 3 * i;

@@ -26,6 +26,7 @@
 #include <math.h>
 
 #include "navloop_pyfloat.h"
+#include "navloop_thermal.h"
 
 #define KERNEL_EXPORT __attribute__((visibility("default")))
 
@@ -108,7 +109,7 @@ KERNEL_EXPORT int navloop_imu_errors_kernel_round(double x, double *out)
 KERNEL_EXPORT int navloop_imu_errors_step(const double *p, double *state, double *io, const double *z)
 {
     const double dt = io[I_DT];
-    double t, t_eq, decay, rate, tau, dtau, t2, t3, r[10], drift[3], f[3], gyro_axes[3], accel_axes[3];
+    double t, t_eq, decay, rate, tau, dtau, r[10], drift[3], f[3], gyro_axes[3], accel_axes[3];
     double sqrt_dt, arw, vrw, raw, dtheta[3], dv[3], gyro_res[3], accel_res[3], phi_g, phi_a, q_g, q_a;
     const double *k, *mu, *m;
     int i, j, err = 0;
@@ -125,18 +126,7 @@ KERNEL_EXPORT int navloop_imu_errors_step(const double *p, double *state, double
     rate = (t_eq - t) / p[P_THERMAL_TAU];
     tau = 0.1 * (t - p[P_T0]);
     dtau = 100.0 * rate;
-    t2 = tau * tau;
-    t3 = t2 * tau;
-    r[0] = 1.0;
-    r[1] = tau;
-    r[2] = t2;
-    r[3] = t3;
-    r[4] = dtau;
-    r[5] = dtau * dtau;
-    r[6] = dtau * dtau * dtau;
-    r[7] = tau * dtau;
-    r[8] = t2 * dtau;
-    r[9] = t3 * dtau;
+    thermal_terms(tau, dtau, r);
     for (i = 0; i < 3; i++) {
         k = p + P_K + 10 * i;
         mu = p + P_MU + 3 * i;
