@@ -5,11 +5,9 @@ across a retune of its tunable lead time; one log line says which physics runs. 
 why, if the build had no C compiler."""
 import math
 import zipfile
-from concurrent.futures import ProcessPoolExecutor
 
 import pytest
-
-from navloop.cosim.process import hard_exit_at_shutdown, isolated_context
+from kernel_harness import in_child, instantiated  # tests/fmu is on sys.path
 
 KERNEL_ENTRY = "resources/libnavloop_guidance_kernel.so"
 
@@ -18,30 +16,14 @@ def _fly(fmu: str, force_python: bool, steps: int) -> dict:
     """In the child: the guidance through fmpy under an estimate wandering about the start; every
     Real, every step; the lead time retuned half-way."""
     import ctypes
-    import os
-    import tempfile
-    from pathlib import Path
 
-    from fmpy import read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    from navloop.cosim.loading import fmi_callbacks
-    from navloop.cosim.ssp import safe_extract
     from navloop_models.guidance_kernel import ENV_VAR
 
-    if force_python:
-        os.environ[ENV_VAR] = "python"
-    log: list[str] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        safe_extract(Path(fmu), Path(tmp))
-        md = read_model_description(str(Path(tmp) / "modelDescription.xml"))
+    with instantiated(fmu, "guidance", ENV_VAR if force_python else None) as (s, md, log):
         ins = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
         reals = [v for v in md.modelVariables if v.type == "Real"]
         lead_vr = (ctypes.c_uint * 1)(next(v.valueReference for v in reals if v.name == "lead_time_s"))
         starts = {v.name: float(v.start or 0.0) for v in md.modelVariables if v.start is not None}
-        s = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="guidance")
-        s.instantiate(callbacks=fmi_callbacks(log), loggingOn=True)
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
         s.exitInitializationMode()
@@ -61,15 +43,12 @@ def _fly(fmu: str, force_python: bool, steps: int) -> dict:
             s.fmi2DoStep(s.component, 0.1 * k, 0.1, 1)
             s.fmi2GetReal(s.component, all_vr, len(reals), values)
             track.append(list(values))
-        s.fmi2FreeInstance(s.component)
     return {"track": track, "log": [m for m in log if "PursuitGuidance physics" in m],
             "inputs": sorted(v.name for v in ins), "reals": [v.name for v in reals]}
 
 
 def _in_child(fmu, force_python, steps):
-    with ProcessPoolExecutor(1, mp_context=isolated_context(["fmpy"]), max_tasks_per_child=1,
-                             initializer=hard_exit_at_shutdown) as pool:
-        return pool.submit(_fly, fmu, force_python, steps).result()
+    return in_child(_fly, fmu, force_python, steps)
 
 
 def test_the_guidance_fmu_runs_its_kernel_bit_identical_to_its_python_physics(built_fmus):

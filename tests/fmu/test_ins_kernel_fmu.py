@@ -5,11 +5,9 @@ physics); one log line says which physics runs; after fmi2Reset the FMU flies th
 kernel keeps no state of its own).  Skipped, saying why, if the build had no C compiler."""
 import math
 import zipfile
-from concurrent.futures import ProcessPoolExecutor
 
 import pytest
-
-from navloop.cosim.process import hard_exit_at_shutdown, isolated_context
+from kernel_harness import in_child, instantiated  # tests/fmu is on sys.path
 
 KERNEL_ENTRY = "resources/libnavloop_ins_kernel.so"
 
@@ -18,27 +16,10 @@ def _fly(fmu: str, force_python: str | None, steps: int, resets: int) -> dict:
     """In the child: the StrapdownINS through fmpy on the increments of a climbing, turning flight;
     every Real, every step, `resets + 1` times with fmi2Reset in between."""
     import ctypes
-    import os
-    import tempfile
-    from pathlib import Path
 
-    from fmpy import read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    from navloop.cosim.loading import fmi_callbacks
-    from navloop.cosim.ssp import safe_extract
-
-    if force_python:
-        os.environ[force_python] = "python"
-    log: list[str] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        safe_extract(Path(fmu), Path(tmp))
-        md = read_model_description(str(Path(tmp) / "modelDescription.xml"))
+    with instantiated(fmu, "ins", force_python) as (s, md, log):
         ins = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
         reals = [v for v in md.modelVariables if v.type == "Real"]
-        s = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="ins")
-        s.instantiate(callbacks=fmi_callbacks(log), loggingOn=True)
         in_vr = (ctypes.c_uint * len(ins))(*[v.valueReference for v in ins])
         all_vr = (ctypes.c_uint * len(reals))(*[v.valueReference for v in reals])
         values = (ctypes.c_double * len(reals))()
@@ -60,14 +41,11 @@ def _fly(fmu: str, force_python: str | None, steps: int, resets: int) -> dict:
                 s.fmi2GetReal(s.component, all_vr, len(reals), values)
                 track.append(list(values))
             tracks.append(track)
-        s.fmi2FreeInstance(s.component)
     return {"tracks": tracks, "log": [m for m in log if "StrapdownINS physics" in m], "inputs": [v.name for v in ins]}
 
 
 def _in_child(fmu, force_python, steps, resets=0):
-    with ProcessPoolExecutor(1, mp_context=isolated_context(["fmpy"]), max_tasks_per_child=1,
-                             initializer=hard_exit_at_shutdown) as pool:
-        return pool.submit(_fly, fmu, force_python, steps, resets).result()
+    return in_child(_fly, fmu, force_python, steps, resets)
 
 
 def test_the_ins_fmu_runs_its_kernel_bit_identical_to_its_python_physics(built_fmus):

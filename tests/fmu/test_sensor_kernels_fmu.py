@@ -6,11 +6,9 @@ pure-Python physics), across an fmi2Reset too; one log line says which physics r
 saying why, if the build had no C compiler."""
 import math
 import zipfile
-from concurrent.futures import ProcessPoolExecutor
 
 import pytest
-
-from navloop.cosim.process import hard_exit_at_shutdown, isolated_context
+from kernel_harness import in_child, instantiated  # tests/fmu is on sys.path
 
 #: FMU -> (kernel entry, environment variable, log label, its inputs)
 KERNEL_FMUS = {
@@ -43,28 +41,11 @@ def _inputs(k: int, names) -> dict[str, float]:
 def _fly(name: str, fmu: str, force_python: bool, steps: int) -> dict:
     """In the child: the FMU through fmpy; every Real, every step; then fmi2Reset and again."""
     import ctypes
-    import os
-    import tempfile
-    from pathlib import Path
-
-    from fmpy import read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    from navloop.cosim.loading import fmi_callbacks
-    from navloop.cosim.ssp import safe_extract
 
     _, env_var, label, names = KERNEL_FMUS[name]
-    if force_python:
-        os.environ[env_var] = "python"
-    log: list[str] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        safe_extract(Path(fmu), Path(tmp))
-        md = read_model_description(str(Path(tmp) / "modelDescription.xml"))
+    with instantiated(fmu, name, env_var if force_python else None) as (s, md, log):
         ins = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
         reals = [v for v in md.modelVariables if v.type == "Real"]
-        s = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName=name)
-        s.instantiate(callbacks=fmi_callbacks(log), loggingOn=True)
         in_vr = (ctypes.c_uint * len(ins))(*[v.valueReference for v in ins])
         all_vr = (ctypes.c_uint * len(reals))(*[v.valueReference for v in reals])
         values = (ctypes.c_double * len(reals))()
@@ -85,14 +66,11 @@ def _fly(name: str, fmu: str, force_python: bool, steps: int) -> dict:
             tracks.append(track)
             s.terminate()
             s.reset()
-        s.fmi2FreeInstance(s.component)
     return {"tracks": tracks, "log": [m for m in log if label in m], "inputs": [v.name for v in ins]}
 
 
 def _in_child(name, fmu, force_python, steps):
-    with ProcessPoolExecutor(1, mp_context=isolated_context(["fmpy"]), max_tasks_per_child=1,
-                             initializer=hard_exit_at_shutdown) as pool:
-        return pool.submit(_fly, name, fmu, force_python, steps).result()
+    return in_child(_fly, name, fmu, force_python, steps)
 
 
 @pytest.mark.parametrize("name", sorted(KERNEL_FMUS))
