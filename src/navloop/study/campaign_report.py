@@ -203,6 +203,12 @@ def write_thumbnails(specs, keys, run_dir: Path, out_dir: Path, progress: bool =
     -------
     list of (int, pathlib.Path)
         (maneuver, PNG) per thumbnail written.
+
+    Raises
+    ------
+    Exception
+        What drawing `chart` raised (in its process, then here), or
+        `navloop.cosim.isolation.ChildFailed` when its process crashed or hung.
     """
     from tqdm import tqdm
 
