@@ -16,6 +16,7 @@ from dataclasses import replace
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from kernel_library import built_kernel  # tests/unit/navloop_models is on sys.path
 
 from navloop_models import aero, aircraft, aircraft_kernel
 
@@ -24,17 +25,7 @@ MANY = settings(max_examples=500, deadline=None, suppress_health_check=[HealthCh
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    from navloop.authoring.build_kernel import KernelUnavailable, compile_kernel
-
-    folder = tmp_path_factory.mktemp("kernel")
-    try:
-        compile_kernel(folder / aircraft_kernel.KERNEL_FILE)
-    except KernelUnavailable as exc:
-        pytest.skip(f"the compiled kernel cannot be built here: {exc}")
-    lib, line = aircraft_kernel.load(folder)
-    assert lib is not None, line
-    assert "compiled kernel" in line
-    return lib
+    return built_kernel("Aircraft", aircraft_kernel, tmp_path_factory.mktemp("kernel"))
 
 
 def _python_or_error(fn, *args):

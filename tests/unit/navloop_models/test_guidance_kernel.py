@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from kernel_library import built_kernel  # tests/unit/navloop_models is on sys.path
 
 from navloop.study.maneuvers import all_maneuvers
 from navloop_models import aero, guidance, guidance_kernel
@@ -30,19 +31,7 @@ _TINY = 2.2250738585072014e-308  # below it, CPython's vector_norm takes a path 
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    from navloop.authoring.build_kernel import KERNELS, KernelUnavailable, compile_kernel
-
-    folder = tmp_path_factory.mktemp("kernel")
-    source, file_name = KERNELS["PursuitGuidance"]
-    assert file_name == guidance_kernel.KERNEL_FILE
-    try:
-        compile_kernel(folder / file_name, source)
-    except KernelUnavailable as exc:
-        pytest.skip(f"the compiled kernel cannot be built here: {exc}")
-    lib, line = guidance_kernel.load(folder)
-    assert lib is not None, line
-    assert "compiled kernel" in line
-    return lib
+    return built_kernel("PursuitGuidance", guidance_kernel, tmp_path_factory.mktemp("kernel"))
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from kernel_library import built_kernel  # tests/unit/navloop_models is on sys.path
 
 from navloop_models import imu_errors, imu_errors_kernel
 from navloop_models.effects import ADDITIVE_PARAMETER_NAMES
@@ -30,19 +31,7 @@ ANY = st.floats(allow_nan=True, allow_infinity=True)
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    from navloop.authoring.build_kernel import KERNELS, KernelUnavailable, compile_kernel
-
-    folder = tmp_path_factory.mktemp("kernel")
-    source, file_name = KERNELS["IMUErrors"]
-    assert file_name == imu_errors_kernel.KERNEL_FILE
-    try:
-        compile_kernel(folder / file_name, source)
-    except KernelUnavailable as exc:
-        pytest.skip(f"the compiled kernel cannot be built here: {exc}")
-    lib, line = imu_errors_kernel.load(folder)
-    assert lib is not None, line
-    assert "compiled kernel" in line
-    return lib
+    return built_kernel("IMUErrors", imu_errors_kernel, tmp_path_factory.mktemp("kernel"))
 
 
 def _python_or_error(fn, *args):

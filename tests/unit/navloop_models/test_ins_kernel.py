@@ -17,6 +17,7 @@ from dataclasses import replace
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from kernel_library import built_kernel  # tests/unit/navloop_models is on sys.path
 
 from navloop_models import compiled, ins_kernel
 from navloop_models import strapdown_ins as ins
@@ -30,19 +31,7 @@ _PYTHON_ERRORS = (ZeroDivisionError, ValueError, OverflowError)
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    from navloop.authoring.build_kernel import KERNELS, KernelUnavailable, compile_kernel
-
-    source, file_name = KERNELS["StrapdownINS"]
-    assert file_name == ins_kernel.KERNEL_FILE
-    folder = tmp_path_factory.mktemp("ins_kernel")
-    try:
-        compile_kernel(folder / file_name, source)
-    except KernelUnavailable as exc:
-        pytest.skip(f"the compiled kernel cannot be built here: {exc}")
-    lib, line = ins_kernel.load(folder)
-    assert lib is not None, line
-    assert "compiled kernel" in line
-    return lib
+    return built_kernel("StrapdownINS", ins_kernel, tmp_path_factory.mktemp("kernel"))
 
 
 def _pair(library, params=None):
