@@ -165,7 +165,7 @@ def test_runtime_is_compiled_by_navloop_build_and_skips_in_one_line_without_a_co
 
     out = build_runtime.compile_runtime(tmp_path / "rt.so")
     assert out.read_bytes() == build_runtime.compile_runtime(tmp_path / "again.so").read_bytes()  # reproducible
-    monkeypatch.setattr(build_runtime.shutil, "which", lambda name: None)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
     build_runtime.runtime_binary.cache_clear()
     try:
         entries = {"binaries/linux64/X.so": b"pythonfmu", "resources/slavemodule.txt": b"x"}

@@ -10,7 +10,6 @@ order) against the FMI 2.0 headers that ship with fmpy.  Nothing is downloaded.
 from __future__ import annotations
 
 import hashlib
-import shutil
 import subprocess
 import tempfile
 import uuid
@@ -20,6 +19,7 @@ from xml.etree import ElementTree as ET
 
 from navloop.authoring.sources import source_root
 from navloop.cosim.archive import readme_html, write_deterministic_zip
+from navloop.cosim.native import require_c_compiler
 from navloop.errors import InputError
 
 __all__ = ["build_c_compensator", "model_header", "MODEL_IDENTIFIER", "SOURCE_DIR"]
@@ -111,9 +111,7 @@ def build_c_compensator(python_fmu: Path, out_dir: Path) -> Path:
     """
     import fmpy
 
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise InputError("vendor/CCompensator", "no C compiler (gcc or cc) on PATH")
+    compiler = require_c_compiler(InputError, "vendor/CCompensator")
     with zipfile.ZipFile(python_fmu) as z:
         md_root = ET.fromstring(z.read("modelDescription.xml"))
     source = (SOURCE_DIR / "compensator.c").read_bytes()

@@ -14,13 +14,12 @@ and runs the Python physics (the build says so in one line).  Nothing is downloa
 from __future__ import annotations
 
 import functools
-import shutil
 import sys
 import tempfile
 from pathlib import Path
 
 from navloop.authoring.sources import source_root
-from navloop.cosim.native import IEEE_CFLAGS, compile_shared_library
+from navloop.cosim.native import IEEE_CFLAGS, compile_shared_library, require_c_compiler
 
 __all__ = ["compile_kernel", "install_kernel", "KERNEL_CFLAGS", "KERNEL_SOURCE", "kernel_binary", "KernelUnavailable",
            "KERNELS"]
@@ -63,9 +62,7 @@ def compile_kernel(target: Path, source: Path = KERNEL_SOURCE) -> Path:
     """
     if not sys.platform.startswith("linux"):
         raise KernelUnavailable(f"the kernel is built for Linux only (this is {sys.platform})")
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise KernelUnavailable("no C compiler (gcc or cc) on PATH")
+    compiler = require_c_compiler(KernelUnavailable)
     if not source.is_file():
         raise KernelUnavailable(f"{source} is missing")
     return compile_shared_library(compiler, source, KERNEL_CFLAGS, ["-lm"], target, "kernel", KernelUnavailable)

@@ -18,13 +18,12 @@ headers the build keeps pythonfmu's binary and says so in one line.  Nothing is 
 from __future__ import annotations
 
 import functools
-import shutil
 import sysconfig
 import tempfile
 from pathlib import Path
 
 from navloop.authoring.sources import source_root
-from navloop.cosim.native import compile_shared_library
+from navloop.cosim.native import compile_shared_library, require_c_compiler
 
 __all__ = ["CFLAGS", "LINUX_BINARY_DIR", "RUNTIME_SOURCE", "RuntimeUnavailable", "compile_runtime",
            "install_runtime", "runtime_binary", "runtime_skipped"]
@@ -62,9 +61,7 @@ def compile_runtime(target: Path, source: Path = RUNTIME_SOURCE) -> Path:
     """
     import fmpy
 
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise RuntimeUnavailable("no C compiler (gcc or cc) on PATH")
+    compiler = require_c_compiler(RuntimeUnavailable)
     include = Path(sysconfig.get_paths()["include"])
     if not (include / "Python.h").is_file():
         raise RuntimeUnavailable(f"no Python headers ({include}/Python.h is missing; install python3.11-dev)")

@@ -19,7 +19,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["IEEE_CFLAGS", "NativeUnavailable", "cache_dir", "cached_library", "compile_shared_library"]
+__all__ = ["IEEE_CFLAGS", "NativeUnavailable", "cache_dir", "cached_library", "compile_shared_library",
+           "require_c_compiler"]
 
 #: C99 with IEEE double arithmetic as Python does it: no fused multiply-adds (-ffp-contract=off),
 #: no value-changing optimisations (-fno-fast-math), libm calls kept as calls (-fno-builtin);
@@ -30,6 +31,32 @@ IEEE_CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fno
 
 class NativeUnavailable(Exception):
     """A host library cannot be compiled here (the message says why, in one line)."""
+
+
+def require_c_compiler(unavailable: type[Exception], *where) -> str:
+    """The system C compiler on PATH (gcc, else cc), or `unavailable(*where, reason)` raised.
+
+    Parameters
+    ----------
+    unavailable : type of Exception
+        What to raise without one.
+    *where
+        Its arguments before the one-line reason (e.g. the file for an `InputError`).
+
+    Returns
+    -------
+    str
+        The compiler's path.
+
+    Raises
+    ------
+    Exception
+        `unavailable`, when PATH has neither.
+    """
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise unavailable(*where, "no C compiler (gcc or cc) on PATH")
+    return compiler
 
 
 def compile_shared_library(compiler: str, source: Path, flags, libraries, target: Path, stem: str,
@@ -124,9 +151,7 @@ def cached_library(source: Path, flags=IEEE_CFLAGS, libraries=("-lm",)) -> Path:
     target = folder / f"{source.stem}-{digest}.so"
     if target.is_file():
         return target
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise NativeUnavailable("no C compiler (gcc or cc) on PATH")
+    compiler = require_c_compiler(NativeUnavailable)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder, prefix=f".{source.stem}-") as tmp:

@@ -34,7 +34,7 @@ def test_the_sensor_kernels_are_reproducible_and_installed(tmp_path, name, file_
 
 
 def test_no_compiler_means_no_kernel_in_one_line(monkeypatch):
-    monkeypatch.setattr(build_kernel.shutil, "which", lambda name: None)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
     build_kernel.kernel_binary.cache_clear()
     try:
         entries = {"resources/slavemodule.txt": b"x"}
